@@ -1,0 +1,52 @@
+//! The f32 twin of [`crate::f64`], for parity with the GPU. Generated from the same source (`src/template/`).
+
+/// The scalar type of this precision.
+pub type Real = f32;
+/// The vector type of this precision.
+pub type Vec3 = glam::Vec3;
+
+/// Float functions through `std` or `libm`: the one place that chooses.
+pub(crate) mod math {
+    #[cfg(feature = "std")]
+    #[allow(dead_code)]
+    mod imp {
+        pub fn sqrt(x: f32) -> f32 {
+            x.sqrt()
+        }
+        pub fn abs(x: f32) -> f32 {
+            x.abs()
+        }
+        pub fn atan2(y: f32, x: f32) -> f32 {
+            y.atan2(x)
+        }
+        pub fn ln(x: f32) -> f32 {
+            x.ln()
+        }
+        pub fn exp(x: f32) -> f32 {
+            x.exp()
+        }
+    }
+    #[cfg(not(feature = "std"))]
+    #[allow(dead_code)]
+    mod imp {
+        pub fn sqrt(x: f32) -> f32 {
+            libm::sqrtf(x)
+        }
+        pub fn abs(x: f32) -> f32 {
+            libm::fabsf(x)
+        }
+        pub fn atan2(y: f32, x: f32) -> f32 {
+            libm::atan2f(y, x)
+        }
+        pub fn ln(x: f32) -> f32 {
+            libm::logf(x)
+        }
+        pub fn exp(x: f32) -> f32 {
+            libm::expf(x)
+        }
+    }
+    #[allow(unused_imports)]
+    pub use imp::*;
+}
+
+include!("template/modules.rs");

@@ -1,0 +1,52 @@
+//! The f64 reference solvers. Generated from the same source as [`crate::f32`] (`src/template/`).
+
+/// The scalar type of this precision.
+pub type Real = f64;
+/// The vector type of this precision.
+pub type Vec3 = glam::DVec3;
+
+/// Float functions through `std` or `libm`: the one place that chooses.
+pub(crate) mod math {
+    #[cfg(feature = "std")]
+    #[allow(dead_code)]
+    mod imp {
+        pub fn sqrt(x: f64) -> f64 {
+            x.sqrt()
+        }
+        pub fn abs(x: f64) -> f64 {
+            x.abs()
+        }
+        pub fn atan2(y: f64, x: f64) -> f64 {
+            y.atan2(x)
+        }
+        pub fn ln(x: f64) -> f64 {
+            x.ln()
+        }
+        pub fn exp(x: f64) -> f64 {
+            x.exp()
+        }
+    }
+    #[cfg(not(feature = "std"))]
+    #[allow(dead_code)]
+    mod imp {
+        pub fn sqrt(x: f64) -> f64 {
+            libm::sqrt(x)
+        }
+        pub fn abs(x: f64) -> f64 {
+            libm::fabs(x)
+        }
+        pub fn atan2(y: f64, x: f64) -> f64 {
+            libm::atan2(y, x)
+        }
+        pub fn ln(x: f64) -> f64 {
+            libm::log(x)
+        }
+        pub fn exp(x: f64) -> f64 {
+            libm::exp(x)
+        }
+    }
+    #[allow(unused_imports)]
+    pub use imp::*;
+}
+
+include!("template/modules.rs");

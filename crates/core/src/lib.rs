@@ -1,0 +1,39 @@
+//! # vitreous-core: virtual vertices for reflection and refraction through glass
+//!
+//! For a vertex `M` of an object seen through (or in) a piece of glass, the *virtual vertex* `V` is a
+//! point on the eye's straight line of sight along which `M` is actually seen after the glass has
+//! reflected and refracted the light (Mukai 2018, "Analytical Method for Reflection and
+//! Refraction"). Rasterising the displaced mesh with no reflection or refraction at all shows what a
+//! ray tracer would show.
+//!
+//! A light path is an ordered list of [events](f64::path::Event) on planes: refract into the medium
+//! beyond a plane, or reflect on it. Reflections are *unfolded* by mirroring the rest of the path
+//! across the reflecting plane (the chapter's Eqs. 8, 18, 24, 26); what remains is a straight chain of
+//! refractions. A chain of parallel planes is solved by the generalised slab equation (Eq. 6,
+//! [`f64::stack`]), a chain of non-parallel planes by Fermat's principle ([`f64::chain`]).
+//!
+//! The [`f64`] module is the reference; [`f32`] is its twin, generated from the same source files
+//! (`src/template/`), for parity with the GPU. The f64 items are re-exported at the crate root.
+//!
+//! `no_std`: build with `--no-default-features --features libm`. Every float function goes through
+//! one shim per precision, which calls `std` or `libm`.
+#![cfg_attr(not(feature = "std"), no_std)]
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
+
+#[cfg(not(any(feature = "std", feature = "libm")))]
+compile_error!(
+    "vitreous-core needs the `std` feature (default) or the `libm` feature for its float functions"
+);
+
+mod status;
+pub use status::{FresnelModel, Interaction, InvalidInput, NoPath, SolveOptions, Status};
+
+pub mod f32;
+pub mod f64;
+pub mod quartic;
+
+pub use crate::f64::*;
+
+/// The largest number of events (refractions and reflections) in one [`f64::path::Path`].
+pub const MAX_EVENTS: usize = 16;

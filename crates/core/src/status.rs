@@ -1,0 +1,138 @@
+//! Precision-independent vocabulary: what an event does, why a path does not exist, solver options.
+
+/// What light does at an interface event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Interaction {
+    /// The light crosses the plane into the medium beyond it (Snell: `n1 sin(theta) = n2 sin(phi)`).
+    Refract,
+    /// The light bounces off the plane and stays in its medium (partial or total reflection).
+    Reflect,
+}
+
+/// Which Fresnel reflectance weighs the events of a path.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum FresnelModel {
+    /// The exact unpolarised reflectance `(Rs + Rp) / 2`.
+    #[default]
+    Exact,
+    /// Schlick's approximation `F0 + (1 - F0)(1 - cos)^5`, `F0 = ((n1 - n2)/(n1 + n2))^2`, evaluated at
+    /// the angle on the side of the smaller index (the chapter's Eqs. 29-30, corrected).
+    Schlick,
+    /// No attenuation: every event weighs 1.
+    Off,
+}
+
+/// Options shared by the solvers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SolveOptions {
+    /// The Fresnel model of the path weight.
+    pub fresnel: FresnelModel,
+    /// The iteration budget of the iterative solvers (safeguarded Newton, Fermat-Newton).
+    pub max_iterations: u32,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        Self {
+            fresnel: FresnelModel::Exact,
+            max_iterations: 64,
+        }
+    }
+}
+
+/// Which input was not usable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, thiserror::Error)]
+pub enum InvalidInput {
+    /// A coordinate, index or thickness is NaN or infinite.
+    #[error("a coordinate, index or thickness is NaN or infinite")]
+    NonFinite,
+    /// A refractive index is zero or negative.
+    #[error("a refractive index is zero or negative")]
+    NonPositiveIndex,
+    /// A plane normal has zero length.
+    #[error("a plane normal has zero length")]
+    ZeroNormal,
+    /// A glass thickness is zero or negative.
+    #[error("a glass thickness is zero or negative")]
+    NonPositiveThickness,
+    /// A path has more events than [`crate::MAX_EVENTS`].
+    #[error("a path has more events than vitreous-core supports")]
+    TooManyEvents,
+    /// A slab path was asked for zero internal round trips.
+    #[error("an internal-reflection path needs at least one round trip")]
+    ZeroRoundTrips,
+}
+
+/// Why no light path of the requested class joins the eye and the point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, thiserror::Error)]
+pub enum NoPath {
+    /// The input was not usable.
+    #[error("invalid input: {0}")]
+    InvalidInput(InvalidInput),
+    /// The eye is inside the glass, where a path from outside was asked for.
+    #[error("the eye is inside the glass")]
+    EyeInsideGlass,
+    /// The point, or an interface, lies on the wrong side for this path (for example a point in
+    /// front of a slab asked to be seen through it).
+    #[error("the point or interface {event} is on the wrong side for this path")]
+    WrongSide {
+        /// The event index where the order broke (the number of events for the point itself).
+        event: u8,
+    },
+    /// A refraction was asked for where the light is totally reflected.
+    #[error("total internal reflection at event {event}, where a refraction was asked for")]
+    TotalInternalReflection {
+        /// The event index.
+        event: u8,
+    },
+    /// The point's lateral offset is beyond what the path can reach: the limit is grazing or
+    /// critical incidence on a layer of zero thickness (the eye or the point on a surface).
+    #[error("the point is beyond the reach of this path (grazing or critical incidence limit)")]
+    Unreachable,
+    /// The straight unfolded ray does not cross a reflecting plane within its segment.
+    #[error("the ray does not meet the reflecting plane of event {event} where the path needs it")]
+    MissedInterface {
+        /// The event index.
+        event: u8,
+    },
+    /// The iterative solver did not converge within its budget.
+    #[error("the solver did not converge within its iteration budget")]
+    NotConverged,
+}
+
+impl NoPath {
+    /// A small stable integer for GPU buffers and masks (0 is reserved for "solved").
+    pub fn code(&self) -> u32 {
+        match self {
+            NoPath::InvalidInput(_) => 1,
+            NoPath::EyeInsideGlass => 2,
+            NoPath::WrongSide { .. } => 3,
+            NoPath::TotalInternalReflection { .. } => 4,
+            NoPath::Unreachable => 5,
+            NoPath::MissedInterface { .. } => 6,
+            NoPath::NotConverged => 7,
+        }
+    }
+}
+
+impl From<InvalidInput> for NoPath {
+    fn from(e: InvalidInput) -> Self {
+        NoPath::InvalidInput(e)
+    }
+}
+
+/// The outcome of a solve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Status {
+    /// A light path of the requested class joins the eye and the point.
+    Solved,
+    /// No such path exists, for the reason given.
+    NoPath(NoPath),
+}
+
+impl Status {
+    /// `true` when solved.
+    pub fn is_solved(&self) -> bool {
+        matches!(self, Status::Solved)
+    }
+}
