@@ -1,1 +1,8 @@
+//! # vitreous
+//!
+//! Reflection and refraction through glass in real time without ray tracing: for every vertex of
+//! an object seen through a glass, a *virtual vertex* on the eye's line of sight (Mukai 2018).
+//! This crate re-exports [`vitreous_core`] and holds the command-line tool's reports.
+pub use vitreous_core as core;
 
+pub mod stability;

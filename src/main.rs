@@ -1,1 +1,100 @@
-fn main() {}
+//! `vitreous`: the command-line tool.
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use vitreous::stability;
+
+#[derive(Parser)]
+#[command(
+    name = "vitreous",
+    version,
+    about = "Virtual-vertex reflection and refraction through glass"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Runs the solvers on their stiff and extreme cases and checks every answer against physics.
+    Stability {
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// The seed of the random geometry.
+        #[arg(long, default_value_t = stability::SEED)]
+        seed: u64,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Stability { json, seed } => run_stability(json, seed),
+    }
+}
+
+fn run_stability(json: bool, seed: u64) -> ExitCode {
+    let cases = stability::cases();
+    let mut reports = Vec::with_capacity(cases.len());
+    for (i, c) in cases.iter().enumerate() {
+        if !json {
+            eprint!("\r[{}/{}] {:<44}", i + 1, cases.len(), c.name);
+        }
+        reports.push(stability::run_case(c, seed));
+    }
+    let passed = reports.iter().all(|r| r.passed());
+    if json {
+        let out = serde_json::json!({
+            "seed": seed,
+            "f64_bound": stability::F64_BOUND,
+            "f32_bound": stability::F32_BOUND,
+            "passed": passed,
+            "cases": reports.iter().map(|r| {
+                let mut v = serde_json::to_value(r).expect("serialisable");
+                v["passed"] = serde_json::Value::Bool(r.passed());
+                v
+            }).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&out).expect("serialisable"));
+    } else {
+        eprint!("\r{:<60}\r", "");
+        println!(
+            "{:<40} {:<11} {:>5} {:>11} {:>7} {:>11} {:>11} {:>5} {:>5}  result",
+            "case", "solver", "n", "miss f64", "bound", "miss f32", "dev f32", "iter", "fail"
+        );
+        for r in &reports {
+            let dev = if r.f32_checked {
+                format!("{:.2e}", r.max_rel_dev_f32)
+            } else {
+                format!("({:.1e})", r.max_rel_dev_f32)
+            };
+            println!(
+                "{:<40} {:<11} {:>5} {:>11.2e} {:>7.0e} {:>11.2e} {:>11} {:>5} {:>5}  {}",
+                r.name,
+                r.solver,
+                r.instances,
+                r.max_rel_miss_f64,
+                r.f64_bound,
+                r.max_rel_miss_f32,
+                dev,
+                r.max_iterations,
+                r.failures + r.false_solutions,
+                if r.passed() { "pass" } else { "FAIL" }
+            );
+        }
+        println!(
+            "bounds: f64 relative miss <= the bound column; f32 deviation from f64 <= {:.0e} (in parentheses: not held, scene beyond f32)",
+            stability::F32_BOUND
+        );
+        for r in reports.iter().filter(|r| !r.passed()) {
+            println!("worst of {}: {}", r.name, r.worst);
+        }
+    }
+    if passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}

@@ -66,15 +66,51 @@ fn curvature(w: Real, t: Vec3, p: Vec3, q: Vec3) -> Real {
     w * (p.dot(q) - p.dot(t) * q.dot(t))
 }
 
-/// The optical path length `sum_j n_j |x_{j+1} - x_j|` of the polyline eye, `x`, point.
-fn optical_length(eye: Vec3, x: &[Vec3], point: Vec3, n: &[Real]) -> Real {
+/// The smoothed optical path length `sum_j n_j sqrt(|x_{j+1} - x_j|^2 + mu^2)` of the polyline
+/// eye, `x`, point (`mu = 0`: the optical path length itself).
+fn optical_length(eye: Vec3, x: &[Vec3], point: Vec3, n: &[Real], mu: Real) -> Real {
     let mut prev = eye;
     let mut total = 0.0;
     for (i, xi) in x.iter().enumerate() {
-        total += n[i] * (*xi - prev).length();
+        total += n[i] * math::sqrt((*xi - prev).length_squared() + mu * mu);
         prev = *xi;
     }
-    total + n[x.len()] * (point - prev).length()
+    total + n[x.len()] * math::sqrt((point - prev).length_squared() + mu * mu)
+}
+
+/// The start of the Newton iteration: the eye ray aimed straight at the point, traced forward through
+/// the planes with Snell's law. It meets the planes in the path's order and on their right sides,
+/// which keeps Newton away from the kinks of the optical length (a crossing order reversed would
+/// pull it towards the edge where two planes meet). `false` when the ray misses a plane or is
+/// totally reflected.
+fn shooting_start(eye: Vec3, planes: &[Plane], n: &[Real], point: Vec3, x: &mut [Vec3]) -> bool {
+    let mut o = eye;
+    let mut d = (point - eye).normalize_or_zero();
+    for (i, plane) in planes.iter().enumerate() {
+        let Some(t) = plane.intersect(o, d) else {
+            return false;
+        };
+        if !(t > 0.0) {
+            return false;
+        }
+        o += t * d;
+        x[i] = o;
+        let Some(nd) = super::snell::refract(d, plane.normal, n[i], n[i + 1]) else {
+            return false;
+        };
+        d = nd.normalize_or_zero();
+    }
+    true
+}
+
+/// The next smoothing parameter: a thousand times smaller, then exactly zero.
+fn next_mu(mu: Real, scale: Real) -> Real {
+    let next = mu * 1e-3;
+    if next < 16.0 * Real::EPSILON * scale {
+        0.0
+    } else {
+        next
+    }
 }
 
 /// Solves a chain of non-parallel refracting planes from `eye` to `point` by Fermat's principle.
@@ -83,8 +119,8 @@ fn optical_length(eye: Vec3, x: &[Vec3], point: Vec3, n: &[Real]) -> Real {
 /// `L(x_1..x_k) = sum_j n_j |x_{j+1} - x_j|` (`x_0 = E`, `x_{k+1} = M`) is a sum of norms of affine
 /// maps with positive weights, hence convex, and its stationary point is Snell's law at every plane.
 /// Newton on the block-tridiagonal Hessian (`K_j = n_j/l_j (I - t_j t_j^T)` per segment) with an
-/// Armijo backtracking line search converges from the straight line `E M` intersected with the
-/// planes. The answer is then checked: each plane must separate its neighbours on the polyline.
+/// Armijo backtracking line search converges from the eye ray aimed at the point and traced
+/// through the planes (or, failing that, the straight line `E M` intersected with the planes). The answer is then checked: each plane must separate its neighbours on the polyline.
 ///
 /// The virtual vertex lies on the eye ray at the geometric length of the path.
 pub fn solve_chain(
@@ -107,14 +143,24 @@ pub fn solve_chain(
         let (p, q) = planes[i].normal.any_orthonormal_pair();
         b1[i] = p;
         b2[i] = q;
-        let f = (i + 1) as Real / (k + 1) as Real;
-        let guess = eye + f * (point - eye);
-        x[i] = match planes[i].intersect(eye, point - eye) {
-            Some(t) if (0.0..=1.0).contains(&t) => eye + t * (point - eye),
-            _ => guess - planes[i].signed_distance(guess) * planes[i].normal,
-        };
     }
-    let mut f_val = optical_length(eye, &x[..k], point, n);
+    if !shooting_start(eye, planes, n, point, &mut x[..k]) {
+        // The straight line from the eye to the point, each crossing projected on its plane.
+        for i in 0..k {
+            let f = (i + 1) as Real / (k + 1) as Real;
+            let guess = eye + f * (point - eye);
+            x[i] = match planes[i].intersect(eye, point - eye) {
+                Some(t) if (0.0..=1.0).contains(&t) => eye + t * (point - eye),
+                _ => guess - planes[i].signed_distance(guess) * planes[i].normal,
+            };
+        }
+    }
+    // Smoothing homotopy: the optical length has kinks where a segment shrinks to zero (the edge
+    // where two planes meet), at which Newton can stall. Each stage minimises the smooth, strictly
+    // convex `sqrt(l^2 + mu^2)` version, warm-starting the next with `mu` a thousand times smaller,
+    // down to the exact function.
+    let mut mu: Real = 1e-2 * scale;
+    let mut f_val = optical_length(eye, &x[..k], point, n, mu);
     let mut iterations = 0;
     let mut converged = false;
     while iterations < opts.max_iterations {
@@ -126,7 +172,7 @@ pub fn solve_chain(
             let a = if j == 0 { eye } else { x[j - 1] };
             let b = if j == k { point } else { x[j] };
             let v = b - a;
-            let l = v.length().max(Real::EPSILON * scale);
+            let l = math::sqrt(v.length_squared() + mu * mu).max(Real::EPSILON * scale);
             t[j] = v / l;
             w[j] = n[j] / l;
         }
@@ -162,8 +208,13 @@ pub fn solve_chain(
         }
         let n_max = n.iter().fold(0.0 as Real, |m, v| m.max(*v));
         if gnorm <= 4.0 * Real::EPSILON * n_max {
-            converged = true;
-            break;
+            if mu == 0.0 {
+                converged = true;
+                break;
+            }
+            mu = next_mu(mu, scale);
+            f_val = optical_length(eye, &x[..k], point, n, mu);
+            continue;
         }
         // Block Thomas: solve H delta = -g.
         let mut cp = [M2::ZERO; MAX_EVENTS];
@@ -201,9 +252,15 @@ pub fn solve_chain(
             slope += g[i][0] * delta[i][0] + g[i][1] * delta[i][1];
             step = step.max(math::abs(delta[i][0])).max(math::abs(delta[i][1]));
         }
+        let stage_done = |step: Real| step <= (16.0 * Real::EPSILON * scale).max(1e-3 * mu);
         if !(slope < 0.0) || !slope.is_finite() {
-            // Not a descent direction: rounding level reached.
-            converged = step <= 1e3 * Real::EPSILON * scale;
+            // Not a descent direction: rounding level reached for this stage.
+            if mu > 0.0 && stage_done(step) {
+                mu = next_mu(mu, scale);
+                f_val = optical_length(eye, &x[..k], point, n, mu);
+                continue;
+            }
+            converged = mu == 0.0 && step <= 64.0 * Real::EPSILON * scale;
             break;
         }
         // Armijo backtracking.
@@ -214,20 +271,32 @@ pub fn solve_chain(
             for i in 0..k {
                 trial[i] = x[i] + alpha * (delta[i][0] * b1[i] + delta[i][1] * b2[i]);
             }
-            let ft = optical_length(eye, &trial[..k], point, n);
-            if ft <= f_val + 1e-4 * alpha * slope {
+            let ft = optical_length(eye, &trial[..k], point, n, mu);
+            // Rounding slack: near the minimum the decrease is below the rounding of `f`, and
+            // the full Newton step (quadratically convergent there) must still be taken.
+            if ft <= f_val + 1e-4 * alpha * slope + 4.0 * Real::EPSILON * math::abs(f_val) {
                 f_val = ft;
                 accepted = true;
                 break;
             }
             alpha *= 0.5;
         }
+        if accepted {
+            x = trial;
+        }
+        let moved = if accepted { alpha * step } else { 0.0 };
+        if mu > 0.0 {
+            if !accepted || stage_done(moved) {
+                mu = next_mu(mu, scale);
+                f_val = optical_length(eye, &x[..k], point, n, mu);
+            }
+            continue;
+        }
         if !accepted {
-            converged = step <= 1e3 * Real::EPSILON * scale;
+            converged = step <= 64.0 * Real::EPSILON * scale;
             break;
         }
-        x = trial;
-        if alpha * step <= 4.0 * Real::EPSILON * scale {
+        if moved <= 4.0 * Real::EPSILON * scale {
             converged = true;
             break;
         }

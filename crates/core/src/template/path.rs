@@ -68,7 +68,12 @@ impl Path {
 
     /// Appends an event; past [`MAX_EVENTS`] the path is marked invalid and every solve reports
     /// [`InvalidInput::TooManyEvents`].
-    pub fn push(&mut self, event: Event) {
+    pub fn push(&mut self, mut event: Event) {
+        // Unit normals, whatever the caller built: the unfolding relies on them.
+        let len = event.plane.normal.length();
+        if len > 0.0 && len.is_finite() {
+            event.plane.normal /= len;
+        }
         if self.len < MAX_EVENTS {
             self.events[self.len] = event;
             self.len += 1;

@@ -50,7 +50,8 @@ impl Plane {
     pub fn mirror_plane(&self, other: &Plane) -> Plane {
         Plane {
             point: self.mirror_point(other.point),
-            normal: self.mirror_direction(other.normal),
+            // Renormalised: a unit error in a normal would otherwise triple with every mirror.
+            normal: self.mirror_direction(other.normal).normalize_or_zero(),
         }
     }
 

@@ -108,16 +108,17 @@ pub fn solve_tan(layers: &Layers<'_>, x: Real, max_iterations: u32) -> Result<(R
         if b - a <= 4.0 * Real::EPSILON * b {
             return Ok((t, iterations));
         }
-        let mut next = t - g / dg;
+        let step = g / dg;
+        if math::abs(step) <= 2.0 * Real::EPSILON * t {
+            return Ok((t - step, iterations));
+        }
+        let mut next = t - step;
         if !(next > a && next < b) {
             next = if a > 0.0 && b > 4.0 * a {
                 math::sqrt(a * b)
             } else {
                 0.5 * (a + b)
             };
-        }
-        if math::abs(next - t) <= 2.0 * Real::EPSILON * t {
-            return Ok((next, iterations));
         }
         t = next;
     }
@@ -188,22 +189,25 @@ pub fn solve_stack(
     if rel.dot(u) < 0.0 {
         u = -u;
     }
+    // Layer thicknesses along the normal, each from the two points that bound it (not from the
+    // eye), so that a 1e-9 slab 1e8 away keeps its digits; `err[j]` bounds each one's rounding.
     let mut h = [0.0 as Real; MAX_EVENTS + 1];
-    h[0] = (planes[0].point - eye).dot(u);
-    for i in 1..k {
-        h[i] = (planes[i].point - planes[i - 1].point).dot(u);
+    let mut err = [0.0 as Real; MAX_EVENTS + 1];
+    for j in 0..=k {
+        let a = if j == 0 { eye } else { planes[j - 1].point };
+        let b = if j == k { point } else { planes[j].point };
+        h[j] = (b - a).dot(u);
+        err[j] = 2.0 * Real::EPSILON * (a.length() + b.length());
     }
-    h[k] = (point - planes[k - 1].point).dot(u);
-    let mut scale = rel.length();
-    for hj in &h[..=k] {
-        scale += math::abs(*hj);
-    }
-    let tol = 16.0 * Real::EPSILON * scale;
-    for (i, hj) in h[..=k].iter_mut().enumerate() {
-        if *hj < -tol {
-            return Err(NoPath::WrongSide { event: i as u8 });
+    // A layer within rounding of zero is zero (the eye or the point on a surface); a negative
+    // one means the planes are out of order for this path.
+    for j in 0..=k {
+        if h[j] < -err[j] {
+            return Err(NoPath::WrongSide { event: j as u8 });
         }
-        *hj = hj.max(0.0);
+        if h[j] <= err[j] {
+            h[j] = 0.0;
+        }
     }
     let lateral = rel - rel.dot(u) * u;
     let x = lateral.length();
