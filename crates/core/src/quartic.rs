@@ -182,8 +182,19 @@ pub fn slab_sin2_theta(a: f64, h: f64, x: f64, mu: f64) -> Option<f64> {
     let t3 = mul(&p, &one_m_p);
     let bracket = add(&add(&t1.map(|v| v * x * x), &t2, a * a), &t3, -h * h);
     let lhs = mul(&mul(&p, &one_m_p), &mul(&mu2_m_p, &mu2_m_p)).map(|v| v * 4.0 * x * x * a * a);
-    let q = add(&mul(&bracket, &bracket), &lhs, -1.0);
-    let (roots, n) = quartic_real_roots(&q);
+    let mut q = add(&mul(&bracket, &bracket), &lhs, -1.0);
+    // Rescale p by its paraxial estimate so that the roots near normal incidence are O(1) for
+    // Ferrari's formulas (p = sin^2 is tiny there).
+    let est = (x / (a + h / mu)).powi(2).clamp(f64::MIN_POSITIVE, 1.0);
+    let mut f = 1.0;
+    for c in q.iter_mut() {
+        *c *= f;
+        f *= est;
+    }
+    let (mut roots, n) = quartic_real_roots(&q);
+    for r in roots.iter_mut() {
+        *r *= est;
+    }
     let p_max = 1.0f64.min(mu * mu);
     let mut best: Option<(f64, f64)> = None;
     for &r in &roots[..n] {

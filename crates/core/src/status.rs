@@ -49,6 +49,9 @@ pub enum InvalidInput {
     /// A refractive index is zero or negative.
     #[error("a refractive index is zero or negative")]
     NonPositiveIndex,
+    /// A refractive index is outside `[1e-3, 1e3]`, where the solvers' ratios stay finite.
+    #[error("a refractive index is outside [1e-3, 1e3]")]
+    IndexOutOfRange,
     /// A plane normal has zero length.
     #[error("a plane normal has zero length")]
     ZeroNormal,

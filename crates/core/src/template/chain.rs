@@ -163,7 +163,9 @@ pub fn solve_chain(
     let mut f_val = optical_length(eye, &x[..k], point, n, mu);
     let mut iterations = 0;
     let mut converged = false;
-    while iterations < opts.max_iterations {
+    // Each smoothing stage takes a few Newton steps: the budget counts the exact stage's alone.
+    let budget = opts.max_iterations.saturating_mul(4);
+    while iterations < budget {
         iterations += 1;
         // Segment lengths and directions.
         let mut t = [Vec3::ZERO; MAX_EVENTS + 1];
@@ -207,7 +209,7 @@ pub fn solve_chain(
             }
         }
         let n_max = n.iter().fold(0.0 as Real, |m, v| m.max(*v));
-        if gnorm <= 4.0 * Real::EPSILON * n_max {
+        if gnorm <= 16.0 * Real::EPSILON * n_max {
             if mu == 0.0 {
                 converged = true;
                 break;
@@ -296,7 +298,7 @@ pub fn solve_chain(
             converged = step <= 64.0 * Real::EPSILON * scale;
             break;
         }
-        if moved <= 4.0 * Real::EPSILON * scale {
+        if moved <= 64.0 * Real::EPSILON * scale {
             converged = true;
             break;
         }

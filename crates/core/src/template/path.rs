@@ -113,6 +113,8 @@ impl Path {
                 Err(InvalidInput::NonFinite)
             } else if !(n > 0.0) {
                 Err(InvalidInput::NonPositiveIndex)
+            } else if !(1e-3..=1e3).contains(&n) {
+                Err(InvalidInput::IndexOutOfRange)
             } else {
                 Ok(())
             }
@@ -223,6 +225,16 @@ impl Path {
             Err(e) => return Solution::failed(e, eye, point, 0),
         };
         match self.finish(&u, &route, opts) {
+            // The last guard of "never NaN": a non-finite answer is no answer.
+            Ok(s)
+                if !(s.virtual_vertex.is_finite()
+                    && s.direction.is_finite()
+                    && s.theta.is_finite()
+                    && s.phi.is_finite()
+                    && s.weight.is_finite()) =>
+            {
+                Solution::failed(NoPath::NotConverged, eye, point, s.iterations)
+            }
             Ok(s) => s,
             Err(e) => Solution::failed(e, eye, point, route.iterations),
         }
