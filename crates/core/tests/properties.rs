@@ -16,10 +16,10 @@ fn unit(theta: f64, phi: f64) -> Vec3 {
 prop_compose! {
     /// A slab of random orientation, an eye in front of it and a point behind it.
     fn slab_scene()(
-        nt in 0.0f64..3.14, np in 0.0f64..6.28,
+        nt in 0.0f64..std::f64::consts::PI, np in 0.0f64..std::f64::consts::TAU,
         h in 1e-3f64..10.0, ng in 1.01f64..4.0, nm_frac in prop_oneof![Just(0.0f64), 0.0f64..1.0],
         a in 1e-2f64..100.0, b in 0.0f64..100.0,
-        lat_t in 0.0f64..6.28, lat in 0.0f64..200.0,
+        lat_t in 0.0f64..std::f64::consts::TAU, lat in 0.0f64..200.0,
     ) -> (Slab, Vec3, Vec3) {
         // The medium is any index up to the glass's: the eye under a denser medium (n1 > n2) near
         // its critical angle is ill-conditioned beyond any rounded direction, and has its own
