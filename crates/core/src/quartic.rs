@@ -185,7 +185,8 @@ pub fn slab_sin2_theta(a: f64, h: f64, x: f64, mu: f64) -> Option<f64> {
     let mut q = add(&mul(&bracket, &bracket), &lhs, -1.0);
     // Rescale p by its paraxial estimate so that the roots near normal incidence are O(1) for
     // Ferrari's formulas (p = sin^2 is tiny there).
-    let est = (x / (a + h / mu)).powi(2).clamp(f64::MIN_POSITIVE, 1.0);
+    let est = (x / (a + h / mu)) * (x / (a + h / mu));
+    let est = est.clamp(f64::MIN_POSITIVE, 1.0);
     let mut f = 1.0;
     for c in q.iter_mut() {
         *c *= f;
