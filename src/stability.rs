@@ -153,6 +153,18 @@ fn point_along(path: &Path, eye: Vec3, dir: Vec3, dist: f64) -> Option<Vec3> {
     Some(t.origin + dist * t.direction)
 }
 
+/// A solvable instance: `dir` traced from `eye` through `path`, the point `dist` beyond the last
+/// event; `None` when the ray misses an event or is totally reflected.
+fn traced(path: Path, eye: Vec3, dir: Vec3, dist: f64) -> Option<Instance> {
+    let point = point_along(&path, eye, dir, dist)?;
+    Some(Instance {
+        path,
+        eye,
+        point,
+        expect: Expect::Solvable,
+    })
+}
+
 fn random_slab(rng: &Rng, n_glass: f64, n_medium: f64, thickness: f64) -> Slab {
     let normal = rng.unit_vector();
     let origin = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
@@ -168,13 +180,7 @@ fn slab_instance(rng: &Rng, slab: &Slab, eye_dist: f64, angle: f64, exit_dist: f
     let eye = foot - dir * (eye_dist / angle.cos().max(1e-300));
     let eye = eye + n * (eye_dist - slab.front.signed_distance(eye));
     let path = slab.transmission_path(eye).ok()?;
-    let point = point_along(&path, eye, dir, exit_dist)?;
-    Some(Instance {
-        path,
-        eye,
-        point,
-        expect: Expect::Solvable,
-    })
+    traced(path, eye, dir, exit_dist)
 }
 
 fn slabs_with_ior(rng: &Rng, n_glass: f64, n_medium: f64, count: usize) -> Vec<Instance> {
@@ -279,14 +285,7 @@ fn build_under_water(rng: &Rng) -> Vec<Instance> {
         let angle = rng.range(0.0, crit - 1e-3);
         let dir = -ray_at_angle(rng, n, angle);
         let eye = -dir * rng.log_range(1e-2, 1e2);
-        if let Some(point) = point_along(&path, eye, dir, rng.log_range(1e-2, 1e3)) {
-            out.push(Instance {
-                path,
-                eye,
-                point,
-                expect: Expect::Solvable,
-            });
-        }
+        out.extend(traced(path, eye, dir, rng.log_range(1e-2, 1e3)));
     }
     out
 }
@@ -509,14 +508,7 @@ fn build_round_trips(rng: &Rng, k: u32) -> Vec<Instance> {
         let Ok(path) = slab.internal_path(eye, k) else {
             continue;
         };
-        if let Some(point) = point_along(&path, eye, dir, rng.log_range(1e-2, 1e2)) {
-            out.push(Instance {
-                path,
-                eye,
-                point,
-                expect: Expect::Solvable,
-            });
-        }
+        out.extend(traced(path, eye, dir, rng.log_range(1e-2, 1e2)));
     }
     out
 }
@@ -607,14 +599,7 @@ fn build_side_tir(rng: &Rng, reflections: usize) -> Vec<Instance> {
         if !inside_cube(&path, eye, dir, &cube) {
             continue;
         }
-        if let Some(point) = point_along(&path, eye, dir, rng.log_range(1e-2, 1e2)) {
-            out.push(Instance {
-                path,
-                eye,
-                point,
-                expect: Expect::Solvable,
-            });
-        }
+        out.extend(traced(path, eye, dir, rng.log_range(1e-2, 1e2)));
     }
     out
 }
@@ -689,14 +674,7 @@ fn build_water_cube(rng: &Rng) -> Vec<Instance> {
         if !inside_cube(&path, eye, dir, &cube) {
             continue;
         }
-        if let Some(point) = point_along(&path, eye, dir, rng.log_range(0.1, 100.0)) {
-            out.push(Instance {
-                path,
-                eye,
-                point,
-                expect: Expect::Solvable,
-            });
-        }
+        out.extend(traced(path, eye, dir, rng.log_range(0.1, 100.0)));
     }
     out
 }

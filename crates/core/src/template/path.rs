@@ -151,7 +151,6 @@ impl Path {
             reflections: 0,
             point,
         };
-        let mut n_here = self.n_eye;
         for (i, e) in self.events().iter().enumerate() {
             let mut plane = e.plane;
             for m in &u.mirrors[..u.reflections] {
@@ -163,7 +162,6 @@ impl Path {
                     u.event_of_plane[u.refractions] = i as u8;
                     u.refractions += 1;
                     u.indices[u.refractions] = e.n_beyond;
-                    n_here = e.n_beyond;
                 }
                 Interaction::Reflect => {
                     u.mirrors[u.reflections] = Mirror {
@@ -176,7 +174,6 @@ impl Path {
                 }
             }
         }
-        let _ = n_here;
         for m in &u.mirrors[..u.reflections] {
             u.point = m.plane.mirror_point(u.point);
         }
