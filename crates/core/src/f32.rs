@@ -4,6 +4,8 @@
 pub type Real = f32;
 /// The vector type of this precision.
 pub type Vec3 = glam::Vec3;
+/// The 2-D vector type of this precision (cross-sections of curved glass).
+pub type Vec2 = glam::Vec2;
 
 /// Float functions through `std` or `libm`: the one place that chooses.
 pub(crate) mod math {
@@ -25,6 +27,12 @@ pub(crate) mod math {
         pub fn exp(x: f32) -> f32 {
             x.exp()
         }
+        pub fn sin(x: f32) -> f32 {
+            x.sin()
+        }
+        pub fn cos(x: f32) -> f32 {
+            x.cos()
+        }
     }
     #[cfg(not(feature = "std"))]
     #[allow(dead_code)]
@@ -43,6 +51,12 @@ pub(crate) mod math {
         }
         pub fn exp(x: f32) -> f32 {
             libm::expf(x)
+        }
+        pub fn sin(x: f32) -> f32 {
+            libm::sinf(x)
+        }
+        pub fn cos(x: f32) -> f32 {
+            libm::cosf(x)
         }
     }
     #[allow(unused_imports)]

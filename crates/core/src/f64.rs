@@ -4,6 +4,8 @@
 pub type Real = f64;
 /// The vector type of this precision.
 pub type Vec3 = glam::DVec3;
+/// The 2-D vector type of this precision (cross-sections of curved glass).
+pub type Vec2 = glam::DVec2;
 
 /// Float functions through `std` or `libm`: the one place that chooses.
 pub(crate) mod math {
@@ -25,6 +27,12 @@ pub(crate) mod math {
         pub fn exp(x: f64) -> f64 {
             x.exp()
         }
+        pub fn sin(x: f64) -> f64 {
+            x.sin()
+        }
+        pub fn cos(x: f64) -> f64 {
+            x.cos()
+        }
     }
     #[cfg(not(feature = "std"))]
     #[allow(dead_code)]
@@ -43,6 +51,12 @@ pub(crate) mod math {
         }
         pub fn exp(x: f64) -> f64 {
             libm::exp(x)
+        }
+        pub fn sin(x: f64) -> f64 {
+            libm::sin(x)
+        }
+        pub fn cos(x: f64) -> f64 {
+            libm::cos(x)
         }
     }
     #[allow(unused_imports)]

@@ -28,7 +28,11 @@ compile_error!(
     "vitreous-core needs the `std` feature (default) or the `libm` feature for its float functions"
 );
 
+extern crate alloc;
+
+pub mod classes;
 mod status;
+pub use classes::{ClassInfo, ClassKey, ClassOptions, ClassSet, Pruned};
 pub use status::{FresnelModel, Interaction, InvalidInput, NoPath, SolveOptions, Status};
 
 pub mod f32;

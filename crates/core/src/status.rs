@@ -1,7 +1,7 @@
 //! Precision-independent vocabulary: what an event does, why a path does not exist, solver options.
 
 /// What light does at an interface event.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Interaction {
     /// The light crosses the plane into the medium beyond it (Snell: `n1 sin(theta) = n2 sin(phi)`).
     Refract,
@@ -61,6 +61,13 @@ pub enum InvalidInput {
     /// A path has more events than [`crate::MAX_EVENTS`].
     #[error("a path has more events than vitreous-core supports")]
     TooManyEvents,
+    /// A primitive's dimension (half extent, radius, height, wall) is not positive and finite, or
+    /// its frame is not orthonormal.
+    #[error("a glass primitive's dimensions or frame are not valid")]
+    BadPrimitive,
+    /// A path class does not belong to this primitive.
+    #[error("this path class does not belong to this glass primitive")]
+    ForeignClass,
     /// A slab path was asked for zero internal round trips.
     #[error("an internal-reflection path needs at least one round trip")]
     ZeroRoundTrips,
@@ -101,6 +108,10 @@ pub enum NoPath {
     /// The iterative solver did not converge within its budget.
     #[error("the solver did not converge within its iteration budget")]
     NotConverged,
+    /// This path class is not solved for this configuration (for example a cylinder's wall classes
+    /// from an eye above or below the cylinder's footprint); the classifier still reports its rays.
+    #[error("this path class is not solved for this eye position")]
+    Unsupported,
 }
 
 impl NoPath {
@@ -114,6 +125,7 @@ impl NoPath {
             NoPath::Unreachable => 5,
             NoPath::MissedInterface { .. } => 6,
             NoPath::NotConverged => 7,
+            NoPath::Unsupported => 8,
         }
     }
 }

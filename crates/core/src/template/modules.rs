@@ -1,6 +1,12 @@
 // The solver modules, stamped once per precision: `crate::f64` and `crate::f32` each include this file
 // after defining `Real`, `Vec3` and `math`. Each module is one concept, in the file of its name.
 
+pub mod check {
+    //! Input checks shared by the primitives and paths.
+    use super::*;
+    include!("check.rs");
+}
+
 pub mod plane {
     //! An oriented plane, and mirroring across it (the chapter's Eq. 1 and its unfolding Eqs. 8, 18, 24, 26).
     use super::*;
@@ -57,7 +63,48 @@ pub mod trace {
     include!("trace.rs");
 }
 
+pub mod glass {
+    //! A closed glass primitive as the exact tracer sees it: following an eye ray through one path
+    //! class, and classifying an eye ray into all its branches (exact Snell, Fresnel, total reflection).
+    use super::*;
+    include!("glass.rs");
+}
+
+pub mod cuboid {
+    //! An oriented glass box (the chapter's Section 4): its path classes, their pruning, their
+    //! virtual vertices, and the chapter's boundary-line search.
+    use super::*;
+    include!("cuboid.rs");
+}
+
+pub mod rings {
+    //! Concentric circles in a plane: the cross-section of a cylinder or a sphere, where a ray's
+    //! impact parameter scales by `n1/n2` at each refraction (Bouguer) and every crossing has a
+    //! closed form. Solves the eye ray's impact parameter for a class by bracketing and refinement.
+    use super::*;
+    include!("rings.rs");
+}
+
+pub mod cylinder {
+    //! A solid or hollow glass cylinder (the chapter's Section 5): the wall classes solved exactly in
+    //! 3-D through the cross-section with Bravais' effective index, the cap classes as slabs, and
+    //! the chapter's line construction of Section 5.1.
+    use super::*;
+    include!("cylinder.rs");
+}
+
+pub mod sphere {
+    //! A solid glass ball: external reflection, transmission with its inverted image, internal
+    //! reflections, objects inside. Every path lies in the plane of the eye, the centre and the point.
+    use super::*;
+    include!("sphere.rs");
+}
+
 pub use chain::solve_chain;
+pub use cuboid::Cuboid;
+pub use cylinder::{Cylinder, Wall};
+pub use glass::{Glass, classify, follow};
+pub use sphere::Sphere;
 pub use fresnel::{reflectance, reflectance_exact, reflectance_schlick};
 pub use path::{Event, Path};
 pub use plane::Plane;

@@ -108,17 +108,7 @@ impl Path {
         if self.overflow {
             return Err(InvalidInput::TooManyEvents);
         }
-        let check_index = |n: Real| {
-            if !n.is_finite() {
-                Err(InvalidInput::NonFinite)
-            } else if !(n > 0.0) {
-                Err(InvalidInput::NonPositiveIndex)
-            } else if !(1e-3..=1e3).contains(&n) {
-                Err(InvalidInput::IndexOutOfRange)
-            } else {
-                Ok(())
-            }
-        };
+        let check_index = super::check::index;
         check_index(self.n_eye)?;
         for e in self.events() {
             check_index(e.n_beyond)?;
@@ -310,6 +300,7 @@ impl Path {
             phi,
             weight: weight.clamp(0.0, 1.0),
             iterations: route.iterations,
+            images: 1,
         })
     }
 }

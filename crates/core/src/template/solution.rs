@@ -20,6 +20,10 @@ pub struct Solution {
     pub weight: Real,
     /// The iterations the solver used (0 for closed forms).
     pub iterations: u32,
+    /// How many distinct eye rays reach the point through the class: 1 for planar paths (the
+    /// slab equation is monotonic), possibly more for curved glass near its caustics, where this
+    /// solution is the one nearest the straight line of sight; 0 when there is no path.
+    pub images: u8,
 }
 
 impl Solution {
@@ -38,6 +42,7 @@ impl Solution {
             phi: 0.0,
             weight: 0.0,
             iterations,
+            images: 0,
         }
     }
 

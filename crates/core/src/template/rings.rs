@@ -1,0 +1,543 @@
+use crate::{Interaction, MAX_EVENTS};
+
+/// Concentric circles about the origin of a plane: `radii[0] > radii[1]` (the second only when
+/// `count == 2`), and the index of each layer: `indices[0]` outside `radii[0]`, `indices[1]` between
+/// the circles (or inside the only one), `indices[2]` inside `radii[1]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rings {
+    /// The radii, outer first.
+    pub radii: [Real; 2],
+    /// How many circles (1 or 2).
+    pub count: usize,
+    /// The index of each layer, outside first.
+    pub indices: [Real; 3],
+}
+
+/// One event of a cross-section path: the circle (0 outer, 1 inner) and what happens there.
+pub type Step = (u8, Interaction);
+
+/// A ray of the cross-section traced through a class from the eye at `(D, 0)` with impact parameter
+/// `b` (its signed distance from the centre, positive counter-clockwise).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Walk {
+    /// The radius where the ray is (the last event's circle).
+    pub r: Real,
+    /// Its polar angle there.
+    pub theta: Real,
+    /// The impact parameter in the current layer (`n_i p_i` is conserved across refractions).
+    pub p: Real,
+    /// `true` while moving toward the centre (before the closest approach).
+    pub inward: bool,
+    /// The current layer.
+    pub layer: usize,
+    /// The length travelled in each layer.
+    pub lens: [Real; 3],
+    /// The number of events.
+    pub events: usize,
+    /// The layer before each event.
+    pub layer_before: [u8; MAX_EVENTS],
+    /// The cosine of the incidence angle at each event, in the plane.
+    pub cos: [Real; MAX_EVENTS],
+    /// The hit points.
+    pub hits: [Vec2; MAX_EVENTS],
+}
+
+/// Where the last segment of a walk meets the target's radius.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Arrival {
+    /// The polar angle of the crossing minus the target's, wrapped to `(-pi, pi]`.
+    pub residual: Real,
+    /// The lengths per layer, the last segment included.
+    pub lens: [Real; 3],
+}
+
+const PI: Real = core::f64::consts::PI as Real;
+
+/// `sqrt(r^2 - p^2)`, in the cancellation-free form `sqrt((r - p)(r + p))`.
+#[inline]
+fn chord(r: Real, p: Real) -> Real {
+    let p = math::abs(p);
+    math::sqrt(((r - p) * (r + p)).max(0.0))
+}
+
+/// `acos(|p| / r)` from `atan2`, accurate at grazing and normal incidence alike.
+#[inline]
+fn sweep(r: Real, p: Real) -> Real {
+    math::atan2(chord(r, p), math::abs(p))
+}
+
+/// `sweep(r1, p) - sweep(r2, p)` without cancellation: `atan(a) - atan(b) = atan2(a - b, 1 + a b)`
+/// with `a - b = (r1^2 - r2^2) / ((c1 + c2) p)`.
+#[inline]
+fn sweep_diff(r1: Real, r2: Real, p: Real) -> Real {
+    let (c1, c2) = (chord(r1, p), chord(r2, p));
+    let p = math::abs(p);
+    let den = c1 + c2;
+    if !(den > 0.0) {
+        return 0.0;
+    }
+    math::atan2(p * ((r1 - r2) * (r1 + r2) / den), p * p + c1 * c2)
+}
+
+/// `chord(r1, p) - chord(r2, p)` without cancellation.
+#[inline]
+fn chord_diff(r1: Real, r2: Real, p: Real) -> Real {
+    let den = chord(r1, p) + chord(r2, p);
+    if den > 0.0 { (r1 - r2) * (r1 + r2) / den } else { 0.0 }
+}
+
+fn wrap(a: Real) -> Real {
+    let mut a = a;
+    while a > PI {
+        a -= 2.0 * PI;
+    }
+    while a <= -PI {
+        a += 2.0 * PI;
+    }
+    a
+}
+
+impl Rings {
+    fn inner_of(&self, layer: usize) -> Option<Real> {
+        (layer < self.count).then(|| self.radii[layer])
+    }
+
+    fn outer_of(&self, layer: usize) -> Option<Real> {
+        (layer > 0).then(|| self.radii[layer - 1])
+    }
+
+    /// The layer a radius lies in.
+    pub fn layer_of(&self, r: Real) -> usize {
+        (0..self.count).filter(|&i| r < self.radii[i]).count()
+    }
+
+    /// Traces the ray of impact parameter `b` from the eye at distance `d` through `steps`; `None`
+    /// when it does not follow them (another circle first, total reflection where it must refract).
+    pub fn walk(&self, d: Real, b: Real, steps: &[Step]) -> Option<Walk> {
+        if steps.len() > MAX_EVENTS || !(math::abs(b) < d) {
+            return None;
+        }
+        let sigma: Real = if b < 0.0 { -1.0 } else { 1.0 };
+        let mut w = Walk {
+            r: d,
+            theta: 0.0,
+            p: b,
+            inward: true,
+            layer: self.layer_of(d),
+            lens: [0.0; 3],
+            events: 0,
+            layer_before: [0; MAX_EVENTS],
+            cos: [0.0; MAX_EVENTS],
+            hits: [Vec2::ZERO; MAX_EVENTS],
+        };
+        for (i, &(ring, interaction)) in steps.iter().enumerate() {
+            let (hit_ring, r_next, dtheta, len, inward_after) = if w.inward {
+                match self.inner_of(w.layer) {
+                    Some(ri) if math::abs(w.p) < ri => (
+                        w.layer,
+                        ri,
+                        sweep_diff(w.r, ri, w.p),
+                        chord_diff(w.r, ri, w.p),
+                        true,
+                    ),
+                    _ => {
+                        let ro = self.outer_of(w.layer)?;
+                        (
+                            w.layer - 1,
+                            ro,
+                            sweep(w.r, w.p) + sweep(ro, w.p),
+                            chord(w.r, w.p) + chord(ro, w.p),
+                            false,
+                        )
+                    }
+                }
+            } else {
+                let ro = self.outer_of(w.layer)?;
+                (
+                    w.layer - 1,
+                    ro,
+                    sweep_diff(ro, w.r, w.p),
+                    chord_diff(ro, w.r, w.p),
+                    false,
+                )
+            };
+            if hit_ring != ring as usize {
+                return None;
+            }
+            w.lens[w.layer] += len.max(0.0);
+            w.theta += sigma * dtheta;
+            w.r = r_next;
+            w.inward = inward_after;
+            w.layer_before[i] = w.layer as u8;
+            w.cos[i] = chord(r_next, w.p) / r_next;
+            w.hits[i] = Vec2::new(r_next * math::cos(w.theta), r_next * math::sin(w.theta));
+            match interaction {
+                Interaction::Refract => {
+                    let next = if hit_ring == w.layer { w.layer + 1 } else { w.layer - 1 };
+                    let p = w.p * self.indices[w.layer] / self.indices[next];
+                    if !(math::abs(p) < r_next) {
+                        return None;
+                    }
+                    w.p = p;
+                    w.layer = next;
+                }
+                Interaction::Reflect => w.inward = !w.inward,
+            }
+            w.events = i + 1;
+        }
+        Some(w)
+    }
+
+    /// Where the walk's last segment crosses the radius `rho` before it meets another circle
+    /// (`branch` 0: the first crossing, 1: the second, after the closest approach), relative to the
+    /// target's polar angle `psi`.
+    pub fn arrive(&self, w: &Walk, rho: Real, psi: Real, branch: usize) -> Option<Arrival> {
+        let sigma: Real = if w.p < 0.0 { -1.0 } else { 1.0 };
+        let r_in = self.inner_of(w.layer).unwrap_or(0.0);
+        let r_out = self.outer_of(w.layer).unwrap_or(Real::INFINITY);
+        if !(rho >= r_in && rho <= r_out && rho >= math::abs(w.p)) {
+            return None;
+        }
+        let (dtheta, len) = if !w.inward {
+            if branch != 0 || rho < w.r {
+                return None;
+            }
+            (sweep_diff(rho, w.r, w.p), chord_diff(rho, w.r, w.p))
+        } else {
+            let blocked = self.inner_of(w.layer).is_some_and(|ri| math::abs(w.p) < ri);
+            match branch {
+                0 if rho <= w.r => (sweep_diff(w.r, rho, w.p), chord_diff(w.r, rho, w.p)),
+                1 if !blocked => (sweep(w.r, w.p) + sweep(rho, w.p), chord(w.r, w.p) + chord(rho, w.p)),
+                _ => return None,
+            }
+        };
+        let mut lens = w.lens;
+        lens[w.layer] += len.max(0.0);
+        Some(Arrival {
+            residual: wrap(w.theta + sigma * dtheta - psi),
+            lens,
+        })
+    }
+
+    /// Every impact parameter `b` from the eye at distance `d > radii[0]` whose ray follows `steps`
+    /// and crosses the target `(rho, psi)` (polar) on its last segment, with the branch of that
+    /// crossing. The search samples `b = R sin(s)` (dense near the silhouette, where the rays graze
+    /// the outer circle), adds the edges of the ranges where the class exists (found by
+    /// bisection: grazing and critical limits), brackets the sign changes of the residual and
+    /// refines each by the Illinois method.
+    pub fn solve(&self, d: Real, steps: &[Step], rho: Real, psi: Real, samples: usize) -> Roots {
+        let mut roots = Roots {
+            b: [0.0; MAX_ROOTS],
+            branch: [0; MAX_ROOTS],
+            count: 0,
+            evaluations: 0,
+        };
+        let r0 = self.radii[0];
+        if !(d > r0) || steps.is_empty() {
+            return roots;
+        }
+        let n = samples.clamp(8, 512);
+        let half_pi = 0.5 * PI;
+        let edge = half_pi * (1.0 - 8.0 * Real::EPSILON);
+        for branch in 0..2 {
+            let mut evals = 0u32;
+            let mut f = |s: Real| -> Option<Real> {
+                evals += 1;
+                let w = self.walk(d, r0 * math::sin(s), steps)?;
+                self.arrive(&w, rho, psi, branch).map(|a| a.residual)
+            };
+            let mut prev: Option<(Real, Option<Real>)> = None;
+            let mut before: Option<(Real, Option<Real>)> = None;
+            for i in 0..=n {
+                let s = -edge + 2.0 * edge * (i as Real) / (n as Real);
+                let v = f(s);
+                // A pair of roots between two samples (near a caustic, where two images merge):
+                // |f| dips without a sign change. Minimise the dip by golden sections; if it
+                // crosses zero, both halves hold a root.
+                if let (Some((s0, Some(v0))), Some((_, Some(v1))), Some(v2)) = (before, prev, v) {
+                    let same = (v0 > 0.0) == (v1 > 0.0) && (v1 > 0.0) == (v2 > 0.0);
+                    if same && math::abs(v1) < math::abs(v0) && math::abs(v1) < math::abs(v2) {
+                        let sg: Real = if v1 > 0.0 { 1.0 } else { -1.0 };
+                        if let Some((sm, vm)) = golden(&mut f, s0, s, sg) {
+                            if vm * v1 < 0.0 {
+                                for (a, fa) in [(s0, v0), (s, v2)] {
+                                    if let Some(r) = refine(&mut f, a, fa, sm, vm) {
+                                        roots.push(r0 * math::sin(r), branch as u8);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+                before = prev;
+                if let Some((sp, vp)) = prev {
+                    // The edge of the class's range, where it starts or ends between samples.
+                    let (lo_s, lo_v, hi_s, hi_v) = match (vp, v) {
+                        (Some(_), None) | (None, Some(_)) => {
+                            let (mut good, mut bad) = if vp.is_some() { (sp, s) } else { (s, sp) };
+                            for _ in 0..60 {
+                                let mid = 0.5 * (good + bad);
+                                if mid == good || mid == bad {
+                                    break;
+                                }
+                                if f(mid).is_some() {
+                                    good = mid;
+                                } else {
+                                    bad = mid;
+                                }
+                            }
+                            let gv = f(good);
+                            if vp.is_some() { (sp, vp, good, gv) } else { (good, gv, s, v) }
+                        }
+                        _ => (sp, vp, s, v),
+                    };
+                    if let (Some(a), Some(c)) = (lo_v, hi_v) {
+                        if a == 0.0 {
+                            roots.push(r0 * math::sin(lo_s), branch as u8);
+                        } else if a * c < 0.0 && math::abs(a - c) < PI {
+                            if let Some(s) = refine(&mut f, lo_s, a, hi_s, c) {
+                                roots.push(r0 * math::sin(s), branch as u8);
+                            }
+                        }
+                    }
+                }
+                prev = Some((s, v));
+            }
+            if let Some((s, Some(v))) = prev {
+                if v == 0.0 {
+                    roots.push(r0 * math::sin(s), branch as u8);
+                }
+            }
+            roots.evaluations += evals;
+        }
+        roots
+    }
+}
+
+/// The most roots [`Rings::solve`] keeps.
+pub const MAX_ROOTS: usize = 8;
+
+/// The impact parameters that reach a target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Roots {
+    /// The impact parameters.
+    pub b: [Real; MAX_ROOTS],
+    /// The branch of the last segment for each.
+    pub branch: [u8; MAX_ROOTS],
+    /// How many.
+    pub count: usize,
+    /// Walks evaluated.
+    pub evaluations: u32,
+}
+
+impl Roots {
+    fn push(&mut self, b: Real, branch: u8) {
+        let dup = (0..self.count).any(|i| self.branch[i] == branch && math::abs(self.b[i] - b) <= 1e3 * Real::EPSILON * (1.0 + math::abs(b)));
+        if !dup && self.count < MAX_ROOTS {
+            self.b[self.count] = b;
+            self.branch[self.count] = branch;
+            self.count += 1;
+        }
+    }
+
+    /// The root nearest `b0`, with its branch.
+    pub fn nearest(&self, b0: Real) -> Option<(Real, u8)> {
+        (0..self.count)
+            .min_by(|&i, &j| {
+                math::abs(self.b[i] - b0)
+                    .partial_cmp(&math::abs(self.b[j] - b0))
+                    .unwrap_or(core::cmp::Ordering::Equal)
+            })
+            .map(|i| (self.b[i], self.branch[i]))
+    }
+}
+
+/// Golden-section search for the minimum of `sign * f` on `[a, c]`: the point nearest to a sign
+/// change in a dip of `|f|`.
+fn golden(f: &mut impl FnMut(Real) -> Option<Real>, a: Real, c: Real, sign: Real) -> Option<(Real, Real)> {
+    let g: Real = 0.618_033_988_749_894_8;
+    let (mut a, mut c) = (a, c);
+    let mut x1 = c - g * (c - a);
+    let mut x2 = a + g * (c - a);
+    let mut f1 = sign * f(x1)?;
+    let mut f2 = sign * f(x2)?;
+    for _ in 0..80 {
+        if f1 < 0.0 {
+            return Some((x1, sign * f1));
+        }
+        if f2 < 0.0 {
+            return Some((x2, sign * f2));
+        }
+        if f1 < f2 {
+            c = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = c - g * (c - a);
+            f1 = sign * f(x1)?;
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + g * (c - a);
+            f2 = sign * f(x2)?;
+        }
+        if c - a <= 4.0 * Real::EPSILON * math::abs(c).max(Real::EPSILON) {
+            break;
+        }
+    }
+    let (x, v) = if f1 < f2 { (x1, f1) } else { (x2, f2) };
+    Some((x, sign * v))
+}
+
+/// The Illinois variant of regula falsi on a bracket `f(a) f(c) < 0`, falling back to the midpoint
+/// where the function is undefined at the trial point.
+fn refine(f: &mut impl FnMut(Real) -> Option<Real>, a: Real, fa: Real, c: Real, fc: Real) -> Option<Real> {
+    let (mut a, mut fa, mut c, mut fc) = (a, fa, c, fc);
+    for _ in 0..200 {
+        if math::abs(c - a) <= 4.0 * Real::EPSILON * math::abs(a).max(math::abs(c)).max(Real::EPSILON) {
+            return Some(if math::abs(fa) < math::abs(fc) { a } else { c });
+        }
+        let mid = 0.5 * (a + c);
+        let mut x = (a * fc - c * fa) / (fc - fa);
+        if !(x > a.min(c) && x < a.max(c)) {
+            x = mid;
+        }
+        let fx = match f(x) {
+            Some(v) => v,
+            None => {
+                x = mid;
+                f(x)?
+            }
+        };
+        if fx == 0.0 {
+            return Some(x);
+        }
+        if (fx < 0.0) != (fc < 0.0) {
+            a = c;
+            fa = fc;
+        } else {
+            fa *= 0.5;
+        }
+        c = x;
+        fc = fx;
+    }
+    Some(c)
+}
+
+/// Every class of concentric circles (`count` 1 or 2, the eye outside) up to `max_events`, in a
+/// stable depth-first order (reflection before refraction at every event), each with `true` when it
+/// ends inside the outer circle. The circle each event meets is what the geometry allows: moving
+/// inward in a layer the ray meets the inner circle, or passes its closest approach and meets the
+/// outer one; moving outward it meets the outer one.
+pub fn enumerate(count: usize, max_events: usize) -> alloc::vec::Vec<(crate::classes::ClassKey, bool)> {
+    let mut out = alloc::vec::Vec::new();
+    let count = count.clamp(1, 2);
+    dfs(count, 0, true, crate::classes::ClassKey::EMPTY, max_events.min(MAX_EVENTS), &mut out);
+    out
+}
+
+fn dfs(
+    count: usize,
+    layer: usize,
+    inward: bool,
+    key: crate::classes::ClassKey,
+    max_events: usize,
+    out: &mut alloc::vec::Vec<(crate::classes::ClassKey, bool)>,
+) {
+    if key.len() >= max_events {
+        return;
+    }
+    let mut options: [Option<(usize, bool)>; 2] = [None, None];
+    if inward {
+        if layer < count {
+            options[0] = Some((layer, true));
+        }
+        if layer > 0 {
+            options[1] = Some((layer - 1, false));
+        }
+    } else if layer > 0 {
+        options[0] = Some((layer - 1, false));
+    }
+    for (ring, inner) in options.into_iter().flatten() {
+        for interaction in [Interaction::Reflect, Interaction::Refract] {
+            let Some(k) = key.with(ring as u8, interaction) else {
+                continue;
+            };
+            let (layer2, inward2) = match interaction {
+                Interaction::Refract => (if inner { layer + 1 } else { layer - 1 }, inner),
+                Interaction::Reflect => (layer, !inner),
+            };
+            let escaped = layer2 == 0 && !inward2;
+            out.push((k, layer2 > 0));
+            if !escaped {
+                dfs(count, layer2, inward2, k, max_events, out);
+            }
+        }
+    }
+}
+
+/// The steps of a class whose surfaces are circles (0 outer, 1 inner); `None` for other surfaces.
+pub fn steps_of(key: &crate::classes::ClassKey, steps: &mut [Step; MAX_EVENTS]) -> Option<usize> {
+    for (i, (s, interaction)) in key.events().enumerate() {
+        if s > 1 {
+            return None;
+        }
+        steps[i] = (s, interaction);
+    }
+    Some(key.len())
+}
+
+/// The Fresnel weight of a walk in 3-D, and the incidence and refraction angles at its first
+/// event: `n` are the layers' true indices and `scale[layer]` turns the in-plane cosine into the
+/// 3-D one (1 in a plane of symmetry; `n'/n` for a cylinder's cross-section).
+pub fn weigh(
+    w: &Walk,
+    steps: &[Step],
+    n: [Real; 3],
+    scale: [Real; 3],
+    model: crate::FresnelModel,
+) -> (Real, Real, Real) {
+    let mut weight: Real = 1.0;
+    let (mut theta, mut phi) = (0.0, 0.0);
+    for (i, &(ring, interaction)) in steps.iter().enumerate().take(w.events) {
+        let l = w.layer_before[i] as usize;
+        let across = if ring as usize == l { l + 1 } else { l - 1 };
+        let cos = (scale[l] * w.cos[i]).clamp(0.0, 1.0);
+        weight *= super::fresnel::event_weight(model, interaction, cos, n[l], n[across]);
+        if i == 0 {
+            let sin = math::sqrt((1.0 - cos * cos).max(0.0));
+            theta = math::atan2(sin, cos);
+            phi = match interaction {
+                Interaction::Reflect => theta,
+                Interaction::Refract => {
+                    let s2 = (sin * n[l] / n[across]).min(1.0);
+                    math::atan2(s2, math::sqrt((1.0 - s2 * s2).max(0.0)))
+                }
+            };
+        }
+    }
+    (weight.clamp(0.0, 1.0), theta, phi)
+}
+
+/// The chapter's construction of Section 5.1 (Fig. 18), for any number of events: from the point
+/// `q`, move along a line parallel to the normal `O X` of the last hit `X` to the line through `X`
+/// and the hit before it (or the eye), and repeat back to the eye. The result lies on the line from
+/// the eye through the first hit: the virtual vertex of the chapter. `None` where two lines are
+/// parallel.
+pub fn line_construction(eye: Vec2, hits: &[Vec2], center: Vec2, q: Vec2) -> Option<Vec2> {
+    let mut x = q;
+    for i in (0..hits.len()).rev() {
+        let a = hits[i];
+        let b = if i > 0 { hits[i - 1] } else { eye };
+        let u = b - a;
+        let v = a - center;
+        // a + s u = x + t v
+        let den = u.perp_dot(v);
+        if den == 0.0 || !den.is_finite() {
+            return None;
+        }
+        let s = (x - a).perp_dot(v) / den;
+        x = a + s * u;
+    }
+    Some(x)
+}

@@ -1,0 +1,247 @@
+use alloc::vec::Vec;
+
+use super::fresnel::event_weight;
+use super::glass::{Glass, SurfaceHit};
+use super::rings::{self, Rings, Step};
+use super::solution::Solution;
+use crate::classes::{ClassInfo, ClassKey, ClassOptions, ClassSet, Pruned};
+use crate::{FresnelModel, Interaction, InvalidInput, MAX_EVENTS, NoPath, SolveOptions, Status};
+
+/// The name of the sphere's only surface.
+pub const SURFACE_NAMES: [&str; 1] = ["ball"];
+
+/// The samples of the impact parameter per solve (see [`Rings::solve`]).
+pub const SAMPLES: usize = 64;
+
+const PI: Real = core::f64::consts::PI as Real;
+
+/// A solid glass ball.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    /// The centre.
+    pub center: Vec3,
+    /// The radius, `> 0`.
+    pub radius: Real,
+    /// The index of the glass.
+    pub n_glass: Real,
+    /// The index of the surrounding medium.
+    pub n_medium: Real,
+}
+
+impl Sphere {
+    /// A ball. Errors: non-finite input, a radius `<= 0`, indices outside `[1e-3, 1e3]`.
+    pub fn new(center: Vec3, radius: Real, n_glass: Real, n_medium: Real) -> Result<Self, InvalidInput> {
+        super::check::indices(n_glass, n_medium)?;
+        if !center.is_finite() {
+            return Err(InvalidInput::NonFinite);
+        }
+        super::check::length(radius)?;
+        Ok(Self {
+            center,
+            radius,
+            n_glass,
+            n_medium,
+        })
+    }
+
+    fn rings(&self) -> Rings {
+        Rings {
+            radii: [self.radius, 0.0],
+            count: 1,
+            indices: [self.n_medium, self.n_glass, self.n_glass],
+        }
+    }
+
+    /// The label of a class.
+    pub fn label(&self, key: &ClassKey) -> alloc::string::String {
+        key.label(|_| SURFACE_NAMES[0], |_| false)
+    }
+
+    /// Every class up to `max_events`, in the stable order of [`rings::enumerate`].
+    pub fn enumerate(max_events: usize) -> Vec<(ClassKey, bool)> {
+        rings::enumerate(1, max_events)
+    }
+
+    /// The classes from `eye`. In a ball every internal event of a ray meets the surface at the
+    /// same angle `phi`, so a class's weight is a function of the entry angle alone; its bound is
+    /// the largest of 512 samples of that function.
+    ///
+    /// Errors: non-finite eye; [`NoPath::EyeInsideGlass`].
+    pub fn classes(&self, eye: Vec3, opts: &ClassOptions) -> Result<ClassSet, NoPath> {
+        if !eye.is_finite() {
+            return Err(InvalidInput::NonFinite.into());
+        }
+        if self.contains(eye) {
+            return Err(NoPath::EyeInsideGlass);
+        }
+        let list = Self::enumerate(opts.max_events)
+            .into_iter()
+            .enumerate()
+            .map(|(i, (key, inside))| {
+                let max_weight = self.bound(&key, opts.fresnel);
+                let pruned = if inside && !opts.inside {
+                    Some(Pruned::NothingInside)
+                } else if max_weight < opts.min_weight {
+                    Some(Pruned::BelowWeight)
+                } else {
+                    None
+                };
+                ClassInfo {
+                    id: (i + 1) as u16,
+                    key,
+                    label: self.label(&key),
+                    max_weight,
+                    pruned,
+                }
+            })
+            .collect();
+        Ok(ClassSet::new(list))
+    }
+
+    #[allow(clippy::unnecessary_cast)]
+    fn bound(&self, key: &ClassKey, model: FresnelModel) -> f64 {
+        if model == FresnelModel::Off {
+            return 1.0;
+        }
+        let (ng, nm) = (self.n_glass, self.n_medium);
+        let mut best: Real = 0.0;
+        for i in 0..512 {
+            let theta = (i as Real + 0.5) / 512.0 * 0.5 * (core::f64::consts::PI as Real);
+            let (ci, si) = (math::cos(theta), math::sin(theta));
+            let st = (si * nm / ng).min(1.0);
+            let ct = math::sqrt(1.0 - st * st);
+            let mut w: Real = 1.0;
+            let mut in_glass = false;
+            for (_, interaction) in key.events() {
+                let (c, n1, n2) = if in_glass { (ct, ng, nm) } else { (ci, nm, ng) };
+                w *= event_weight(model, interaction, c, n1, n2);
+                if interaction == Interaction::Refract {
+                    in_glass = !in_glass;
+                }
+            }
+            best = best.max(w);
+        }
+        (best as f64 * 1.01).min(1.0)
+    }
+
+    /// The virtual vertex of `point` seen from `eye` through the class `key`: the path lies in the
+    /// plane of the eye, the centre and the point, where [`Rings::solve`] finds every impact
+    /// parameter that reaches the point; the one nearest the straight line of sight is returned
+    /// and `images` counts them. `V` is on the eye ray at the path's length.
+    pub fn solve(&self, eye: Vec3, point: Vec3, key: &ClassKey, opts: &SolveOptions) -> Solution {
+        if !eye.is_finite() || !point.is_finite() {
+            return Solution::failed(InvalidInput::NonFinite.into(), eye, point, 0);
+        }
+        if self.contains(eye) {
+            return Solution::failed(NoPath::EyeInsideGlass, eye, point, 0);
+        }
+        let mut steps: [Step; MAX_EVENTS] = [(0, Interaction::Refract); MAX_EVENTS];
+        let Some(k) = rings::steps_of(key, &mut steps).filter(|&k| k > 0 && key.events().all(|e| e.0 == 0)) else {
+            return Solution::failed(InvalidInput::ForeignClass.into(), eye, point, 0);
+        };
+        let steps = &steps[..k];
+        let ce = eye - self.center;
+        let d = ce.length();
+        let ex = ce / d;
+        let m = point - self.center;
+        let along = m.dot(ex);
+        let perp = m - along * ex;
+        // The polar angle from the perpendicular's length, not from `m . ey`: a rounded `ey` keeps
+        // a trace of `ex`, which `m . ex` (the large component) would amplify.
+        let (ey, psi) = if perp.length() > 8.0 * Real::EPSILON * self.radius.max(m.length()) {
+            let ey = (perp - perp.dot(ex) * ex).normalize();
+            (ey, math::atan2(perp.length(), along))
+        } else {
+            (ex.any_orthonormal_vector(), if along < 0.0 { PI } else { 0.0 })
+        };
+        let rho = m.length();
+        let ring = self.rings();
+        let roots = ring.solve(d, steps, rho, psi, SAMPLES);
+        let u = point - eye;
+        let b_direct = if u.length() > 0.0 { d * u.dot(ey) / u.length() } else { 0.0 };
+        let Some((b, branch)) = roots.nearest(b_direct) else {
+            return Solution::failed(NoPath::Unreachable, eye, point, roots.evaluations);
+        };
+        let (Some(w), hy) = (ring.walk(d, b, steps), b / d) else {
+            return Solution::failed(NoPath::NotConverged, eye, point, roots.evaluations);
+        };
+        let Some(arr) = ring.arrive(&w, rho, psi, branch as usize) else {
+            return Solution::failed(NoPath::NotConverged, eye, point, roots.evaluations);
+        };
+        let dir = -math::sqrt((1.0 - hy * hy).max(0.0)) * ex + hy * ey;
+        let length: Real = arr.lens.iter().sum();
+        let (weight, theta, phi) = rings::weigh(&w, steps, ring.indices, [1.0; 3], opts.fresnel);
+        let s = Solution {
+            status: Status::Solved,
+            virtual_vertex: eye + length * dir,
+            direction: dir,
+            theta,
+            phi,
+            weight,
+            iterations: roots.evaluations,
+            images: roots.count as u8,
+        };
+        if s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite() {
+            s
+        } else {
+            Solution::failed(NoPath::NotConverged, eye, point, roots.evaluations)
+        }
+    }
+}
+
+impl Glass for Sphere {
+    fn n_glass(&self) -> Real {
+        self.n_glass
+    }
+
+    fn n_medium(&self) -> Real {
+        self.n_medium
+    }
+
+    fn first_hit(&self, o: Vec3, d: Vec3, from: Option<u8>) -> Option<SurfaceHit> {
+        let q = o - self.center;
+        let t = quadric_hit(d.dot(d), q.dot(d), q.dot(q) - self.radius * self.radius, from == Some(0))?;
+        let p = q + t * d;
+        Some(SurfaceHit {
+            t,
+            surface: 0,
+            normal: p.normalize(),
+        })
+    }
+
+    fn contains(&self, p: Vec3) -> bool {
+        (p - self.center).length() < self.radius
+    }
+}
+
+/// The smallest positive root of `a t^2 + 2 h t + c = 0`; on the surface the ray starts from
+/// (`on_surface`), the root nearest zero is the start itself and is skipped.
+pub fn quadric_hit(a: Real, h: Real, c: Real, on_surface: bool) -> Option<Real> {
+    if !(a > 0.0) {
+        return None;
+    }
+    let disc = h * h - a * c;
+    if !(disc >= 0.0) {
+        return None;
+    }
+    let sq = math::sqrt(disc);
+    // Cancellation-free roots.
+    let qq = if h >= 0.0 { -(h + sq) } else { -h + sq };
+    let (mut t1, mut t2) = if qq != 0.0 { (qq / a, c / qq) } else { (0.0, 0.0) };
+    if t1 > t2 {
+        core::mem::swap(&mut t1, &mut t2);
+    }
+    if on_surface {
+        // Drop the root nearest zero.
+        let (near, far) = if math::abs(t1) <= math::abs(t2) { (t1, t2) } else { (t2, t1) };
+        let _ = near;
+        return (far > 0.0).then_some(far);
+    }
+    if t1 > 0.0 {
+        Some(t1)
+    } else if t2 > 0.0 {
+        Some(t2)
+    } else {
+        None
+    }
+}
