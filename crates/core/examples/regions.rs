@@ -26,10 +26,13 @@ fn main() {
                 .as_slice()
                 .iter()
                 .filter(|br| br.key.get(0).is_some_and(|e| e.1 == Interaction::Refract))
-                .fold(None, |acc: Option<&vitreous_core::f64::glass::Branch>, br| match acc {
-                    Some(a) if a.weight >= br.weight => Some(a),
-                    _ => Some(br),
-                });
+                .fold(
+                    None,
+                    |acc: Option<&vitreous_core::f64::glass::Branch>, br| match acc {
+                        Some(a) if a.weight >= br.weight => Some(a),
+                        _ => Some(br),
+                    },
+                );
             let id = best.map_or(0, |br| set.id_of(&br.key));
             let c = match seen.iter().find(|(k, _)| *k == id) {
                 Some((_, c)) => *c,
@@ -48,5 +51,8 @@ fn main() {
         println!("{c}: class {id} {label}");
     }
     let kept = set.kept().count();
-    println!("{} classes enumerated, {kept} kept from this eye", set.all().len());
+    println!(
+        "{} classes enumerated, {kept} kept from this eye",
+        set.all().len()
+    );
 }

@@ -226,7 +226,10 @@ impl ClassSet {
 
     /// The class of an id.
     pub fn get(&self, id: u16) -> Option<&ClassInfo> {
-        self.classes.binary_search_by_key(&id, |c| c.id).ok().map(|i| &self.classes[i])
+        self.classes
+            .binary_search_by_key(&id, |c| c.id)
+            .ok()
+            .map(|i| &self.classes[i])
     }
 
     /// The class of a key.
@@ -269,7 +272,10 @@ mod tests {
         let names = ["x+", "x-", "top", "bottom"];
         assert_eq!(k.label(|s| names[s as usize], |_| true), "top>tir(x+)>bottom");
         assert_eq!(k.label(|s| names[s as usize], |_| false), "top>r(x+)>bottom");
-        assert_eq!(k.parent().label(|s| names[s as usize], |_| true), "top>tir(x+)>glass");
+        assert_eq!(
+            k.parent().label(|s| names[s as usize], |_| true),
+            "top>tir(x+)>glass"
+        );
         let r = ClassKey::from_events(&[(2, Interaction::Reflect)]).unwrap();
         assert_eq!(r.label(|s| names[s as usize], |_| true), "reflect(top)");
     }
@@ -279,8 +285,20 @@ mod tests {
         let a = ClassKey::from_events(&[(1, Interaction::Reflect)]).unwrap();
         let b = ClassKey::from_events(&[(1, Interaction::Refract), (0, Interaction::Refract)]).unwrap();
         let set = ClassSet::new(alloc::vec![
-            ClassInfo { id: 2, key: b, label: "b".into(), max_weight: 1.0, pruned: None },
-            ClassInfo { id: 1, key: a, label: "a".into(), max_weight: 1.0, pruned: None },
+            ClassInfo {
+                id: 2,
+                key: b,
+                label: "b".into(),
+                max_weight: 1.0,
+                pruned: None
+            },
+            ClassInfo {
+                id: 1,
+                key: a,
+                label: "a".into(),
+                max_weight: 1.0,
+                pruned: None
+            },
         ]);
         assert_eq!(set.id_of(&a), 1);
         assert_eq!(set.id_of(&b), 2);

@@ -66,7 +66,12 @@ impl Cuboid {
     }
 
     /// An axis-aligned box.
-    pub fn axis_aligned(center: Vec3, half: [Real; 3], n_glass: Real, n_medium: Real) -> Result<Self, InvalidInput> {
+    pub fn axis_aligned(
+        center: Vec3,
+        half: [Real; 3],
+        n_glass: Real,
+        n_medium: Real,
+    ) -> Result<Self, InvalidInput> {
         Self::new(center, [Vec3::X, Vec3::Y, Vec3::Z], half, n_glass, n_medium)
     }
 
@@ -229,7 +234,11 @@ impl Cuboid {
             }
         };
         if first == Interaction::Reflect {
-            let w = if model == FresnelModel::Off { 1.0 } else { r(lo[axis0], nm, ng) };
+            let w = if model == FresnelModel::Off {
+                1.0
+            } else {
+                r(lo[axis0], nm, ng)
+            };
             return (w as f64, None);
         }
         // Inside: tangential components scale by k, the entry-axis one follows from the unit length.
@@ -259,7 +268,13 @@ impl Cuboid {
             let (a, _) = face_axis(surface);
             let (n1, n2) = if in_glass { (ng, nm) } else { (nm, ng) };
             match interaction {
-                Interaction::Reflect => w *= if model == FresnelModel::Off { 1.0 } else { r(ilo[a], n1, n2) },
+                Interaction::Reflect => {
+                    w *= if model == FresnelModel::Off {
+                        1.0
+                    } else {
+                        r(ilo[a], n1, n2)
+                    }
+                }
                 Interaction::Refract => {
                     if in_glass && ihi[a] <= cos_crit {
                         pruned = Some(Pruned::ImpossibleForIor);
@@ -272,7 +287,11 @@ impl Cuboid {
         if pruned.is_none() && key.ends_in_glass() && !opts.inside {
             pruned = Some(Pruned::NothingInside);
         }
-        let w = if pruned == Some(Pruned::ImpossibleForIor) { 0.0 } else { w };
+        let w = if pruned == Some(Pruned::ImpossibleForIor) {
+            0.0
+        } else {
+            w
+        };
         (w as f64, pruned)
     }
 
@@ -280,7 +299,9 @@ impl Cuboid {
     ///
     /// Errors: [`InvalidInput::ForeignClass`] for a key that is not a box class.
     pub fn path(&self, key: &ClassKey) -> Result<Path, NoPath> {
-        planar_path(key, self.n_glass, self.n_medium, |s| (s < 6).then(|| self.face(s)))
+        planar_path(key, self.n_glass, self.n_medium, |s| {
+            (s < 6).then(|| self.face(s))
+        })
     }
 
     /// The virtual vertex of `point` seen from `eye` through the class `key`, on the faces' planes
@@ -309,7 +330,13 @@ impl Cuboid {
     /// is curved (see the tests). `P` starts at the middle of `A'C'`, `A` on the side's edge.
     ///
     /// Errors: faces on the same axis, a hidden entry face, a cross-section missing the face.
-    pub fn boundary_bisection(&self, eye: Vec3, entry: u8, side: u8, iterations: u32) -> Result<Vec3, NoPath> {
+    pub fn boundary_bisection(
+        &self,
+        eye: Vec3,
+        entry: u8,
+        side: u8,
+        iterations: u32,
+    ) -> Result<Vec3, NoPath> {
         let (a0, s0) = face_axis(entry);
         let (a1, s1) = face_axis(side);
         if entry >= 6 || side >= 6 || a0 == a1 {

@@ -157,7 +157,10 @@ impl Cylinder {
 
     /// The label of a class.
     pub fn label(&self, key: &ClassKey) -> alloc::string::String {
-        key.label(|s| SURFACE_NAMES.get(s as usize).copied().unwrap_or("?"), |_| false)
+        key.label(
+            |s| SURFACE_NAMES.get(s as usize).copied().unwrap_or("?"),
+            |_| false,
+        )
     }
 
     /// Every class up to `max_events`, in the stable order that gives their ids, with `true` for
@@ -349,13 +352,19 @@ impl Cylinder {
         let n_cap = n[0].min(n[1]);
         let u = point - eye;
         let uh = Vec2::new((point - eye).dot(ex), (point - eye).dot(ey));
-        let b_direct = if uh.length() > 0.0 { d * uh.y / uh.length() } else { 0.0 };
+        let b_direct = if uh.length() > 0.0 {
+            d * uh.y / uh.length()
+        } else {
+            0.0
+        };
         let r0 = self.radius;
         let half_pi = 0.5 * (core::f64::consts::PI as Real);
         let scale = u.length().max(r0);
-        // Newton runs down to the rounding floor (it stops when no step decreases the miss); an
-        // answer is accepted within `64 tol`.
-        let tol = 4.0 * Real::EPSILON * scale;
+        // Newton runs down to the rounding floor: it stops at a miss of a quarter ulp of the scene,
+        // or when no step decreases the miss; an answer is accepted within `64 * 4 ulp`. (A miss
+        // in these residuals is not a distance from the ray: near a fold a small residual still
+        // leaves the aim off, so stopping at a loose tolerance is not enough.)
+        let tol = 0.25 * Real::EPSILON * scale;
         let on_axis = rho <= 8.0 * Real::EPSILON * r0;
         let c_of = |g: Real| n_cap * math::sin(g);
         let mut evaluations = 0u32;
@@ -367,7 +376,13 @@ impl Cylinder {
             let w = ring.walk(d, b, steps)?;
             let arr = ring.arrive(&w, rho, psi, branch)?;
             let climb: Real = (0..3)
-                .map(|j| if ring.indices[j] > 0.0 { arr.lens[j] / ring.indices[j] } else { 0.0 })
+                .map(|j| {
+                    if ring.indices[j] > 0.0 {
+                        arr.lens[j] / ring.indices[j]
+                    } else {
+                        0.0
+                    }
+                })
                 .sum();
             let lateral = if on_axis { 0.0 } else { arr.residual * rho };
             Some([lateral, c_of(g) * climb - dz])
@@ -398,9 +413,11 @@ impl Cylinder {
                 let jb = if on_axis {
                     [1.0, 0.0]
                 } else {
-                    diff([x[0] + hb, x[1]], hb, evaluations).or_else(|| diff([x[0] - hb, x[1]], -hb, evaluations))?
+                    diff([x[0] + hb, x[1]], hb, evaluations)
+                        .or_else(|| diff([x[0] - hb, x[1]], -hb, evaluations))?
                 };
-                let jg = diff([x[0], x[1] + hg], hg, evaluations).or_else(|| diff([x[0], x[1] - hg], -hg, evaluations))?;
+                let jg = diff([x[0], x[1] + hg], hg, evaluations)
+                    .or_else(|| diff([x[0], x[1] - hg], -hg, evaluations))?;
                 let det = jb[0] * jg[1] - jg[0] * jb[1];
                 if det == 0.0 || !det.is_finite() {
                     return None;
@@ -424,10 +441,10 @@ impl Cylinder {
                 }
                 if !accepted {
                     // No decrease left: converged as far as rounding allows, or stuck.
-                    return (nf <= 64.0 * tol).then_some((x[0], x[1]));
+                    return (nf <= 1024.0 * tol).then_some((x[0], x[1]));
                 }
             }
-            (norm(f) <= 64.0 * tol).then_some((x[0], x[1]))
+            (norm(f) <= 1024.0 * tol).then_some((x[0], x[1]))
         };
         // Starts: the cross-section's images at the straight line's elevation, nearest the line
         // of sight first; then at other elevations.
@@ -498,9 +515,19 @@ impl Cylinder {
         let hx = -math::sqrt((1.0 - hy * hy).max(0.0));
         let dir = (cos_el * (hx * ex + hy * ey) + sin_el * self.axis).normalize();
         let length: Real = (0..3)
-            .map(|j| if ring.indices[j] > 0.0 { arr.lens[j] * n[j] / ring.indices[j] } else { 0.0 })
+            .map(|j| {
+                if ring.indices[j] > 0.0 {
+                    arr.lens[j] * n[j] / ring.indices[j]
+                } else {
+                    0.0
+                }
+            })
             .sum();
-        let scale3 = [ring.indices[0] / n[0], ring.indices[1] / n[1], ring.indices[2] / n[2]];
+        let scale3 = [
+            ring.indices[0] / n[0],
+            ring.indices[1] / n[1],
+            ring.indices[2] / n[2],
+        ];
         let (weight, theta, phi) = rings::weigh(&w, steps, n, scale3, opts.fresnel);
         let s = Solution {
             status: Status::Solved,
@@ -515,6 +542,13 @@ impl Cylinder {
         if !(s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite()) {
             return fail(NoPath::NotConverged, iterations);
         }
+        // The last digits by shooting through the infinite walls (the model the cross-section
+        // solves): the nested solve is exact in theory, the polish in rounding.
+        let walls = Walls(self);
+        let s = s.polished(eye, |d| {
+            let f = super::glass::follow(&walls, key, eye, d, FresnelModel::Off).ok()?;
+            Some(f.traced.miss_vector(point))
+        });
         let section = CrossSection {
             eye: Vec2::new(d, 0.0),
             hits: w.hits,
@@ -526,16 +560,37 @@ impl Cylinder {
     }
 }
 
-impl Glass for Cylinder {
+/// A cylinder's walls, infinite along the axis and without caps: the geometry of the wall classes'
+/// solver, as the exact tracer sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Walls<'a>(pub &'a Cylinder);
+
+impl Glass for Walls<'_> {
     fn n_glass(&self) -> Real {
-        self.n_glass
+        self.0.n_glass
     }
 
     fn n_medium(&self) -> Real {
-        self.n_medium
+        self.0.n_medium
     }
 
     fn first_hit(&self, o: Vec3, d: Vec3, from: Option<u8>) -> Option<SurfaceHit> {
+        self.0.hit(o, d, from, false)
+    }
+
+    fn contains(&self, p: Vec3) -> bool {
+        let (h, _) = self.0.local(p);
+        let r = h.length();
+        r < self.0.radius && r > self.0.inner_radius()
+    }
+
+    fn encloses(&self, p: Vec3) -> bool {
+        self.0.local(p).0.length() < self.0.radius
+    }
+}
+
+impl Cylinder {
+    fn hit(&self, o: Vec3, d: Vec3, from: Option<u8>, bounded: bool) -> Option<SurfaceHit> {
         let (oh, oz) = self.local(o);
         let dz = d.dot(self.axis);
         let dh = d - dz * self.axis;
@@ -554,10 +609,13 @@ impl Glass for Cylinder {
                 continue;
             };
             let z = oz + t * dz;
-            if z >= z_lo - tol && z <= h + tol {
+            if !bounded || (z >= z_lo - tol && z <= h + tol) {
                 let p = oh + t * dh;
                 consider(t, s, sign * p.normalize_or_zero());
             }
+        }
+        if !bounded {
+            return best;
         }
         // The flat faces: (surface, height, normal sign, radial range).
         let tube = self.wall.is_some() && bottom == 0.0;
@@ -577,6 +635,20 @@ impl Glass for Cylinder {
             }
         }
         best
+    }
+}
+
+impl Glass for Cylinder {
+    fn n_glass(&self) -> Real {
+        self.n_glass
+    }
+
+    fn n_medium(&self) -> Real {
+        self.n_medium
+    }
+
+    fn first_hit(&self, o: Vec3, d: Vec3, from: Option<u8>) -> Option<SurfaceHit> {
+        self.hit(o, d, from, true)
     }
 
     fn contains(&self, p: Vec3) -> bool {

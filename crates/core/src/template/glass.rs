@@ -50,7 +50,9 @@ impl Followed {
     /// relative to the path length.
     pub fn reaches(&self, point: Vec3, eye: Vec3, tol: Real) -> bool {
         let along = (point - self.traced.origin).dot(self.traced.direction);
-        let before_next = self.next_hit.is_none_or(|t| along <= t * (1.0 + tol) + tol * self.traced.length);
+        let before_next = self
+            .next_hit
+            .is_none_or(|t| along <= t * (1.0 + tol) + tol * self.traced.length);
         self.traced.relative_miss(point, eye) <= tol && before_next
     }
 }

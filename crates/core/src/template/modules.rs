@@ -103,12 +103,12 @@ pub mod sphere {
 pub use chain::solve_chain;
 pub use cuboid::Cuboid;
 pub use cylinder::{Cylinder, Wall};
-pub use glass::{Glass, classify, follow};
-pub use sphere::Sphere;
 pub use fresnel::{reflectance, reflectance_exact, reflectance_schlick};
+pub use glass::{Glass, classify, follow};
 pub use path::{Event, Path};
 pub use plane::Plane;
 pub use slab::Slab;
 pub use solution::Solution;
+pub use sphere::Sphere;
 pub use stack::solve_stack;
 pub use trace::{Traced, trace};

@@ -211,7 +211,11 @@ impl Path {
             }
             Err(e) => return Solution::failed(e, eye, point, 0),
         };
-        match self.finish(&u, &route, opts) {
+        let chained = u.refractions > 0 && !u.is_parallel();
+        match self
+            .finish(&u, &route, opts)
+            .map(|s| if chained { self.polish(eye, point, s) } else { s })
+        {
             // The last guard of "never NaN": a non-finite answer is no answer.
             Ok(s)
                 if !(s.virtual_vertex.is_finite()
@@ -225,6 +229,15 @@ impl Path {
             Ok(s) => s,
             Err(e) => Solution::failed(e, eye, point, route.iterations),
         }
+    }
+
+    /// Polishes a Fermat-chain answer by shooting ([`Solution::polished`]): minimising the optical
+    /// length finds the ray only as well as the length's curvature allows.
+    fn polish(&self, eye: Vec3, point: Vec3, s: Solution) -> Solution {
+        s.polished(eye, |d| {
+            let t = super::trace::trace(self, eye, d, crate::FresnelModel::Off).ok()?;
+            Some(t.miss_vector(point))
+        })
     }
 
     fn finish(&self, u: &Unfolded, route: &Route, opts: &SolveOptions) -> Result<Solution, NoPath> {

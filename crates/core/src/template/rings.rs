@@ -83,7 +83,11 @@ fn sweep_diff(r1: Real, r2: Real, p: Real) -> Real {
 #[inline]
 fn chord_diff(r1: Real, r2: Real, p: Real) -> Real {
     let den = chord(r1, p) + chord(r2, p);
-    if den > 0.0 { (r1 - r2) * (r1 + r2) / den } else { 0.0 }
+    if den > 0.0 {
+        (r1 - r2) * (r1 + r2) / den
+    } else {
+        0.0
+    }
 }
 
 fn wrap(a: Real) -> Real {
@@ -173,7 +177,11 @@ impl Rings {
             w.hits[i] = Vec2::new(r_next * math::cos(w.theta), r_next * math::sin(w.theta));
             match interaction {
                 Interaction::Refract => {
-                    let next = if hit_ring == w.layer { w.layer + 1 } else { w.layer - 1 };
+                    let next = if hit_ring == w.layer {
+                        w.layer + 1
+                    } else {
+                        w.layer - 1
+                    };
                     let p = w.p * self.indices[w.layer] / self.indices[next];
                     if !(math::abs(p) < r_next) {
                         return None;
@@ -207,7 +215,10 @@ impl Rings {
             let blocked = self.inner_of(w.layer).is_some_and(|ri| math::abs(w.p) < ri);
             match branch {
                 0 if rho <= w.r => (sweep_diff(w.r, rho, w.p), chord_diff(w.r, rho, w.p)),
-                1 if !blocked => (sweep(w.r, w.p) + sweep(rho, w.p), chord(w.r, w.p) + chord(rho, w.p)),
+                1 if !blocked => (
+                    sweep(w.r, w.p) + sweep(rho, w.p),
+                    chord(w.r, w.p) + chord(rho, w.p),
+                ),
                 _ => return None,
             }
         };
@@ -287,7 +298,11 @@ impl Rings {
                                 }
                             }
                             let gv = f(good);
-                            if vp.is_some() { (sp, vp, good, gv) } else { (good, gv, s, v) }
+                            if vp.is_some() {
+                                (sp, vp, good, gv)
+                            } else {
+                                (good, gv, s, v)
+                            }
                         }
                         _ => (sp, vp, s, v),
                     };
@@ -332,7 +347,9 @@ pub struct Roots {
 
 impl Roots {
     fn push(&mut self, b: Real, branch: u8) {
-        let dup = (0..self.count).any(|i| self.branch[i] == branch && math::abs(self.b[i] - b) <= 1e3 * Real::EPSILON * (1.0 + math::abs(b)));
+        let dup = (0..self.count).any(|i| {
+            self.branch[i] == branch && math::abs(self.b[i] - b) <= 1e3 * Real::EPSILON * (1.0 + math::abs(b))
+        });
         if !dup && self.count < MAX_ROOTS {
             self.b[self.count] = b;
             self.branch[self.count] = branch;
@@ -355,7 +372,7 @@ impl Roots {
 /// Golden-section search for the minimum of `sign * f` on `[a, c]`: the point nearest to a sign
 /// change in a dip of `|f|`.
 fn golden(f: &mut impl FnMut(Real) -> Option<Real>, a: Real, c: Real, sign: Real) -> Option<(Real, Real)> {
-    let g: Real = 0.618_033_988_749_894_8;
+    let g: Real = 0.618_034;
     let (mut a, mut c) = (a, c);
     let mut x1 = c - g * (c - a);
     let mut x2 = a + g * (c - a);
@@ -432,7 +449,14 @@ fn refine(f: &mut impl FnMut(Real) -> Option<Real>, a: Real, fa: Real, c: Real, 
 pub fn enumerate(count: usize, max_events: usize) -> alloc::vec::Vec<(crate::classes::ClassKey, bool)> {
     let mut out = alloc::vec::Vec::new();
     let count = count.clamp(1, 2);
-    dfs(count, 0, true, crate::classes::ClassKey::EMPTY, max_events.min(MAX_EVENTS), &mut out);
+    dfs(
+        count,
+        0,
+        true,
+        crate::classes::ClassKey::EMPTY,
+        max_events.min(MAX_EVENTS),
+        &mut out,
+    );
     out
 }
 

@@ -51,6 +51,60 @@ impl Solution {
         self.status.is_solved()
     }
 
+    /// Polishes a solved answer by shooting: Gauss-Newton on the eye direction, with the miss
+    /// vector `miss_of(d)` of the ray traced forward (the part of `M - origin` perpendicular to the
+    /// last segment, and the path's length). The miss is first-order in the direction, so two or
+    /// three steps bring it to the tracer's rounding floor. Keeps the answer when no step helps;
+    /// `V` keeps its distance from the eye.
+    pub fn polished(self, eye: Vec3, miss_of: impl Fn(Vec3) -> Option<(Vec3, Real)>) -> Self {
+        if !self.is_solved() {
+            return self;
+        }
+        let mut d = self.direction;
+        let Some((mut m, length)) = miss_of(d) else {
+            return self;
+        };
+        let h = math::sqrt(Real::EPSILON);
+        for _ in 0..4 {
+            if m.length() <= Real::EPSILON * length {
+                break;
+            }
+            let (e1, e2) = d.any_orthonormal_pair();
+            let (Some((m1, _)), Some((m2, _))) = (
+                miss_of((d + h * e1).normalize()),
+                miss_of((d + h * e2).normalize()),
+            ) else {
+                break;
+            };
+            let (j1, j2) = ((m1 - m) / h, (m2 - m) / h);
+            // The normal equations of the 3x2 least-squares step.
+            let (a, b, c) = (j1.dot(j1), j1.dot(j2), j2.dot(j2));
+            let (r1, r2) = (-j1.dot(m), -j2.dot(m));
+            let det = a * c - b * b;
+            if !(det > 0.0) || !det.is_finite() {
+                break;
+            }
+            let (x1, x2) = ((c * r1 - b * r2) / det, (a * r2 - b * r1) / det);
+            let d2 = (d + x1 * e1 + x2 * e2).normalize();
+            match miss_of(d2) {
+                Some((m2, _)) if m2.length() < m.length() => {
+                    d = d2;
+                    m = m2;
+                }
+                _ => break,
+            }
+        }
+        if d == self.direction || !d.is_finite() {
+            return self;
+        }
+        let dist = (self.virtual_vertex - eye).length();
+        Self {
+            direction: d,
+            virtual_vertex: eye + dist * d,
+            ..self
+        }
+    }
+
     /// The solution as a `Result`.
     pub fn into_result(self) -> Result<Self, NoPath> {
         match self.status {

@@ -136,7 +136,8 @@ impl Sphere {
             return Solution::failed(NoPath::EyeInsideGlass, eye, point, 0);
         }
         let mut steps: [Step; MAX_EVENTS] = [(0, Interaction::Refract); MAX_EVENTS];
-        let Some(k) = rings::steps_of(key, &mut steps).filter(|&k| k > 0 && key.events().all(|e| e.0 == 0)) else {
+        let Some(k) = rings::steps_of(key, &mut steps).filter(|&k| k > 0 && key.events().all(|e| e.0 == 0))
+        else {
             return Solution::failed(InvalidInput::ForeignClass.into(), eye, point, 0);
         };
         let steps = &steps[..k];
@@ -158,7 +159,11 @@ impl Sphere {
         let ring = self.rings();
         let roots = ring.solve(d, steps, rho, psi, SAMPLES);
         let u = point - eye;
-        let b_direct = if u.length() > 0.0 { d * u.dot(ey) / u.length() } else { 0.0 };
+        let b_direct = if u.length() > 0.0 {
+            d * u.dot(ey) / u.length()
+        } else {
+            0.0
+        };
         let Some((b, branch)) = roots.nearest(b_direct) else {
             return Solution::failed(NoPath::Unreachable, eye, point, roots.evaluations);
         };
@@ -181,6 +186,10 @@ impl Sphere {
             iterations: roots.evaluations,
             images: roots.count as u8,
         };
+        let s = s.polished(eye, |d| {
+            let f = super::glass::follow(self, key, eye, d, FresnelModel::Off).ok()?;
+            Some(f.traced.miss_vector(point))
+        });
         if s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite() {
             s
         } else {
@@ -200,7 +209,12 @@ impl Glass for Sphere {
 
     fn first_hit(&self, o: Vec3, d: Vec3, from: Option<u8>) -> Option<SurfaceHit> {
         let q = o - self.center;
-        let t = quadric_hit(d.dot(d), q.dot(d), q.dot(q) - self.radius * self.radius, from == Some(0))?;
+        let t = quadric_hit(
+            d.dot(d),
+            q.dot(d),
+            q.dot(q) - self.radius * self.radius,
+            from == Some(0),
+        )?;
         let p = q + t * d;
         Some(SurfaceHit {
             t,
@@ -233,7 +247,11 @@ pub fn quadric_hit(a: Real, h: Real, c: Real, on_surface: bool) -> Option<Real> 
     }
     if on_surface {
         // Drop the root nearest zero.
-        let (near, far) = if math::abs(t1) <= math::abs(t2) { (t1, t2) } else { (t2, t1) };
+        let (near, far) = if math::abs(t1) <= math::abs(t2) {
+            (t1, t2)
+        } else {
+            (t2, t1)
+        };
         let _ = near;
         return (far > 0.0).then_some(far);
     }

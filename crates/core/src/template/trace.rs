@@ -24,6 +24,15 @@ impl Traced {
         (v - t * self.direction).length()
     }
 
+    /// The part of `point - origin` perpendicular to the ray, and the path's length to `point`.
+    pub fn miss_vector(&self, point: Vec3) -> (Vec3, Real) {
+        let r = point - self.origin;
+        (
+            r - r.dot(self.direction) * self.direction,
+            self.length + r.length(),
+        )
+    }
+
     /// [`Traced::miss_distance`] relative to the scene's scale: the length of the traced path to
     /// `point` (at least `|point - eye|` where the eye is the traced ray's start).
     pub fn relative_miss(&self, point: Vec3, eye: Vec3) -> Real {
