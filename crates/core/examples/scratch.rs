@@ -1,129 +1,82 @@
-use vitreous_core::f64::glass::{ClassifyLimits, classify};
-use vitreous_core::f64::{Cylinder, Vec3, Wall};
-use vitreous_core::{FresnelModel, SolveOptions};
-fn unit(a: f64, b: f64) -> Vec3 {
-    Vec3::new(a.sin() * b.cos(), a.sin() * b.sin(), a.cos())
-}
+use vitreous_core::f64::Vec3;
 fn main() {
-    let (r, height, wall, bottom, n, ax_a, ax_b, ea, eb, er, tz, tl, dist) = (
-        0.3058297793004824f64,
-        5.624357900357903f64,
-        0.0f64,
-        0.0f64,
-        1.5f64,
-        0.36339723088555964f64,
-        0.0f64,
-        2.4233602537462904f64,
-        0.0f64,
-        1.3f64,
-        0.0f64,
-        0.0f64,
-        5.799027189686055f64,
-    );
-    let axis = unit(ax_a, ax_b);
-    let wall = (wall > 0.0).then(|| Wall {
-        thickness: wall * r,
-        bottom: bottom * height,
-    });
-    let cyl = Cylinder::new(Vec3::new(0.2, 0.1, -0.3), axis, height, r, wall, n, 1.0).unwrap();
-    let (u, v) = axis.any_orthonormal_pair();
-    let side = u * eb.cos() + v * eb.sin();
-    let eye = cyl.base + axis * (0.5 * height + er * r * ea.cos()) + side * (r * (1.0 + er * ea.sin()));
-    let side_dir = axis.cross(side).normalize();
-    let target = cyl.base + axis * (tz * height) + side_dir * (tl * r);
-    let dir = (target - eye).normalize();
-    let br = classify(
-        &cyl,
-        eye,
-        dir,
-        &ClassifyLimits {
-            max_events: 4,
-            min_weight: 1e-6,
-            fresnel: FresnelModel::Exact,
-        },
-    )
-    .unwrap();
-    let o = SolveOptions::default();
-    for b in br.as_slice() {
-        if !b.escaped || b.key.len() != 3 {
-            continue;
-        }
-        let p = b.origin + dist * b.direction;
-        let s = cyl.solve(eye, p, &b.key, &o);
-        let c32 = vitreous_core::f32::Cylinder::new(
-            (cyl.base - eye).as_vec3(),
-            axis.as_vec3(),
-            height as f32,
-            r as f32,
-            None,
-            n as f32,
-            1.0,
-        )
-        .unwrap();
-        let s32 = c32.solve(vitreous_core::f32::Vec3::ZERO, (p - eye).as_vec3(), &b.key, &o);
-        let len = (s.virtual_vertex - eye).length();
+    use vitreous_core::Interaction::*;
+    use vitreous_core::f64::rings::Rings;
+    let eye = Vec3::new(14.812673831128173, 0.1, -0.4293105089738238);
+    let point = Vec3::new(1.235436205667961, 1.9168611899384196, 0.07244536225199927);
+    let base = Vec3::new(0.2, 0.1, -0.3);
+    let r = 1.3712209961037405f64;
+    let ri = r - 0.4269836877931614 * r;
+    let n = 1.5f64;
+    let q = eye - base;
+    let ze = q.z;
+    let eh = Vec3::new(q.x, q.y, 0.0);
+    let d = eh.length();
+    let ex = eh / d;
+    let ey = Vec3::Z.cross(ex);
+    let m = point - base;
+    let zm = m.z;
+    let mh = Vec3::new(m.x, m.y, 0.0);
+    let rho = mh.length();
+    let psi = mh.dot(ey).atan2(mh.dot(ex));
+    let dz = zm - ze;
+    println!("d {d} rho {rho} psi {psi} dz {dz}");
+    let steps = [(0u8, Refract), (0u8, Reflect), (0u8, Refract)];
+    {
+        let c = 0.035f64;
+        let eff = |x: f64| (x * x - c * c).max(0.0).sqrt();
+        let ring = Rings {
+            radii: [r, ri],
+            count: 2,
+            indices: [eff(1.0), eff(n), eff(1.0)],
+        };
+        let roots = ring.solve(d, &steps, rho, psi, 48);
         println!(
-            "{} len {len} images {} {} it {} {} dir {:?} {:?} true {:?} ddev {:e} Vdev {:e}",
-            cyl.label(&b.key),
-            s.images,
-            s32.images,
-            s.iterations,
-            s32.iterations,
-            s.direction,
-            s32.direction,
-            dir,
-            (s32.direction.as_dvec3() - s.direction).length(),
-            (s32.virtual_vertex.as_dvec3() + eye - s.virtual_vertex).length() / len
+            "roots {} dips {} {:?}",
+            roots.count,
+            roots.dips,
+            &roots.dip_b[..roots.dips]
         );
-        let w = vitreous_core::f32::cylinder::Walls(&c32);
-        let w64 = vitreous_core::f64::cylinder::Walls(&cyl);
-        {
-            use vitreous_core::f32::glass::Glass as G32;
-            use vitreous_core::f64::glass::Glass as G64;
-            let h64 = w64.first_hit(eye, s.direction, None).unwrap();
-            let h32 = w
-                .first_hit(vitreous_core::f32::Vec3::ZERO, s.direction.as_vec3(), None)
-                .unwrap();
-            println!(
-                "  normal err {:e} t {} {} normal {:?} cos {}",
-                (h32.normal.as_dvec3() - h64.normal).length(),
-                h64.t,
-                h32.t,
-                h64.normal,
-                s.direction.dot(h64.normal)
+        for k in 0..0 {
+            let b = -(1.0 + 0.3712209961037405 * k as f64 / 59.0);
+            let v = ring.walk(d, b, &steps).map(|w| {
+                (
+                    ring.arrive(&w, rho, psi, 0).map(|a| a.residual),
+                    ring.arrive(&w, rho, psi, 1).map(|a| a.residual),
+                )
+            });
+            println!("b {b:.5} {v:?}");
+        }
+    }
+    for i in 0..0 {
+        let c = -0.1 + 0.2 * (i as f64) / 40.0;
+        let eff = |x: f64| (x * x - c * c).max(0.0).sqrt();
+        let ring = Rings {
+            radii: [r, ri],
+            count: 2,
+            indices: [eff(1.0), eff(n), eff(1.0)],
+        };
+        let roots = ring.solve(d, &steps, rho, psi, 48);
+        let mut line = format!("c {c:.3}:");
+        for k in 0..roots.count {
+            let w = ring.walk(d, roots.b[k], &steps).unwrap();
+            let a = ring.arrive(&w, rho, psi, roots.branch[k] as usize).unwrap();
+            let climb: f64 = (0..3)
+                .map(|j| {
+                    if ring.indices[j] > 0.0 {
+                        a.lens[j] / ring.indices[j]
+                    } else {
+                        0.0
+                    }
+                })
+                .sum();
+            line += &format!(
+                " b {:.6} br {} G {:.5};",
+                roots.b[k],
+                roots.branch[k],
+                c * climb - dz
             );
         }
-        for k in 1..=3 {
-            let mut kk = vitreous_core::ClassKey::EMPTY;
-            for e in b.key.events().take(k) {
-                kk = kk.with(e.0, e.1).unwrap();
-            }
-            let f64r =
-                vitreous_core::f64::glass::follow(&w64, &kk, eye, s.direction, FresnelModel::Off).unwrap();
-            let f32r = vitreous_core::f32::glass::follow(
-                &w,
-                &kk,
-                vitreous_core::f32::Vec3::ZERO,
-                s.direction.as_vec3(),
-                FresnelModel::Off,
-            )
-            .unwrap();
-            println!(
-                "  event {k}: origin err {:e} dir err {:e}",
-                (f32r.traced.origin.as_dvec3() + eye - f64r.traced.origin).length(),
-                (f32r.traced.direction.as_dvec3() - f64r.traced.direction).length()
-            );
-        }
-        for dd in [s32.direction, s.direction.as_vec3()] {
-            let f = vitreous_core::f32::glass::follow(
-                &w,
-                &b.key,
-                vitreous_core::f32::Vec3::ZERO,
-                dd,
-                FresnelModel::Off,
-            )
-            .map(|f| f.traced.miss_vector((p - eye).as_vec3()));
-            println!("  f32 follow miss {:?}", f.map(|m| m.0.length()));
-        }
+        println!("{line}");
     }
 }

@@ -465,12 +465,7 @@ impl Cylinder {
                 .unwrap_or(core::cmp::Ordering::Equal)
         });
         'starts: for gs in starts {
-            let mut roots = rings::Roots {
-                b: [0.0; rings::MAX_ROOTS],
-                branch: [0; rings::MAX_ROOTS],
-                count: 0,
-                evaluations: 0,
-            };
+            let mut roots = rings::Roots::NONE;
             if on_axis {
                 roots.count = 2;
                 roots.branch = [0, 1, 0, 0, 0, 0, 0, 0];
@@ -487,6 +482,16 @@ impl Cylinder {
             for &k in &order[..roots.count] {
                 if let Some((b, g)) = newton(roots.b[k], gs, roots.branch[k] as usize, &mut evaluations) {
                     found = Some((b, g, roots.branch[k]));
+                    break 'starts;
+                }
+            }
+            // A near miss at this elevation: a fold of two images, which Newton on (b, g) can
+            // reach where the cross-section alone (a double root) cannot.
+            for k in 0..roots.dips {
+                if let Some((b, g)) =
+                    newton(roots.dip_b[k], gs, roots.dip_branch[k] as usize, &mut evaluations)
+                {
+                    found = Some((b, g, roots.dip_branch[k]));
                     break 'starts;
                 }
             }

@@ -237,17 +237,12 @@ impl Rings {
     /// bisection: grazing and critical limits), brackets the sign changes of the residual and
     /// refines each by the Illinois method.
     pub fn solve(&self, d: Real, steps: &[Step], rho: Real, psi: Real, samples: usize) -> Roots {
-        let mut roots = Roots {
-            b: [0.0; MAX_ROOTS],
-            branch: [0; MAX_ROOTS],
-            count: 0,
-            evaluations: 0,
-        };
+        let mut roots = Roots::NONE;
         let r0 = self.radii[0];
         if !(d > r0) || steps.is_empty() {
             return roots;
         }
-        let n = samples.clamp(8, 512);
+        let n = samples.clamp(8, MAX_SAMPLES);
         let half_pi = 0.5 * PI;
         let edge = half_pi * (1.0 - 8.0 * Real::EPSILON);
         for branch in 0..2 {
@@ -257,70 +252,81 @@ impl Rings {
                 let w = self.walk(d, r0 * math::sin(s), steps)?;
                 self.arrive(&w, rho, psi, branch).map(|a| a.residual)
             };
+            // The samples in order, with the edges of the class's range (where it starts or ends
+            // between two samples: grazing and critical limits) found by bisection and inserted.
+            let mut pts: [(Real, Option<Real>); 3 * MAX_SAMPLES + 3] = [(0.0, None); 3 * MAX_SAMPLES + 3];
+            let mut len = 0usize;
             let mut prev: Option<(Real, Option<Real>)> = None;
-            let mut before: Option<(Real, Option<Real>)> = None;
             for i in 0..=n {
                 let s = -edge + 2.0 * edge * (i as Real) / (n as Real);
                 let v = f(s);
-                // A pair of roots between two samples (near a caustic, where two images merge):
-                // |f| dips without a sign change. Minimise the dip by golden sections; if it
-                // crosses zero, both halves hold a root.
-                if let (Some((s0, Some(v0))), Some((_, Some(v1))), Some(v2)) = (before, prev, v) {
-                    let same = (v0 > 0.0) == (v1 > 0.0) && (v1 > 0.0) == (v2 > 0.0);
-                    if same && math::abs(v1) < math::abs(v0) && math::abs(v1) < math::abs(v2) {
-                        let sg: Real = if v1 > 0.0 { 1.0 } else { -1.0 };
-                        if let Some((sm, vm)) = golden(&mut f, s0, s, sg) {
-                            if vm * v1 < 0.0 {
-                                for (a, fa) in [(s0, v0), (s, v2)] {
-                                    if let Some(r) = refine(&mut f, a, fa, sm, vm) {
-                                        roots.push(r0 * math::sin(r), branch as u8);
-                                    }
-                                }
-                            }
-                        }
-                    }
-                }
-                before = prev;
                 if let Some((sp, vp)) = prev {
-                    // The edge of the class's range, where it starts or ends between samples.
-                    let (lo_s, lo_v, hi_s, hi_v) = match (vp, v) {
-                        (Some(_), None) | (None, Some(_)) => {
-                            let (mut good, mut bad) = if vp.is_some() { (sp, s) } else { (s, sp) };
-                            for _ in 0..60 {
-                                let mid = 0.5 * (good + bad);
-                                if mid == good || mid == bad {
-                                    break;
-                                }
-                                if f(mid).is_some() {
-                                    good = mid;
-                                } else {
-                                    bad = mid;
-                                }
+                    if vp.is_some() != v.is_some() {
+                        let (mut good, mut bad) = if vp.is_some() { (sp, s) } else { (s, sp) };
+                        for _ in 0..60 {
+                            let mid = 0.5 * (good + bad);
+                            if mid == good || mid == bad {
+                                break;
                             }
-                            let gv = f(good);
-                            if vp.is_some() {
-                                (sp, vp, good, gv)
+                            if f(mid).is_some() {
+                                good = mid;
                             } else {
-                                (good, gv, s, v)
+                                bad = mid;
                             }
                         }
-                        _ => (sp, vp, s, v),
-                    };
-                    if let (Some(a), Some(c)) = (lo_v, hi_v) {
-                        if a == 0.0 {
-                            roots.push(r0 * math::sin(lo_s), branch as u8);
-                        } else if a * c < 0.0 && math::abs(a - c) < PI {
-                            if let Some(s) = refine(&mut f, lo_s, a, hi_s, c) {
-                                roots.push(r0 * math::sin(s), branch as u8);
-                            }
-                        }
+                        pts[len] = (good, f(good));
+                        len += 1;
                     }
                 }
+                pts[len] = (s, v);
+                len += 1;
                 prev = Some((s, v));
             }
-            if let Some((s, Some(v))) = prev {
-                if v == 0.0 {
-                    roots.push(r0 * math::sin(s), branch as u8);
+            let pts = &pts[..len];
+            for k in 0..len {
+                let (s1, Some(v1)) = pts[k] else {
+                    continue;
+                };
+                if v1 == 0.0 {
+                    roots.push(r0 * math::sin(s1), branch as u8);
+                    continue;
+                }
+                // A sign change to the next sample: a root (not a jump of the wrapped angle).
+                if let Some(&(s2, Some(v2))) = pts.get(k + 1) {
+                    if v1 * v2 < 0.0 && math::abs(v1 - v2) < PI {
+                        if let Some(r) = refine(&mut f, s1, v1, s2, v2) {
+                            roots.push(r0 * math::sin(r), branch as u8);
+                        }
+                    }
+                }
+                // A pair of roots between two samples (near a caustic, where two images merge):
+                // |f| dips without a sign change. Minimise the dip by golden sections; if it
+                // crosses zero, both halves hold a root, else it is a near miss.
+                let (Some(&(s0, Some(v0))), Some(&(s2, Some(v2)))) =
+                    (k.checked_sub(1).and_then(|j| pts.get(j)), pts.get(k + 1))
+                else {
+                    continue;
+                };
+                let same = (v0 > 0.0) == (v1 > 0.0) && (v1 > 0.0) == (v2 > 0.0);
+                if !(same && math::abs(v1) <= math::abs(v0) && math::abs(v1) <= math::abs(v2)) {
+                    continue;
+                }
+                let sg: Real = if v1 > 0.0 { 1.0 } else { -1.0 };
+                let Some((sm, vm)) = golden(&mut f, s0, s2, sg) else {
+                    continue;
+                };
+                if vm * v1 < 0.0 {
+                    for (a, fa) in [(s0, v0), (s2, v2)] {
+                        if let Some(r) = refine(&mut f, a, fa, sm, vm) {
+                            roots.push(r0 * math::sin(r), branch as u8);
+                        }
+                    }
+                } else if roots.dips < MAX_ROOTS {
+                    // A near miss, where a neighbouring elevation may fold two images into being:
+                    // a start for a 3-D solve.
+                    roots.dip_b[roots.dips] = r0 * math::sin(sm);
+                    roots.dip_branch[roots.dips] = branch as u8;
+                    roots.dips += 1;
                 }
             }
             roots.evaluations += evals;
@@ -328,6 +334,9 @@ impl Rings {
         roots
     }
 }
+
+/// The most samples [`Rings::solve`] takes.
+pub const MAX_SAMPLES: usize = 128;
 
 /// The most roots [`Rings::solve`] keeps.
 pub const MAX_ROOTS: usize = 8;
@@ -343,6 +352,25 @@ pub struct Roots {
     pub count: usize,
     /// Walks evaluated.
     pub evaluations: u32,
+    /// Near misses: where `|residual|` dips toward zero without crossing it.
+    pub dip_b: [Real; MAX_ROOTS],
+    /// The branch of each near miss.
+    pub dip_branch: [u8; MAX_ROOTS],
+    /// How many near misses.
+    pub dips: usize,
+}
+
+impl Roots {
+    /// No roots.
+    pub const NONE: Roots = Roots {
+        b: [0.0; MAX_ROOTS],
+        branch: [0; MAX_ROOTS],
+        count: 0,
+        evaluations: 0,
+        dip_b: [0.0; MAX_ROOTS],
+        dip_branch: [0; MAX_ROOTS],
+        dips: 0,
+    };
 }
 
 impl Roots {
