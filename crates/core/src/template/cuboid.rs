@@ -327,7 +327,9 @@ impl Cuboid {
     /// `side`, bisect for the point `P` whose refracted ray meets the side face's plane exactly at
     /// the far edge (the edge `EF` where the side meets the face opposite the entry). The chapter
     /// takes the line through `P` parallel to that edge as the region boundary; the exact boundary
-    /// is curved (see the tests). `P` starts at the middle of `A'C'`, `A` on the side's edge.
+    /// is curved (see the tests). `P` starts at the middle of `A'C'`, `A` on the side's edge. The
+    /// cross-section passes through the eye, or, for an eye beyond the face, runs along the face's
+    /// nearest edge (the chapter's `AC`), 1e-6 inside it.
     ///
     /// Errors: faces on the same axis, a hidden entry face, a cross-section missing the face.
     pub fn boundary_bisection(
@@ -348,7 +350,10 @@ impl Cuboid {
         let a2 = 3 - a0 - a1;
         let e = self.local(eye);
         let e = [e.x, e.y, e.z];
-        let along = e[a2].clamp(-self.half[a2], self.half[a2]);
+        // The cross-section through the eye; where the eye is beyond the face, along its nearest
+        // edge (the chapter's edge AC), just inside it.
+        let lim = self.half[a2] * (1.0 - 1e-6);
+        let along = e[a2].clamp(-lim, lim);
         let at = |s: Real| {
             let mut q = [0.0; 3];
             q[a0] = s0 * self.half[a0];
