@@ -12,10 +12,16 @@
 //! - every field finite, whatever the status; instances with no path must report one.
 
 use vitreous_core::f64::{Path, Plane, Slab, Solution, Vec3, trace};
-use vitreous_core::{FresnelModel, Interaction, NoPath, SolveOptions, Status};
+use vitreous_core::{ClassKey, FresnelModel, Interaction, NoPath, SolveOptions, Status};
+
+pub mod primitives;
+use primitives::*;
 
 /// The bound on the f64 relative miss.
 pub const F64_BOUND: f64 = 1e-12;
+/// The bound on the f64 relative miss of the glass primitives (curved walls and unfolded boxes
+/// through the exact classifier).
+pub const PRIM_BOUND: f64 = 1e-10;
 /// The bound on the f32 deviation from the f64 answer.
 pub const F32_BOUND: f64 = 1e-5;
 
@@ -39,6 +45,8 @@ pub struct Instance {
     pub point: Vec3,
     /// What must come out.
     pub expect: Expect,
+    /// A glass primitive and its class, solved by the primitive instead of `path`.
+    pub prim: Option<(primitives::Prim, ClassKey)>,
 }
 
 /// A row of the table.
@@ -83,6 +91,10 @@ pub struct CaseReport {
     pub false_solutions: usize,
     /// The worst instance, to reproduce it: `eye`, `point` and the first failure's status.
     pub worst: String,
+    /// Instances whose f32 deviation is not held to the bound: ill-conditioned (the answer's
+    /// sensitivity to the point over 30, or several images near a caustic), or at the f32 floor
+    /// of the geometry (the f32 answer traces as well, in f32, as the f64 answer rounded).
+    pub f32_exempt: usize,
 }
 
 impl CaseReport {
@@ -158,6 +170,7 @@ fn point_along(path: &Path, eye: Vec3, dir: Vec3, dist: f64) -> Option<Vec3> {
 fn traced(path: Path, eye: Vec3, dir: Vec3, dist: f64) -> Option<Instance> {
     let point = point_along(&path, eye, dir, dist)?;
     Some(Instance {
+        prim: None,
         path,
         eye,
         point,
@@ -241,6 +254,7 @@ fn build_normal_incidence(rng: &Rng) -> Vec<Instance> {
         let (a, _) = n.any_orthonormal_pair();
         let point = slab.back().point - n * rng.log_range(1e-2, 1e2) + a * off;
         out.push(Instance {
+            prim: None,
             path,
             eye,
             point,
@@ -349,6 +363,7 @@ fn build_point_on_front(rng: &Rng) -> Vec<Instance> {
         if i % 2 == 0 {
             let path = slab.transmission_path(eye).unwrap();
             out.push(Instance {
+                prim: None,
                 path,
                 eye,
                 point,
@@ -357,6 +372,7 @@ fn build_point_on_front(rng: &Rng) -> Vec<Instance> {
         } else {
             let path = slab.reflection_path(eye).unwrap();
             out.push(Instance {
+                prim: None,
                 path,
                 eye,
                 point,
@@ -383,6 +399,7 @@ fn build_beyond_reach(rng: &Rng) -> Vec<Instance> {
         let point = slab.back().point + a * reach * rng.range(1.0 + 1e-6, 10.0);
         let path = slab.transmission_path(eye).unwrap();
         out.push(Instance {
+            prim: None,
             path,
             eye,
             point,
@@ -408,6 +425,7 @@ fn critical(rng: &Rng, offset: f64, interaction: Interaction) -> Vec<Instance> {
         };
         let inst = match point_along(&path, eye, dir, rng.log_range(0.1, 10.0)) {
             Some(point) => Instance {
+                prim: None,
                 path,
                 eye,
                 point,
@@ -421,6 +439,7 @@ fn critical(rng: &Rng, offset: f64, interaction: Interaction) -> Vec<Instance> {
                 let point = hit + lateral * rng.range(1e-6, 1.0);
                 let point = point - plane.signed_distance(point) * n;
                 Instance {
+                    prim: None,
                     path,
                     eye,
                     point,
@@ -456,18 +475,21 @@ fn build_non_finite(rng: &Rng) -> Vec<Instance> {
         let point = slab.back().point - slab.front.normal;
         let inst = match i % 5 {
             0 => Instance {
+                prim: None,
                 path,
                 eye: Vec3::new(b, 0.0, 0.0),
                 point,
                 expect: Expect::NoPath,
             },
             1 => Instance {
+                prim: None,
                 path,
                 eye,
                 point: Vec3::new(0.0, b, 0.0),
                 expect: Expect::NoPath,
             },
             2 => Instance {
+                prim: None,
                 path: Path::new(b).refract(slab.front, 1.5),
                 eye,
                 point,
@@ -479,6 +501,7 @@ fn build_non_finite(rng: &Rng) -> Vec<Instance> {
                     normal: Vec3::Z,
                 };
                 Instance {
+                    prim: None,
                     path: Path::new(1.0).refract(p, 1.5),
                     eye,
                     point,
@@ -486,6 +509,7 @@ fn build_non_finite(rng: &Rng) -> Vec<Instance> {
                 }
             }
             _ => Instance {
+                prim: None,
                 path: Path::new(1.0).refract(slab.front, 0.0),
                 eye,
                 point,
@@ -643,6 +667,7 @@ fn build_prism(rng: &Rng) -> Vec<Instance> {
         }
         let point = t.origin + t.direction * rng.log_range(0.1, 100.0);
         out.push(Instance {
+            prim: None,
             path,
             eye,
             point,
@@ -698,6 +723,7 @@ fn build_mirror(rng: &Rng) -> Vec<Instance> {
         };
         let path = Path::new(1.0).reflect(plane, rng.range(1.2, 2.5));
         out.push(Instance {
+            prim: None,
             path,
             eye,
             point,
@@ -793,6 +819,131 @@ pub fn cases() -> Vec<Case> {
         case!("prism_chain", "chain", true, build_prism),
         case!("water_cube_adjacent_faces", "chain", true, build_water_cube),
         case!("mirror_reflection", "mirror", true, build_mirror),
+        // The primitives. Geometry 1e-6 from a face or a silhouette is finer than f32 resolves.
+        case!("cube_random", "cuboid", true, build_cube_random, PRIM_BOUND),
+        case!("cube_ior_1_0", "cuboid", true, build_cube_ior_1_0, PRIM_BOUND),
+        case!(
+            "cube_ior_1_33_water",
+            "cuboid",
+            true,
+            build_cube_ior_1_33,
+            PRIM_BOUND
+        ),
+        case!("cube_ior_2_42", "cuboid", true, build_cube_ior_2_42, PRIM_BOUND),
+        case!(
+            "cube_eye_1e-6_from_a_face",
+            "cuboid",
+            false,
+            build_cube_eye_near_face,
+            PRIM_BOUND
+        ),
+        case!(
+            "cube_grazing_89_9_deg_each_face",
+            "cuboid",
+            true,
+            build_cube_grazing,
+            PRIM_BOUND
+        ),
+        case!(
+            "cube_points_on_edges_and_corners",
+            "cuboid",
+            true,
+            build_cube_edges_corners,
+            PRIM_BOUND
+        ),
+        case!(
+            "cube_points_inside_the_glass",
+            "cuboid",
+            true,
+            build_cube_inside,
+            PRIM_BOUND
+        ),
+        case!(
+            "cube_point_in_front_no_solution",
+            "cuboid",
+            true,
+            build_cube_no_solution,
+            PRIM_BOUND
+        ),
+        case!(
+            "cylinder_random",
+            "cylinder",
+            true,
+            build_cylinder_random,
+            PRIM_BOUND
+        ),
+        case!(
+            "cylinder_ior_1_0",
+            "cylinder",
+            true,
+            build_cylinder_ior_1_0,
+            PRIM_BOUND
+        ),
+        case!(
+            "cylinder_ior_1_33",
+            "cylinder",
+            true,
+            build_cylinder_ior_1_33,
+            PRIM_BOUND
+        ),
+        case!(
+            "cylinder_ior_2_42",
+            "cylinder",
+            true,
+            build_cylinder_ior_2_42,
+            PRIM_BOUND
+        ),
+        case!(
+            "cylinder_four_refractions",
+            "cylinder",
+            true,
+            build_cylinder_four_refractions,
+            PRIM_BOUND
+        ),
+        case!(
+            "cylinder_point_on_axis",
+            "cylinder",
+            true,
+            build_cylinder_point_on_axis,
+            PRIM_BOUND
+        ),
+        case!(
+            "cylinder_silhouette_1e-6",
+            "cylinder",
+            false,
+            build_cylinder_silhouette,
+            PRIM_BOUND
+        ),
+        case!(
+            "cylinder_points_inside_the_glass",
+            "cylinder",
+            true,
+            build_cylinder_inside,
+            PRIM_BOUND
+        ),
+        case!("sphere_random", "sphere", true, build_sphere_random, PRIM_BOUND),
+        case!("sphere_ior_1_0", "sphere", true, build_sphere_ior_1_0, PRIM_BOUND),
+        case!(
+            "sphere_grazing_1e-6",
+            "sphere",
+            false,
+            build_sphere_grazing,
+            PRIM_BOUND
+        ),
+        case!(
+            "sphere_points_inside",
+            "sphere",
+            true,
+            build_sphere_inside,
+            PRIM_BOUND
+        ),
+        case!(
+            "sphere_point_in_front_no_solution",
+            "sphere",
+            true,
+            build_sphere_no_solution,
+            PRIM_BOUND
+        ),
     ]
 }
 
@@ -813,7 +964,7 @@ pub fn path_to_f32(path: &Path, origin: Vec3) -> vitreous_core::f32::Path {
     p
 }
 
-fn all_finite(s: &Solution) -> bool {
+pub(crate) fn all_finite(s: &Solution) -> bool {
     s.virtual_vertex.is_finite()
         && s.direction.is_finite()
         && s.theta.is_finite()
@@ -844,9 +995,14 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
         failures: 0,
         false_solutions: 0,
         worst: String::new(),
+        f32_exempt: 0,
     };
     let mut worst_miss = -1.0;
     for inst in &instances {
+        if let Some((prim, key)) = inst.prim {
+            primitives::check(&mut r, case, inst, &prim, &key, &opts, &mut worst_miss);
+            continue;
+        }
         let s = inst.path.solve(inst.eye, inst.point, &opts);
         r.max_iterations = r.max_iterations.max(s.iterations);
         let p32 = path_to_f32(&inst.path, inst.eye);

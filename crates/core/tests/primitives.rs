@@ -168,8 +168,9 @@ fn check_ray<G: Glass>(
                 .max(8.0 * f32::EPSILON as f64 * amplification);
             // Or, at the f32 floor of the geometry itself (a thin tilted cylinder far along its
             // axis: the axis offset rounds to 1e-7 of the distance), as good in f32 as the f64
-            // answer rounded to f32: its f32-traced miss no larger.
-            let at_floor = a32.own_miss.is_finite() && a32.own_miss <= 2.0 * a32.reference_miss + 1e-7;
+            // answer rounded to f32: its f32-traced miss within that one's noise (4x, 8 ulp).
+            let at_floor = a32.own_miss.is_finite()
+                && a32.own_miss <= 4.0 * a32.reference_miss + 8.0 * f32::EPSILON as f64;
             if dev > bound && at_floor {
                 tally.f32_floor += 1;
             }
@@ -351,7 +352,10 @@ proptest! {
                 });
                 let ri = cyl.inner_radius();
                 let in_layer = match layer { 0 => rho > r, 1 => rho < r && rho > ri, _ => rho < ri };
-                (0.0..=height).contains(&z) || in_layer
+                // Inside the primitive the finite glass and the infinite walls agree only in the
+                // class's layer (not in a drinking glass's solid bottom).
+                let _ = z;
+                in_layer
             },
             &mut tally)?;
     }

@@ -298,9 +298,7 @@ pub fn solve_chain(
             converged = step <= 64.0 * Real::EPSILON * scale;
             break;
         }
-        // One step more than the tolerance would need: the last Newton step is quadratically
-        // small, and f32 needs it to reach its rounding floor.
-        if moved <= 4.0 * Real::EPSILON * scale {
+        if moved <= 64.0 * Real::EPSILON * scale {
             converged = true;
             break;
         }

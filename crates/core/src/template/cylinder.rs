@@ -361,19 +361,26 @@ impl Cylinder {
         let half_pi = 0.5 * (core::f64::consts::PI as Real);
         let scale = u.length().max(r0);
         // Newton runs down to the rounding floor: it stops at a miss of a quarter ulp of the scene,
-        // or when no step decreases the miss; an answer is accepted within `64 * 4 ulp`. (A miss
+        // or when no step decreases the miss. (A miss
         // in these residuals is not a distance from the ray: near a fold a small residual still
         // leaves the aim off, so stopping at a loose tolerance is not enough.)
         let tol = 0.25 * Real::EPSILON * scale;
-        let on_axis = rho <= 8.0 * Real::EPSILON * r0;
+        // Where Newton cannot decrease the miss any more: the aim's own resolution near the
+        // silhouette (`R - b` from a rounded `b`) bounds it. The shooting polish below takes the
+        // answer to the exact tracer's floor.
+        let accept = 1024.0 * Real::EPSILON * scale;
+        // On the axis within rounding of the point's own coordinates.
+        let on_axis = rho <= 64.0 * Real::EPSILON * (r0 + (point - self.base).length());
         let c_of = |g: Real| n_cap * math::sin(g);
         let mut evaluations = 0u32;
         // The miss of the ray (b, g): the polar-angle error times the point's radius (a length in
         // the cross-section), and the height error.
-        let residual = |b: Real, g: Real, branch: usize, evaluations: &mut u32| -> Option<[Real; 2]> {
+        // The aim is `b = R sin(s)`: near the silhouette `R - b` is quadratic in `s`, so the
+        // square-root steepness of grazing rays becomes linear for Newton.
+        let residual = |s: Real, g: Real, branch: usize, evaluations: &mut u32| -> Option<[Real; 2]> {
             *evaluations += 1;
             let ring = self.rings(c_of(g));
-            let w = ring.walk(d, b, steps)?;
+            let w = ring.walk(d, r0 * math::sin(s), steps)?;
             let arr = ring.arrive(&w, rho, psi, branch)?;
             let climb: Real = (0..3)
                 .map(|j| {
@@ -388,23 +395,25 @@ impl Cylinder {
             Some([lateral, c_of(g) * climb - dz])
         };
         let norm = |f: [Real; 2]| math::sqrt(f[0] * f[0] + f[1] * f[1]);
-        // Damped Newton on (b, g) with a forward-difference Jacobian: two unknowns, two residuals.
+        // Damped Newton on (s, g) with a forward-difference Jacobian: two unknowns, two residuals.
         // Where the cross-section's images fold (a caustic), b(c) turns back, but the 2-D
         // Jacobian stays regular, so the iteration passes through.
         let sqrt_eps = math::sqrt(Real::EPSILON);
-        let b_max = r0 * (1.0 - 4.0 * Real::EPSILON);
+        let s_max = half_pi * (1.0 - 8.0 * Real::EPSILON);
         let g_max = half_pi * (1.0 - sqrt_eps);
         let mut iterations = 0u32;
         let mut newton = |b: Real, g: Real, branch: usize, evaluations: &mut u32| -> Option<(Real, Real)> {
-            let mut x = [b, g];
+            let chord = math::sqrt(((r0 - b) * (r0 + b)).max(0.0));
+            let mut x = [math::atan2(b, chord), g];
+            let done = |x: [Real; 2]| Some((r0 * math::sin(x[0]), x[1]));
             let mut f = residual(x[0], x[1], branch, evaluations)?;
             for _ in 0..opts.max_iterations.max(8) {
                 iterations += 1;
                 let nf = norm(f);
                 if nf <= tol {
-                    return Some((x[0], x[1]));
+                    return done(x);
                 }
-                let hb = sqrt_eps * r0;
+                let hb = sqrt_eps;
                 let hg = sqrt_eps;
                 let diff = |x2: [Real; 2], h: Real, ev: &mut u32| -> Option<[Real; 2]> {
                     let f2 = residual(x2[0], x2[1], branch, ev)?;
@@ -427,7 +436,7 @@ impl Cylinder {
                 let mut t: Real = 1.0;
                 let mut accepted = false;
                 for _ in 0..40 {
-                    let xb = (x[0] + t * db).clamp(-b_max, b_max);
+                    let xb = (x[0] + t * db).clamp(-s_max, s_max);
                     let xg = (x[1] + t * dg).clamp(-g_max, g_max);
                     if let Some(f2) = residual(xb, xg, branch, evaluations) {
                         if norm(f2) < (1.0 - 1e-4 * t) * nf {
@@ -441,10 +450,10 @@ impl Cylinder {
                 }
                 if !accepted {
                     // No decrease left: converged as far as rounding allows, or stuck.
-                    return (nf <= 1024.0 * tol).then_some((x[0], x[1]));
+                    return if nf <= accept { done(x) } else { None };
                 }
             }
-            (norm(f) <= 1024.0 * tol).then_some((x[0], x[1]))
+            if norm(f) <= accept { done(x) } else { None }
         };
         // Starts: the cross-section's images at the straight line's elevation, nearest the line
         // of sight first; then at other elevations.

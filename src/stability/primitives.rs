@@ -1,0 +1,696 @@
+//! The glass primitives' rows of the stability table: cuboid, cylinder and sphere on random
+//! geometry and on their extreme cases. Instances come from eye rays classified exactly and
+//! followed forward, so a path of the class exists by construction; the check follows the solved
+//! eye ray through the primitive with the same exact tracer.
+use vitreous_core::f64::cylinder::Walls;
+use vitreous_core::f64::glass::{ClassifyLimits, Glass, classify, follow};
+use vitreous_core::f64::{Cuboid, Cylinder, Solution, Sphere, Vec3, Wall};
+use vitreous_core::{ClassKey, ClassOptions, ClassSet, FresnelModel, Interaction, SolveOptions};
+
+use super::{Expect, Instance, Rng};
+
+/// A glass primitive of the table.
+#[derive(Clone, Copy, Debug)]
+pub enum Prim {
+    /// A box.
+    Cuboid(Cuboid),
+    /// A cylinder, solid or hollow.
+    Cylinder(Cylinder),
+    /// A ball.
+    Sphere(Sphere),
+}
+
+impl Prim {
+    /// Solves in f64.
+    pub fn solve(&self, key: &ClassKey, eye: Vec3, point: Vec3, opts: &SolveOptions) -> Solution {
+        match self {
+            Prim::Cuboid(c) => c.solve(eye, point, key, opts),
+            Prim::Cylinder(c) => c.solve(eye, point, key, opts),
+            Prim::Sphere(s) => s.solve(eye, point, key, opts),
+        }
+    }
+
+    /// Solves with the f32 twin, in coordinates relative to `origin`; the answer back in f64
+    /// (`V`, `d`), with the f32-traced relative misses of its own ray and of `d64` rounded to f32.
+    pub fn solve32(
+        &self,
+        key: &ClassKey,
+        origin: Vec3,
+        point: Vec3,
+        d64: Vec3,
+        opts: &SolveOptions,
+    ) -> Option<(Vec3, Vec3, f64, f64)> {
+        use vitreous_core::f32 as s;
+        let p32 = (point - origin).as_vec3();
+        let e32 = s::Vec3::ZERO;
+        fn finish<G: s::glass::Glass>(
+            g: &G,
+            sol: s::Solution,
+            key: &ClassKey,
+            origin: Vec3,
+            p32: s::Vec3,
+            d64: Vec3,
+        ) -> Option<(Vec3, Vec3, f64, f64)> {
+            let miss = |d: s::Vec3| {
+                s::glass::follow(g, key, s::Vec3::ZERO, d, FresnelModel::Off)
+                    .map(|f| f.traced.relative_miss(p32, s::Vec3::ZERO) as f64)
+                    .unwrap_or(f64::INFINITY)
+            };
+            sol.is_solved().then(|| {
+                (
+                    sol.virtual_vertex.as_dvec3() + origin,
+                    sol.direction.as_dvec3(),
+                    miss(sol.direction),
+                    miss(d64.as_vec3()),
+                )
+            })
+        }
+        match self {
+            Prim::Cuboid(c) => {
+                let g = s::Cuboid::new(
+                    (c.center - origin).as_vec3(),
+                    c.axes.map(|a| a.as_vec3()),
+                    c.half.map(|h| h as f32),
+                    c.n_glass as f32,
+                    c.n_medium as f32,
+                )
+                .ok()?;
+                finish(&g, g.solve(e32, p32, key, opts), key, origin, p32, d64)
+            }
+            Prim::Cylinder(c) => {
+                let g = s::Cylinder::new(
+                    (c.base - origin).as_vec3(),
+                    c.axis.as_vec3(),
+                    c.height as f32,
+                    c.radius as f32,
+                    c.wall.map(|w| s::Wall {
+                        thickness: w.thickness as f32,
+                        bottom: w.bottom as f32,
+                    }),
+                    c.n_glass as f32,
+                    c.n_medium as f32,
+                )
+                .ok()?;
+                let sol = g.solve(e32, p32, key, opts);
+                if is_wall_class(key) {
+                    finish(&s::cylinder::Walls(&g), sol, key, origin, p32, d64)
+                } else {
+                    finish(&g, sol, key, origin, p32, d64)
+                }
+            }
+            Prim::Sphere(b) => {
+                let g = s::Sphere::new(
+                    (b.center - origin).as_vec3(),
+                    b.radius as f32,
+                    b.n_glass as f32,
+                    b.n_medium as f32,
+                )
+                .ok()?;
+                finish(&g, g.solve(e32, p32, key, opts), key, origin, p32, d64)
+            }
+        }
+    }
+
+    /// The relative miss of the eye ray `d` followed through the class: on the finite primitive,
+    /// or for a cylinder's wall class on its infinite walls (another image, beyond the finite
+    /// walls, may lie nearer the line of sight).
+    pub fn miss(&self, key: &ClassKey, eye: Vec3, point: Vec3, d: Vec3) -> f64 {
+        let on = |g: &dyn Glass| {
+            follow(g, key, eye, d, FresnelModel::Off)
+                .ok()
+                .filter(|f| f.reaches(point, eye, 1e-3))
+                .map(|f| f.traced.relative_miss(point, eye))
+        };
+        let r = match self {
+            // On the faces' planes where a ray meets an edge exactly (a tie between two faces).
+            Prim::Cuboid(c) => on(c).or_else(|| {
+                let t = vitreous_core::f64::trace(&c.path(key).ok()?, eye, d, FresnelModel::Off).ok()?;
+                Some(t.relative_miss(point, eye))
+            }),
+            Prim::Sphere(s) => on(s),
+            Prim::Cylinder(c) => on(c).or_else(|| if is_wall_class(key) { on(&Walls(c)) } else { None }),
+        };
+        r.unwrap_or(f64::INFINITY)
+    }
+
+    /// The primitive's size (the f32 deviation's scale where the path is shorter).
+    pub fn size(&self) -> f64 {
+        match self {
+            Prim::Cuboid(c) => 2.0 * c.half.iter().fold(0.0f64, |a, &h| a.max(h)),
+            Prim::Cylinder(c) => c.radius.max(c.height),
+            Prim::Sphere(s) => s.radius,
+        }
+    }
+
+    fn classes(&self, eye: Vec3) -> Option<ClassSet> {
+        let opts = ClassOptions {
+            inside: true,
+            min_weight: 0.0,
+            ..ClassOptions::default()
+        };
+        match self {
+            Prim::Cuboid(c) => c.classes(eye, &opts).ok(),
+            Prim::Cylinder(c) => c.classes(eye, &opts).ok(),
+            Prim::Sphere(s) => s.classes(eye, &opts).ok(),
+        }
+    }
+
+    fn glass(&self) -> &dyn Glass {
+        match self {
+            Prim::Cuboid(c) => c,
+            Prim::Cylinder(c) => c,
+            Prim::Sphere(s) => s,
+        }
+    }
+}
+
+fn is_wall_class(key: &ClassKey) -> bool {
+    key.events().all(|e| e.0 <= 1)
+}
+
+/// `true` when the cylinder's wall solver models this instance: the ray takes the class on the
+/// infinite walls too, and the point lies in the radial layer the class ends in.
+fn cylinder_models(c: &Cylinder, key: &ClassKey, eye: Vec3, dir: Vec3, point: Vec3) -> bool {
+    if !is_wall_class(key) {
+        return true;
+    }
+    if !c.walls_agree(eye, dir, key) {
+        return false;
+    }
+    let q = point - c.base;
+    let z = q.dot(c.axis);
+    let rho = (q - z * c.axis).length();
+    let layer = key.events().fold(0u8, |l, (ring, i)| match i {
+        Interaction::Refract if l == ring => ring + 1,
+        Interaction::Refract => ring,
+        Interaction::Reflect => l,
+    });
+    let ri = c.inner_radius();
+    let in_layer = match layer {
+        0 => rho > c.radius,
+        1 => rho < c.radius && rho > ri,
+        _ => rho < ri,
+    };
+    // Inside the primitive the finite glass and the infinite walls agree only in the class's
+    // layer (not in a drinking glass's solid bottom, which the walls model as the cup's air).
+    let _ = z;
+    in_layer
+}
+
+/// Instances from the eye rays `dirs`: every branch that leaves the primitive gives one, with the
+/// point a random distance beyond the exit; with `inside`, points inside the glass on the way too.
+fn from_rays(rng: &Rng, prim: Prim, eye: Vec3, dirs: &[Vec3], inside: bool, out: &mut Vec<Instance>) {
+    let Some(set) = prim.classes(eye) else {
+        return;
+    };
+    let limits = ClassifyLimits {
+        max_events: 4,
+        min_weight: 0.0,
+        fresnel: FresnelModel::Exact,
+    };
+    let size = prim.size();
+    for &dir in dirs {
+        let Ok(branches) = classify(prim.glass(), eye, dir, &limits) else {
+            continue;
+        };
+        for b in branches.as_slice() {
+            if b.key.is_empty() || set.find(&b.key).is_none() {
+                continue;
+            }
+            let mut push = |key: ClassKey, point: Vec3| {
+                if let Prim::Cylinder(c) = prim {
+                    if !cylinder_models(&c, &key, eye, dir, point) {
+                        return;
+                    }
+                }
+                out.push(Instance {
+                    prim: Some((prim, key)),
+                    path: vitreous_core::f64::Path::new(1.0),
+                    eye,
+                    point,
+                    expect: Expect::Solvable,
+                });
+            };
+            if b.escaped {
+                push(b.key, b.origin + rng.log_range(1e-3, 10.0) * size * b.direction);
+            }
+            if inside {
+                // The same ray inside the glass, just after its first refraction.
+                let first = ClassKey::EMPTY.with(b.key.get(0).unwrap().0, b.key.get(0).unwrap().1);
+                if let Some(k) = first.filter(|k| k.ends_in_glass()) {
+                    if let Ok(f) = follow(prim.glass(), &k, eye, dir, FresnelModel::Off) {
+                        if let Some(t) = f.next_hit {
+                            push(
+                                k,
+                                f.traced.origin + rng.range(0.05, 0.95) * t * f.traced.direction,
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Eye rays from `eye` at random points of a box around `center`.
+fn aims(rng: &Rng, eye: Vec3, center: Vec3, half: f64, count: usize) -> Vec<Vec3> {
+    (0..count)
+        .map(|_| {
+            let t = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+            (center + half * t - eye).normalize()
+        })
+        .collect()
+}
+
+fn random_cube(rng: &Rng, n: f64) -> Cuboid {
+    let a0 = rng.unit_vector();
+    let (a1, a2) = a0.any_orthonormal_pair();
+    let half = [
+        rng.log_range(0.1, 3.0),
+        rng.log_range(0.1, 3.0),
+        rng.log_range(0.1, 3.0),
+    ];
+    let center = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+    Cuboid::new(center, [a0, a1, a2], half, n, 1.0).expect("a valid box")
+}
+
+fn cubes(rng: &Rng, n: impl Fn(&Rng) -> f64, inside: bool) -> Vec<Instance> {
+    let mut out = Vec::new();
+    for _ in 0..60 {
+        let c = random_cube(rng, n(rng));
+        let r = c.half.iter().fold(0.0f64, |a, &h| a.max(h));
+        let eye = c.center + rng.unit_vector() * r * rng.range(2.0, 20.0);
+        if c.contains(eye) {
+            continue;
+        }
+        let dirs = aims(rng, eye, c.center, r, 8);
+        from_rays(rng, Prim::Cuboid(c), eye, &dirs, inside, &mut out);
+    }
+    out
+}
+
+pub(super) fn build_cube_random(rng: &Rng) -> Vec<Instance> {
+    cubes(rng, |r| r.range(1.05, 3.0), false)
+}
+pub(super) fn build_cube_ior_1_0(rng: &Rng) -> Vec<Instance> {
+    cubes(rng, |_| 1.0, false)
+}
+pub(super) fn build_cube_ior_1_33(rng: &Rng) -> Vec<Instance> {
+    cubes(rng, |_| 1.33, false)
+}
+pub(super) fn build_cube_ior_2_42(rng: &Rng) -> Vec<Instance> {
+    cubes(rng, |_| 2.42, false)
+}
+pub(super) fn build_cube_inside(rng: &Rng) -> Vec<Instance> {
+    let mut v = cubes(rng, |r| r.range(1.1, 2.5), true);
+    v.retain(|i| i.prim.is_some_and(|(_, k)| k.ends_in_glass()));
+    v
+}
+
+/// The eye `1e-6` of the box's size from a face (outside), looking in at random.
+pub(super) fn build_cube_eye_near_face(rng: &Rng) -> Vec<Instance> {
+    let mut out = Vec::new();
+    for _ in 0..60 {
+        let c = random_cube(rng, rng.range(1.1, 2.5));
+        let f = (rng.next_u64() % 6) as u8;
+        let face = c.face(f);
+        let (u, v) = face.normal.any_orthonormal_pair();
+        let (axis, _) = vitreous_core::f64::cuboid::face_axis(f);
+        let h = c.half[(axis + 1) % 3].min(c.half[(axis + 2) % 3]);
+        let eye = face.point + 1e-6 * c.half[axis] * face.normal + rng.range(-0.5, 0.5) * h * (u + v);
+        let dirs: Vec<Vec3> = (0..8)
+            .map(|_| {
+                let t = rng.range(-1.0, 1.0) * u + rng.range(-1.0, 1.0) * v;
+                (-face.normal + 0.8 * t).normalize()
+            })
+            .collect();
+        from_rays(rng, Prim::Cuboid(c), eye, &dirs, false, &mut out);
+    }
+    out
+}
+
+/// Rays at 89.9 degrees to each face: the eye low over the face's plane, far out.
+pub(super) fn build_cube_grazing(rng: &Rng) -> Vec<Instance> {
+    let mut out = Vec::new();
+    for f in 0..6u8 {
+        for _ in 0..10 {
+            let c = random_cube(rng, rng.range(1.1, 2.5));
+            let face = c.face(f);
+            let (u, _) = face.normal.any_orthonormal_pair();
+            let angle = (89.9f64).to_radians();
+            let d = (-face.normal * angle.cos() + u * angle.sin()).normalize();
+            let target =
+                face.point + rng.range(-0.3, 0.3) * c.half[vitreous_core::f64::cuboid::face_axis(f).0] * u;
+            let eye = target - 10.0 * c.half.iter().fold(0.0f64, |a, &h| a.max(h)) * d;
+            from_rays(rng, Prim::Cuboid(c), eye, &[d], false, &mut out);
+        }
+    }
+    out
+}
+
+/// Points exactly on the edges and corners of the face a transmitted ray leaves by: traced
+/// backward from the point into the glass and out through the entry face.
+pub(super) fn build_cube_edges_corners(rng: &Rng) -> Vec<Instance> {
+    let mut out = Vec::new();
+    let c = Cuboid::axis_aligned(Vec3::new(0.2, -0.1, 0.3), [1.0, 0.7, 1.3], 1.5, 1.0).expect("a box");
+    let top = c.face(2);
+    let key = ClassKey::from_events(&[(2, Interaction::Refract), (3, Interaction::Refract)]).unwrap();
+    for _ in 0..120 {
+        // A corner, or a point on an edge, of the bottom face.
+        let sx = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
+        let sz = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
+        let (fx, fz) = match rng.next_u64() % 3 {
+            0 => (sx, sz),
+            1 => (sx, rng.range(-1.0, 1.0)),
+            _ => (rng.range(-1.0, 1.0), sz),
+        };
+        let p = c.center + Vec3::new(fx * c.half[0], -c.half[1], fz * c.half[2]);
+        // Backward: up into the glass, to the top face, out into the air.
+        let up = Vec3::new(rng.range(-0.3, 0.3), 1.0, rng.range(-0.3, 0.3)).normalize();
+        let Some(t) = top.intersect(p, up) else { continue };
+        let q = p + t * up;
+        let ql = c.local(q);
+        if ql.x.abs() >= c.half[0] || ql.z.abs() >= c.half[2] {
+            continue;
+        }
+        let Some(out_dir) = vitreous_core::f64::snell::refract(up, top.normal, c.n_glass, c.n_medium) else {
+            continue;
+        };
+        let eye = q + rng.range(1.0, 10.0) * out_dir.normalize();
+        out.push(Instance {
+            prim: Some((Prim::Cuboid(c), key)),
+            path: vitreous_core::f64::Path::new(1.0),
+            eye,
+            point: p,
+            expect: Expect::Solvable,
+        });
+    }
+    out
+}
+
+/// Points in front of the entry face asked through a transmission class: no path.
+pub(super) fn build_cube_no_solution(rng: &Rng) -> Vec<Instance> {
+    let c = Cuboid::axis_aligned(Vec3::ZERO, [1.0, 1.0, 1.0], 1.5, 1.0).expect("a box");
+    let key = ClassKey::from_events(&[(2, Interaction::Refract), (3, Interaction::Refract)]).unwrap();
+    (0..60)
+        .map(|_| {
+            let eye = Vec3::new(rng.range(-2.0, 2.0), rng.range(3.0, 6.0), rng.range(-2.0, 2.0));
+            let point = Vec3::new(rng.range(-2.0, 2.0), rng.range(1.01, 2.9), rng.range(-2.0, 2.0));
+            Instance {
+                prim: Some((Prim::Cuboid(c), key)),
+                path: vitreous_core::f64::Path::new(1.0),
+                eye,
+                point,
+                expect: Expect::NoPath,
+            }
+        })
+        .collect()
+}
+
+fn random_cylinder(rng: &Rng, n: f64, hollow: bool) -> Cylinder {
+    let axis = rng.unit_vector();
+    let r = rng.log_range(0.2, 3.0);
+    let h = rng.log_range(0.3, 6.0);
+    let wall = hollow.then(|| Wall {
+        thickness: rng.range(0.05, 0.5) * r,
+        bottom: if rng.unit() < 0.5 {
+            0.0
+        } else {
+            rng.range(0.05, 0.3) * h
+        },
+    });
+    Cylinder::new(
+        Vec3::new(rng.range(-1.0, 1.0), 0.1, -0.3),
+        axis,
+        h,
+        r,
+        wall,
+        n,
+        1.0,
+    )
+    .expect("a cylinder")
+}
+
+/// An eye outside the footprint of the cylinder.
+fn cylinder_eye(rng: &Rng, c: &Cylinder, near: f64, far: f64) -> Vec3 {
+    let (u, v) = c.axis.any_orthonormal_pair();
+    let a = rng.range(0.0, std::f64::consts::TAU);
+    let side = u * a.cos() + v * a.sin();
+    c.base + c.axis * rng.range(-0.5, 1.5) * c.height + side * c.radius * rng.range(near, far)
+}
+
+fn cylinders(rng: &Rng, n: impl Fn(&Rng) -> f64, inside: bool) -> Vec<Instance> {
+    let mut out = Vec::new();
+    for i in 0..60 {
+        let c = random_cylinder(rng, n(rng), i % 2 == 1);
+        let eye = cylinder_eye(rng, &c, 1.2, 12.0);
+        if c.encloses(eye) {
+            continue;
+        }
+        let dirs = aims(
+            rng,
+            eye,
+            c.base + 0.5 * c.height * c.axis,
+            c.radius.max(0.5 * c.height),
+            8,
+        );
+        from_rays(rng, Prim::Cylinder(c), eye, &dirs, inside, &mut out);
+    }
+    out
+}
+
+pub(super) fn build_cylinder_random(rng: &Rng) -> Vec<Instance> {
+    cylinders(rng, |r| r.range(1.05, 3.0), false)
+}
+pub(super) fn build_cylinder_ior_1_0(rng: &Rng) -> Vec<Instance> {
+    cylinders(rng, |_| 1.0, false)
+}
+pub(super) fn build_cylinder_ior_1_33(rng: &Rng) -> Vec<Instance> {
+    cylinders(rng, |_| 1.33, false)
+}
+pub(super) fn build_cylinder_ior_2_42(rng: &Rng) -> Vec<Instance> {
+    cylinders(rng, |_| 2.42, false)
+}
+pub(super) fn build_cylinder_inside(rng: &Rng) -> Vec<Instance> {
+    let mut v = cylinders(rng, |r| r.range(1.1, 2.5), true);
+    v.retain(|i| i.prim.is_some_and(|(_, k)| k.ends_in_glass()));
+    v
+}
+
+/// A drinking glass: the four refractions (outer in, inner out, inner in, outer out).
+pub(super) fn build_cylinder_four_refractions(rng: &Rng) -> Vec<Instance> {
+    let mut out = Vec::new();
+    let four = ClassKey::from_events(&[
+        (0, Interaction::Refract),
+        (1, Interaction::Refract),
+        (1, Interaction::Refract),
+        (0, Interaction::Refract),
+    ])
+    .unwrap();
+    for _ in 0..60 {
+        let c = random_cylinder(rng, rng.range(1.3, 1.8), true);
+        let eye = cylinder_eye(rng, &c, 2.0, 10.0);
+        let dirs = aims(
+            rng,
+            eye,
+            c.base + 0.5 * c.height * c.axis,
+            0.5 * c.inner_radius(),
+            8,
+        );
+        let mut v = Vec::new();
+        from_rays(rng, Prim::Cylinder(c), eye, &dirs, false, &mut v);
+        out.extend(v.into_iter().filter(|i| i.prim.is_some_and(|(_, k)| k == four)));
+    }
+    out
+}
+
+/// Points on the axis, inside the cup: seen through the outer and the inner wall.
+pub(super) fn build_cylinder_point_on_axis(rng: &Rng) -> Vec<Instance> {
+    let mut out = Vec::new();
+    let key = ClassKey::from_events(&[(0, Interaction::Refract), (1, Interaction::Refract)]).unwrap();
+    for _ in 0..60 {
+        let c = random_cylinder(rng, rng.range(1.2, 2.0), true);
+        let bottom = c.wall.map_or(0.0, |w| w.bottom);
+        let point = c.base + c.axis * rng.range(bottom + 0.05 * c.height, 0.95 * c.height);
+        // The eye at the point's height or near it, outside: the ray through the axis is the
+        // one in the plane of the eye and the axis.
+        let (u, _) = c.axis.any_orthonormal_pair();
+        let eye = point + u * c.radius * rng.range(1.5, 10.0) + c.axis * rng.range(-0.2, 0.2) * c.height;
+        if c.encloses(eye) {
+            continue;
+        }
+        // Known to exist: the ray in the plane of the eye and the axis, refracted at normal
+        // incidence in the cross-section, with its elevation matched to the point's height.
+        out.push(Instance {
+            prim: Some((Prim::Cylinder(c), key)),
+            path: vitreous_core::f64::Path::new(1.0),
+            eye,
+            point,
+            expect: Expect::Solvable,
+        });
+    }
+    out
+}
+
+/// Rays grazing the outer wall, 1e-6 inside the silhouette.
+pub(super) fn build_cylinder_silhouette(rng: &Rng) -> Vec<Instance> {
+    let mut out = Vec::new();
+    for i in 0..60 {
+        let c = random_cylinder(rng, rng.range(1.1, 2.5), i % 2 == 1);
+        let (u, v) = c.axis.any_orthonormal_pair();
+        let z = rng.range(0.2, 0.8) * c.height;
+        let dist = c.radius * rng.range(1.5, 10.0);
+        let eye = c.base + c.axis * z + u * dist;
+        let graze = (c.radius / dist).asin() * (1.0 - 1e-6);
+        let side = if rng.unit() < 0.5 { 1.0 } else { -1.0 };
+        let d = (-u * graze.cos() + side * v * graze.sin() + c.axis * rng.range(-0.05, 0.05)).normalize();
+        from_rays(rng, Prim::Cylinder(c), eye, &[d], false, &mut out);
+    }
+    out
+}
+
+fn random_ball(rng: &Rng, n: f64) -> Sphere {
+    Sphere::new(
+        Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)),
+        rng.log_range(0.1, 5.0),
+        n,
+        1.0,
+    )
+    .expect("a ball")
+}
+
+fn balls(rng: &Rng, n: impl Fn(&Rng) -> f64, inside: bool) -> Vec<Instance> {
+    let mut out = Vec::new();
+    for _ in 0..60 {
+        let b = random_ball(rng, n(rng));
+        let eye = b.center + rng.unit_vector() * b.radius * rng.range(1.1, 20.0);
+        let dirs = aims(rng, eye, b.center, b.radius, 8);
+        from_rays(rng, Prim::Sphere(b), eye, &dirs, inside, &mut out);
+    }
+    out
+}
+
+pub(super) fn build_sphere_random(rng: &Rng) -> Vec<Instance> {
+    balls(rng, |r| r.range(1.05, 3.0), false)
+}
+pub(super) fn build_sphere_ior_1_0(rng: &Rng) -> Vec<Instance> {
+    balls(rng, |_| 1.0, false)
+}
+pub(super) fn build_sphere_inside(rng: &Rng) -> Vec<Instance> {
+    let mut v = balls(rng, |r| r.range(1.1, 2.5), true);
+    v.retain(|i| i.prim.is_some_and(|(_, k)| k.ends_in_glass()));
+    v
+}
+
+/// Rays grazing the ball, 1e-6 inside its silhouette.
+pub(super) fn build_sphere_grazing(rng: &Rng) -> Vec<Instance> {
+    let mut out = Vec::new();
+    for _ in 0..60 {
+        let b = random_ball(rng, rng.range(1.1, 2.5));
+        let dir_to = rng.unit_vector();
+        let dist = b.radius * rng.range(1.5, 10.0);
+        let eye = b.center - dir_to * dist;
+        let (u, _) = dir_to.any_orthonormal_pair();
+        let graze = (b.radius / dist).asin() * (1.0 - 1e-6);
+        let d = (dir_to * graze.cos() + u * graze.sin()).normalize();
+        from_rays(rng, Prim::Sphere(b), eye, &[d], false, &mut out);
+    }
+    out
+}
+
+/// Points in front of the ball asked through the transmission: no path.
+pub(super) fn build_sphere_no_solution(rng: &Rng) -> Vec<Instance> {
+    let b = Sphere::new(Vec3::ZERO, 1.0, 1.5, 1.0).expect("a ball");
+    let key = ClassKey::from_events(&[(0, Interaction::Refract), (0, Interaction::Refract)]).unwrap();
+    (0..60)
+        .map(|_| {
+            let eye = Vec3::new(0.0, 0.0, rng.range(4.0, 10.0));
+            let point = Vec3::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(1.2, 3.5));
+            Instance {
+                prim: Some((Prim::Sphere(b), key)),
+                path: vitreous_core::f64::Path::new(1.0),
+                eye,
+                point,
+                expect: Expect::NoPath,
+            }
+        })
+        .collect()
+}
+
+/// Checks one primitive instance into the row `r`.
+pub(super) fn check(
+    r: &mut super::CaseReport,
+    case: &super::Case,
+    inst: &Instance,
+    prim: &Prim,
+    key: &ClassKey,
+    opts: &SolveOptions,
+    worst_miss: &mut f64,
+) {
+    let (eye, point) = (inst.eye, inst.point);
+    let s = prim.solve(key, eye, point, opts);
+    r.max_iterations = r.max_iterations.max(s.iterations);
+    if !super::all_finite(&s) {
+        r.false_solutions += 1;
+        r.worst = format!("non-finite answer at eye {eye:?} point {point:?}");
+        return;
+    }
+    match (inst.expect, s.is_solved()) {
+        (Expect::NoPath, true) => {
+            r.false_solutions += 1;
+            r.worst = format!("claimed a path at eye {eye:?} point {point:?}");
+        }
+        (Expect::NoPath, false) => {}
+        (Expect::Solvable, false) => {
+            r.failures += 1;
+            if *worst_miss < f64::INFINITY {
+                r.worst = format!("{:?} at eye {eye:?} point {point:?}", s.status);
+                *worst_miss = f64::INFINITY;
+            }
+        }
+        (Expect::Solvable, true) => {
+            let miss = prim.miss(key, eye, point, s.direction);
+            if miss > *worst_miss && *worst_miss < f64::INFINITY {
+                *worst_miss = miss;
+                r.worst = format!("miss {miss:.3e} at eye {eye:?} point {point:?}");
+            }
+            r.max_rel_miss_f64 = r.max_rel_miss_f64.max(miss);
+            if miss > case.f64_bound {
+                r.failures += 1;
+            }
+            // The f32 twin, held to the bound where the problem is well conditioned.
+            let scale = (point - eye).length();
+            let delta = 1e-7 * scale * s.direction.any_orthonormal_vector();
+            let s2 = prim.solve(key, eye, point + delta, opts);
+            let kappa = (s2.direction - s.direction)
+                .length()
+                .max((s2.virtual_vertex - s.virtual_vertex).length() / scale)
+                / 1e-7;
+            let Some((v32, d32, own, reference)) = prim.solve32(key, eye, point, s.direction, opts) else {
+                if kappa <= 30.0 && s.images <= 1 && case.f32_checked {
+                    r.failures += 1;
+                }
+                return;
+            };
+            r.max_rel_miss_f32 = r.max_rel_miss_f32.max(prim.miss(key, eye, point, d32));
+            let len = (s.virtual_vertex - eye).length();
+            let dev = (v32 - s.virtual_vertex)
+                .length()
+                .max(len * (d32 - s.direction).length())
+                / len.max(prim.size());
+            // Within the f32 tracer's own noise of the f64 answer rounded to f32.
+            let floor = own.is_finite() && own <= 4.0 * reference + 8.0 * f32::EPSILON as f64;
+            if kappa > 30.0
+                || s.images > 1
+                || !s2.is_solved()
+                || (dev > super::F32_BOUND.max(1e-6 * kappa) && floor)
+            {
+                r.f32_exempt += 1;
+            } else {
+                r.max_rel_dev_f32 = r
+                    .max_rel_dev_f32
+                    .max(dev / (1e-6 * kappa / super::F32_BOUND).max(1.0));
+            }
+        }
+    }
+}
