@@ -113,5 +113,124 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// Points along the escaping branches of eye rays through a primitive, per class: instances that
+/// exist by construction, as in the tests.
+fn branch_points<G: vitreous_core::f64::glass::Glass>(
+    glass: &G,
+    eye: vitreous_core::f64::Vec3,
+    target: vitreous_core::f64::Vec3,
+    spread: f64,
+    key: &vitreous_core::ClassKey,
+) -> Vec<vitreous_core::f64::Vec3> {
+    use vitreous_core::f64::glass::{ClassifyLimits, classify};
+    let limits = ClassifyLimits {
+        min_weight: 0.0,
+        ..ClassifyLimits::default()
+    };
+    (0..4 * N)
+        .filter_map(|i| {
+            let t = i as f64 / (4 * N) as f64;
+            let off =
+                vitreous_core::f64::Vec3::new((t * 97.0).sin(), (t * 61.0).cos(), (t * 13.0).sin()) * spread;
+            let b = classify(glass, eye, target + off - eye, &limits).ok()?;
+            let br = b.find(key)?;
+            Some(br.origin + (0.5 + 2.0 * t) * br.direction)
+        })
+        .take(N)
+        .collect()
+}
+
+fn primitives(c: &mut Criterion) {
+    use vitreous_core::f64 as d;
+    use vitreous_core::{ClassKey, ClassOptions, Interaction::*};
+    let opts = SolveOptions::default();
+    let mut g = c.benchmark_group("primitives");
+    // The chapter's Fig. 10: GRAPHICS under a cube, a side total reflection (unfolded slab).
+    let cube = d::Cuboid::axis_aligned(d::Vec3::ZERO, [1.0, 1.0, 1.0], 1.5, 1.0).unwrap();
+    let eye = d::Vec3::new(1.6, 4.0, 2.4);
+    let tir = ClassKey::from_events(&[(2, Refract), (1, Reflect), (3, Refract)]).unwrap();
+    let pts = branch_points(&cube, eye, d::Vec3::new(-0.6, 1.0, 0.0), 0.35, &tir);
+    g.throughput(Throughput::Elements(pts.len() as u64));
+    g.bench_function("cuboid_side_tir_f64", |b| {
+        b.iter(|| {
+            for p in &pts {
+                black_box(cube.solve(black_box(eye), *p, &tir, &opts));
+            }
+        })
+    });
+    // Water: in through the top, out through the left face (the Fermat chain, polished).
+    let water = d::Cuboid::axis_aligned(d::Vec3::ZERO, [1.0, 1.0, 1.0], 1.33, 1.0).unwrap();
+    let weye = d::Vec3::new(6.0, 1.6, 0.2);
+    let adj = ClassKey::from_events(&[(2, Refract), (1, Refract)]).unwrap();
+    let wpts = branch_points(&water, weye, d::Vec3::new(0.0, 1.0, 0.2), 0.3, &adj);
+    g.throughput(Throughput::Elements(wpts.len() as u64));
+    g.bench_function("cuboid_water_adjacent_f64", |b| {
+        b.iter(|| {
+            for p in &wpts {
+                black_box(water.solve(black_box(weye), *p, &adj, &opts));
+            }
+        })
+    });
+    // A drinking glass, four refractions (Fig. 19).
+    let cup = d::Cylinder::new(
+        d::Vec3::ZERO,
+        d::Vec3::Z,
+        3.0,
+        1.0,
+        Some(d::Wall {
+            thickness: 0.1,
+            bottom: 0.3,
+        }),
+        1.5,
+        1.0,
+    )
+    .unwrap();
+    let ceye = d::Vec3::new(5.0, 0.3, 2.2);
+    let four = ClassKey::from_events(&[(0, Refract), (1, Refract), (1, Refract), (0, Refract)]).unwrap();
+    let cpts = branch_points(&cup, ceye, d::Vec3::new(0.0, 0.0, 1.5), 0.5, &four);
+    g.throughput(Throughput::Elements(cpts.len() as u64));
+    g.bench_function("cylinder_four_refractions_f64", |b| {
+        b.iter(|| {
+            for p in &cpts {
+                black_box(cup.solve(black_box(ceye), *p, &four, &opts));
+            }
+        })
+    });
+    // A ball lens: the two-refraction transmission.
+    let ball = d::Sphere::new(d::Vec3::ZERO, 1.0, 1.5, 1.0).unwrap();
+    let beye = d::Vec3::new(0.3, 0.2, 6.0);
+    let through = ClassKey::from_events(&[(0, Refract), (0, Refract)]).unwrap();
+    let bpts = branch_points(&ball, beye, d::Vec3::ZERO, 0.6, &through);
+    g.throughput(Throughput::Elements(bpts.len() as u64));
+    g.bench_function("sphere_transmission_f64", |b| {
+        b.iter(|| {
+            for p in &bpts {
+                black_box(ball.solve(black_box(beye), *p, &through, &opts));
+            }
+        })
+    });
+    // The exact per-ray classifier (every branch to 4 events), and the class listing per eye.
+    let rays: Vec<_> = (0..N)
+        .map(|i| {
+            let t = i as f64 / N as f64;
+            d::Vec3::new(1.6 * (t * 31.0).sin(), 1.0, 1.6 * (t * 17.0).cos()) - eye
+        })
+        .collect();
+    let limits = d::glass::ClassifyLimits::default();
+    g.throughput(Throughput::Elements(N as u64));
+    g.bench_function("classify_cuboid_ray_f64", |b| {
+        b.iter(|| {
+            for r in &rays {
+                black_box(d::glass::classify(&cube, black_box(eye), *r, &limits).ok());
+            }
+        })
+    });
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("cuboid_classes_per_eye", |b| {
+        b.iter(|| black_box(cube.classes(black_box(eye), &ClassOptions::default()).ok()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, primitives);
 criterion_main!(benches);

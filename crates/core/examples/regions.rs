@@ -51,8 +51,35 @@ fn main() {
         println!("{c}: class {id} {label}");
     }
     let kept = set.kept().count();
+    // How many of the kept classes any ray actually takes with a weight of at least 1/512, over a
+    // dense sampling of the three faces this eye sees.
+    let mut taken = std::collections::BTreeSet::new();
+    let m = 192;
+    for axis in 0..3 {
+        for i in 0..m {
+            for j in 0..m {
+                let u = -1.0 + 2.0 * (i as f64 + 0.5) / m as f64;
+                let v = -1.0 + 2.0 * (j as f64 + 0.5) / m as f64;
+                let mut q = [0.0; 3];
+                q[axis] = 1.0;
+                q[(axis + 1) % 3] = u;
+                q[(axis + 2) % 3] = v;
+                if let Ok(b) = classify(&cube, eye, Vec3::from_array(q) - eye, &limits) {
+                    for br in b
+                        .as_slice()
+                        .iter()
+                        .filter(|br| br.weight >= 1.0 / 512.0 && !br.key.is_empty())
+                    {
+                        taken.insert(set.id_of(&br.key));
+                    }
+                }
+            }
+        }
+    }
     println!(
-        "{} classes enumerated, {kept} kept from this eye",
-        set.all().len()
+        "{} classes enumerated, {kept} kept from this eye (the bound is a product of per-event maxima), \
+         {} taken by a ray with weight >= 1/512 on a {m}x{m} sampling of each visible face",
+        set.all().len(),
+        taken.len()
     );
 }

@@ -12,8 +12,13 @@
 //! refractions. A chain of parallel planes is solved by the generalised slab equation (Eq. 6,
 //! [`f64::stack`]), a chain of non-parallel planes by Fermat's principle ([`f64::chain`]).
 //!
-//! The [`f64`] module is the reference; [`f32`] is its twin, generated from the same source files
+//! The [`f64`](mod@crate::f64) module is the reference; [`f32`](mod@crate::f32) is its twin, generated from the same source files
 //! (`src/template/`), for parity with the GPU. The f64 items are re-exported at the crate root.
+//!
+//! Glass primitives ([`Cuboid`], [`Cylinder`], [`Sphere`]) list the path classes an eye can see
+//! ([`ClassSet`], with the pruned ones and why), solve a point's virtual vertex per class, and
+//! classify an eye ray exactly into all its branches ([`f64::glass::classify`]), which makes the
+//! region boundaries of the chapter's figures exact.
 //!
 //! `no_std`: build with `--no-default-features --features libm`. Every float function goes through
 //! one shim per precision, which calls `std` or `libm`.

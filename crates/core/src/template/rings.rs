@@ -38,8 +38,20 @@ pub struct Walk {
     pub layer_before: [u8; MAX_EVENTS],
     /// The cosine of the incidence angle at each event, in the plane.
     pub cos: [Real; MAX_EVENTS],
-    /// The hit points.
-    pub hits: [Vec2; MAX_EVENTS],
+    /// The polar angle of each hit (its radius is its circle's).
+    pub thetas: [Real; MAX_EVENTS],
+    /// The radius of each hit.
+    pub radii: [Real; MAX_EVENTS],
+}
+
+impl Walk {
+    /// Hit `i` as a point of the plane.
+    pub fn hit(&self, i: usize) -> Vec2 {
+        Vec2::new(
+            self.radii[i] * math::cos(self.thetas[i]),
+            self.radii[i] * math::sin(self.thetas[i]),
+        )
+    }
 }
 
 /// Where the last segment of a walk meets the target's radius.
@@ -132,7 +144,8 @@ impl Rings {
             events: 0,
             layer_before: [0; MAX_EVENTS],
             cos: [0.0; MAX_EVENTS],
-            hits: [Vec2::ZERO; MAX_EVENTS],
+            thetas: [0.0; MAX_EVENTS],
+            radii: [0.0; MAX_EVENTS],
         };
         for (i, &(ring, interaction)) in steps.iter().enumerate() {
             let (hit_ring, r_next, dtheta, len, inward_after) = if w.inward {
@@ -174,7 +187,8 @@ impl Rings {
             w.inward = inward_after;
             w.layer_before[i] = w.layer as u8;
             w.cos[i] = chord(r_next, w.p) / r_next;
-            w.hits[i] = Vec2::new(r_next * math::cos(w.theta), r_next * math::sin(w.theta));
+            w.thetas[i] = w.theta;
+            w.radii[i] = r_next;
             match interaction {
                 Interaction::Refract => {
                     let next = if hit_ring == w.layer {
@@ -245,6 +259,51 @@ impl Rings {
         let n = samples.clamp(8, MAX_SAMPLES);
         let half_pi = 0.5 * PI;
         let edge = half_pi * (1.0 - 8.0 * Real::EPSILON);
+        // One walk per sample serves both branches of the last segment.
+        let mut pts2: [[(Real, Option<Real>); 3 * MAX_SAMPLES + 3]; 2] =
+            [[(0.0, None); 3 * MAX_SAMPLES + 3]; 2];
+        let mut lens = [0usize; 2];
+        {
+            let mut prev: [Option<(Real, Option<Real>)>; 2] = [None, None];
+            for i in 0..=n {
+                let s = -edge + 2.0 * edge * (i as Real) / (n as Real);
+                roots.evaluations += 1;
+                let w = self.walk(d, r0 * math::sin(s), steps);
+                for branch in 0..2 {
+                    let v = w
+                        .as_ref()
+                        .and_then(|w| self.arrive(w, rho, psi, branch))
+                        .map(|a| a.residual);
+                    if let Some((sp, vp)) = prev[branch] {
+                        if vp.is_some() != v.is_some() {
+                            // The edge of the class's range (grazing or critical), by bisection.
+                            let mut f = |s: Real| -> Option<Real> {
+                                roots.evaluations += 1;
+                                let w = self.walk(d, r0 * math::sin(s), steps)?;
+                                self.arrive(&w, rho, psi, branch).map(|a| a.residual)
+                            };
+                            let (mut good, mut bad) = if vp.is_some() { (sp, s) } else { (s, sp) };
+                            for _ in 0..60 {
+                                let mid = 0.5 * (good + bad);
+                                if mid == good || mid == bad {
+                                    break;
+                                }
+                                if f(mid).is_some() {
+                                    good = mid;
+                                } else {
+                                    bad = mid;
+                                }
+                            }
+                            pts2[branch][lens[branch]] = (good, f(good));
+                            lens[branch] += 1;
+                        }
+                    }
+                    pts2[branch][lens[branch]] = (s, v);
+                    lens[branch] += 1;
+                    prev[branch] = Some((s, v));
+                }
+            }
+        }
         for branch in 0..2 {
             let mut evals = 0u32;
             let mut f = |s: Real| -> Option<Real> {
@@ -252,36 +311,8 @@ impl Rings {
                 let w = self.walk(d, r0 * math::sin(s), steps)?;
                 self.arrive(&w, rho, psi, branch).map(|a| a.residual)
             };
-            // The samples in order, with the edges of the class's range (where it starts or ends
-            // between two samples: grazing and critical limits) found by bisection and inserted.
-            let mut pts: [(Real, Option<Real>); 3 * MAX_SAMPLES + 3] = [(0.0, None); 3 * MAX_SAMPLES + 3];
-            let mut len = 0usize;
-            let mut prev: Option<(Real, Option<Real>)> = None;
-            for i in 0..=n {
-                let s = -edge + 2.0 * edge * (i as Real) / (n as Real);
-                let v = f(s);
-                if let Some((sp, vp)) = prev {
-                    if vp.is_some() != v.is_some() {
-                        let (mut good, mut bad) = if vp.is_some() { (sp, s) } else { (s, sp) };
-                        for _ in 0..60 {
-                            let mid = 0.5 * (good + bad);
-                            if mid == good || mid == bad {
-                                break;
-                            }
-                            if f(mid).is_some() {
-                                good = mid;
-                            } else {
-                                bad = mid;
-                            }
-                        }
-                        pts[len] = (good, f(good));
-                        len += 1;
-                    }
-                }
-                pts[len] = (s, v);
-                len += 1;
-                prev = Some((s, v));
-            }
+            let len = lens[branch];
+            let pts = &pts2[branch];
             let pts = &pts[..len];
             for k in 0..len {
                 let (s1, Some(v1)) = pts[k] else {
@@ -454,7 +485,8 @@ fn refine(f: &mut impl FnMut(Real) -> Option<Real>, a: Real, fa: Real, c: Real, 
                 f(x)?
             }
         };
-        if fx == 0.0 {
+        // The residual is an angle of order 1: an ulp or two is its rounding floor.
+        if math::abs(fx) <= 2.0 * Real::EPSILON {
             return Some(x);
         }
         if (fx < 0.0) != (fc < 0.0) {
