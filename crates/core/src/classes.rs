@@ -181,6 +181,20 @@ impl Default for ClassOptions {
     }
 }
 
+impl ClassOptions {
+    /// The reasons shared by every primitive, after its own: a class that ends inside when no
+    /// object is (`NothingInside`), a bound under the threshold (`BelowWeight`).
+    pub fn prune(&self, ends_inside: bool, max_weight: f64) -> Option<Pruned> {
+        if ends_inside && !self.inside {
+            Some(Pruned::NothingInside)
+        } else if max_weight < self.min_weight {
+            Some(Pruned::BelowWeight)
+        } else {
+            None
+        }
+    }
+}
+
 /// One class of a primitive, as listed for an eye.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClassInfo {

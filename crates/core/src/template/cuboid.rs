@@ -160,11 +160,7 @@ impl Cuboid {
         let mut list = Vec::with_capacity(keys.len());
         for (i, key) in keys.iter().enumerate() {
             let (max_weight, pruned) = self.bound(eye, key, opts);
-            let pruned = pruned.or(if max_weight < opts.min_weight {
-                Some(Pruned::BelowWeight)
-            } else {
-                None
-            });
+            let pruned = pruned.or(opts.prune(key.ends_in_glass(), max_weight));
             list.push(ClassInfo {
                 id: (i + 1) as u16,
                 key: *key,
@@ -283,9 +279,6 @@ impl Cuboid {
                     in_glass = !in_glass;
                 }
             }
-        }
-        if pruned.is_none() && key.ends_in_glass() && !opts.inside {
-            pruned = Some(Pruned::NothingInside);
         }
         let w = if pruned == Some(Pruned::ImpossibleForIor) {
             0.0

@@ -249,12 +249,8 @@ impl Cylinder {
                     Some(Pruned::HiddenFace)
                 } else if first <= INNER && !outside_footprint {
                     Some(Pruned::Unsupported)
-                } else if inside && !opts.inside {
-                    Some(Pruned::NothingInside)
-                } else if max_weight < opts.min_weight {
-                    Some(Pruned::BelowWeight)
                 } else {
-                    None
+                    opts.prune(inside, max_weight)
                 };
                 ClassInfo {
                     id: (i + 1) as u16,

@@ -4,7 +4,7 @@ use super::fresnel::event_weight;
 use super::glass::{Glass, SurfaceHit};
 use super::rings::{self, Rings, Step};
 use super::solution::Solution;
-use crate::classes::{ClassInfo, ClassKey, ClassOptions, ClassSet, Pruned};
+use crate::classes::{ClassInfo, ClassKey, ClassOptions, ClassSet};
 use crate::{FresnelModel, Interaction, InvalidInput, MAX_EVENTS, NoPath, SolveOptions, Status};
 
 /// The name of the sphere's only surface.
@@ -79,13 +79,7 @@ impl Sphere {
             .enumerate()
             .map(|(i, (key, inside))| {
                 let max_weight = self.bound(&key, opts.fresnel);
-                let pruned = if inside && !opts.inside {
-                    Some(Pruned::NothingInside)
-                } else if max_weight < opts.min_weight {
-                    Some(Pruned::BelowWeight)
-                } else {
-                    None
-                };
+                let pruned = opts.prune(inside, max_weight);
                 ClassInfo {
                     id: (i + 1) as u16,
                     key,
