@@ -26,12 +26,35 @@ enum Command {
         #[arg(long, default_value_t = stability::SEED)]
         seed: u64,
     },
+    /// Traces a scene exactly (the reference): colour, path-class map, per-class layers.
+    Trace(commands::TraceArgs),
+    /// Lists the built-in scenes.
+    Scenes,
+    /// Compares two images: mean FLIP, PSNR, pixels over FLIP 0.1, class agreement.
+    Compare(commands::CompareArgs),
+    /// Writes the built-in scenes as glTF into a folder (default `assets/scenes`).
+    Assets {
+        /// The folder.
+        #[arg(default_value = "assets/scenes")]
+        dir: std::path::PathBuf,
+    },
 }
+
+mod commands;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Stability { json, seed } => run_stability(json, seed),
+        Command::Trace(a) => commands::report(commands::trace(&a)),
+        Command::Scenes => {
+            for (name, line) in vitreous::render::assets::SCENES {
+                println!("{name:18} {line}");
+            }
+            ExitCode::SUCCESS
+        }
+        Command::Compare(a) => commands::report(commands::compare(&a)),
+        Command::Assets { dir } => commands::report(commands::assets(&dir)),
     }
 }
 

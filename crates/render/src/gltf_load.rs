@@ -1,0 +1,433 @@
+use std::path::Path;
+
+use glam::{DMat4, DVec3};
+use serde_json::Value;
+use vitreous_core::FresnelModel;
+use vitreous_core::f64::{Cuboid, Cylinder, Sphere, Wall};
+
+use crate::SceneError;
+use crate::scene::{Camera, Glass, Mesh, Primitive, Scene, Texture};
+
+/// Loads a glTF 2.0 scene (`.gltf` with its buffers and textures, or `.glb`).
+///
+/// The camera is the first perspective camera of the default scene. Meshes are opaque and unlit:
+/// what the eye sees is the base-colour texture times its factor. A node whose `extras` hold
+/// `{"vitreous": {"glass": ...}}` is a glass primitive (its own mesh is only for other viewers).
+/// Errors name the node and the field.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let gltf_err = |e: gltf::Error| SceneError::Gltf {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    if !path.exists() {
+        return Err(SceneError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        });
+    }
+    let (doc, buffers, images) = gltf::import(path).map_err(gltf_err)?;
+    let name = path
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    build(&name, &doc, &buffers, &images)
+}
+
+/// Loads a scene from the bytes of a `.glb` (or a `.gltf` whose buffers are embedded).
+pub fn load_slice(bytes: &[u8], name: &str) -> Result<Scene, SceneError> {
+    let (doc, buffers, images) = gltf::import_slice(bytes).map_err(|e| SceneError::Gltf {
+        path: "<memory>".into(),
+        message: e.to_string(),
+    })?;
+    build(name, &doc, &buffers, &images)
+}
+
+fn node_name(n: &gltf::Node) -> String {
+    n.name().map_or_else(|| format!("#{}", n.index()), str::to_string)
+}
+
+fn extras(raw: &gltf::json::Extras) -> Option<Value> {
+    raw.as_ref()
+        .and_then(|r| serde_json::from_str::<Value>(r.get()).ok())
+}
+
+fn build(
+    name: &str,
+    doc: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+    images: &[gltf::image::Data],
+) -> Result<Scene, SceneError> {
+    let gscene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .ok_or_else(|| SceneError::Gltf {
+            path: name.into(),
+            message: "the file has no scene".into(),
+        })?;
+    let settings = extras(gscene.extras()).and_then(|v| v.get("vitreous").cloned());
+    let (background, medium_ior, fresnel) = parse_settings(settings.as_ref())?;
+    let mut out = Scene {
+        name: name.to_string(),
+        camera: Camera::look_at(DVec3::Z, DVec3::ZERO, DVec3::Y, 1.0),
+        meshes: Vec::new(),
+        textures: Vec::new(),
+        glass: Vec::new(),
+        background,
+        medium_ior,
+        fresnel,
+    };
+    let mut camera = None;
+    let mut texture_of_image: Vec<Option<usize>> = vec![None; images.len()];
+    let mut stack: Vec<(gltf::Node, DMat4)> = gscene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+    while let Some((node, parent)) = stack.pop() {
+        let nname = node_name(&node);
+        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+        let world = parent * local;
+        if !world.is_finite() {
+            return Err(SceneError::node(&nname, "transform", "NaN or infinite"));
+        }
+        for child in node.children() {
+            stack.push((child, world));
+        }
+        if let Some(v) = extras(node.extras()).and_then(|v| v.get("vitreous").cloned()) {
+            let primitive = parse_glass(&nname, &v, &world, medium_ior)?;
+            out.glass.push(Glass {
+                name: nname,
+                primitive,
+            });
+            continue;
+        }
+        if let Some(cam) = node.camera() {
+            if camera.is_none() {
+                if let gltf::camera::Projection::Perspective(p) = cam.projection() {
+                    let yfov = f64::from(p.yfov());
+                    if !(yfov > 0.0 && yfov < std::f64::consts::PI) {
+                        return Err(SceneError::Camera(format!(
+                            "node {nname:?}: yfov {yfov} is not in (0, pi)"
+                        )));
+                    }
+                    let eye = world.w_axis.truncate();
+                    let forward = (-world.z_axis.truncate()).normalize_or_zero();
+                    let up = world.y_axis.truncate().normalize_or_zero();
+                    if forward == DVec3::ZERO || up == DVec3::ZERO || forward.cross(up).length() < 1e-9 {
+                        return Err(SceneError::Camera(format!(
+                            "node {nname:?}: degenerate orientation"
+                        )));
+                    }
+                    camera = Some(Camera::look_at(eye, eye + forward, up, yfov));
+                }
+            }
+        }
+        if let Some(mesh) = node.mesh() {
+            for (k, prim) in mesh.primitives().enumerate() {
+                let m = read_primitive(
+                    &nname,
+                    k,
+                    &prim,
+                    &world,
+                    buffers,
+                    images,
+                    &mut out,
+                    &mut texture_of_image,
+                )?;
+                out.meshes.push(m);
+            }
+        }
+    }
+    out.camera = camera.ok_or_else(|| SceneError::Camera("the scene has no perspective camera".into()))?;
+    for g in &out.glass {
+        if g.primitive.glass().encloses(out.camera.eye) {
+            return Err(SceneError::Camera(format!(
+                "the camera is inside the glass {:?}; vitreous draws glass seen from outside",
+                g.name
+            )));
+        }
+    }
+    Ok(out)
+}
+
+fn parse_settings(v: Option<&Value>) -> Result<([f64; 3], f64, FresnelModel), SceneError> {
+    let bad = |field: &str, problem: &str| SceneError::Settings {
+        field: field.into(),
+        problem: problem.into(),
+    };
+    let mut background = [0.18, 0.18, 0.2];
+    let mut medium = 1.0;
+    let mut fresnel = FresnelModel::Exact;
+    let Some(v) = v else {
+        return Ok((background, medium, fresnel));
+    };
+    if let Some(b) = v.get("background") {
+        let arr = b
+            .as_array()
+            .filter(|a| a.len() == 3)
+            .ok_or_else(|| bad("background", "want [r, g, b]"))?;
+        for (k, c) in arr.iter().enumerate() {
+            background[k] = c
+                .as_f64()
+                .filter(|x| x.is_finite() && *x >= 0.0)
+                .ok_or_else(|| bad("background", "components must be finite and >= 0"))?;
+        }
+    }
+    if let Some(m) = v.get("medium_ior") {
+        medium = m
+            .as_f64()
+            .filter(|x| x.is_finite() && (1e-3..=1e3).contains(x))
+            .ok_or_else(|| bad("medium_ior", "must be a number in [1e-3, 1e3]"))?;
+    }
+    if let Some(f) = v.get("fresnel") {
+        fresnel = match f.as_str() {
+            Some("exact") => FresnelModel::Exact,
+            Some("schlick") => FresnelModel::Schlick,
+            Some("off") => FresnelModel::Off,
+            _ => return Err(bad("fresnel", "must be \"exact\", \"schlick\" or \"off\"")),
+        };
+    }
+    Ok((background, medium, fresnel))
+}
+
+fn parse_glass(node: &str, v: &Value, world: &DMat4, medium: f64) -> Result<Primitive, SceneError> {
+    let field = |f: &str| format!("extras.vitreous.{f}");
+    let num = |f: &str| -> Result<f64, SceneError> {
+        v.get(f)
+            .ok_or_else(|| SceneError::node(node, &field(f), "missing"))?
+            .as_f64()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| SceneError::node(node, &field(f), "must be a finite number"))
+    };
+    let opt = |f: &str| -> Result<Option<f64>, SceneError> {
+        if v.get(f).is_some() {
+            num(f).map(Some)
+        } else {
+            Ok(None)
+        }
+    };
+    let arr = |f: &str, n: usize| -> Result<Vec<f64>, SceneError> {
+        let a = v
+            .get(f)
+            .ok_or_else(|| SceneError::node(node, &field(f), "missing"))?
+            .as_array()
+            .filter(|a| a.len() == n)
+            .ok_or_else(|| SceneError::node(node, &field(f), format!("must be an array of {n} numbers")))?;
+        a.iter()
+            .map(|x| {
+                x.as_f64()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| SceneError::node(node, &field(f), "must hold finite numbers"))
+            })
+            .collect()
+    };
+    let ior = num("ior")?;
+    // The node's frame: translation, rotation, one uniform scale.
+    let t = world.w_axis.truncate();
+    let cols = [
+        world.x_axis.truncate(),
+        world.y_axis.truncate(),
+        world.z_axis.truncate(),
+    ];
+    let s = cols[0].length();
+    if !(s > 0.0) || cols.iter().any(|c| (c.length() - s).abs() > 1e-6 * s) {
+        return Err(SceneError::node(
+            node,
+            "transform",
+            "glass needs a uniform, non-zero scale",
+        ));
+    }
+    let axes = cols.map(|c| c / s);
+    if axes[0].dot(axes[1]).abs() > 1e-6
+        || axes[1].dot(axes[2]).abs() > 1e-6
+        || axes[0].dot(axes[2]).abs() > 1e-6
+    {
+        return Err(SceneError::node(
+            node,
+            "transform",
+            "glass needs a rotation without shear",
+        ));
+    }
+    let invalid = |e: vitreous_core::InvalidInput| SceneError::node(node, "extras.vitreous", e.to_string());
+    let kind = v.get("glass").and_then(Value::as_str).ok_or_else(|| {
+        SceneError::node(
+            node,
+            &field("glass"),
+            "missing (cuboid, cylinder, sphere or slab)",
+        )
+    })?;
+    Ok(match kind {
+        "cuboid" => {
+            let h = arr("half_extents", 3)?;
+            Primitive::Cuboid(
+                Cuboid::new(t, axes, [h[0] * s, h[1] * s, h[2] * s], ior, medium).map_err(invalid)?,
+            )
+        }
+        "slab" => {
+            let h = arr("half_extents", 2)?;
+            let th = num("thickness")?;
+            Primitive::Cuboid(
+                Cuboid::new(t, axes, [h[0] * s, 0.5 * th * s, h[1] * s], ior, medium).map_err(invalid)?,
+            )
+        }
+        "cylinder" => {
+            let wall = match opt("wall")? {
+                Some(w) => Some(Wall {
+                    thickness: w * s,
+                    bottom: opt("bottom")?.unwrap_or(0.0) * s,
+                }),
+                None => None,
+            };
+            Primitive::Cylinder(
+                Cylinder::new(
+                    t,
+                    axes[1],
+                    num("height")? * s,
+                    num("radius")? * s,
+                    wall,
+                    ior,
+                    medium,
+                )
+                .map_err(invalid)?,
+            )
+        }
+        "sphere" => Primitive::Sphere(Sphere::new(t, num("radius")? * s, ior, medium).map_err(invalid)?),
+        other => {
+            return Err(SceneError::node(
+                node,
+                &field("glass"),
+                format!("{other:?} is not one of cuboid, cylinder, sphere, slab"),
+            ));
+        }
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn read_primitive(
+    node: &str,
+    k: usize,
+    prim: &gltf::Primitive,
+    world: &DMat4,
+    buffers: &[gltf::buffer::Data],
+    images: &[gltf::image::Data],
+    scene: &mut Scene,
+    texture_of_image: &mut [Option<usize>],
+) -> Result<Mesh, SceneError> {
+    let place = format!("mesh primitive {k}");
+    if prim.mode() != gltf::mesh::Mode::Triangles {
+        return Err(SceneError::node(node, &place, "only triangle lists are drawn"));
+    }
+    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let positions: Vec<DVec3> = reader
+        .read_positions()
+        .ok_or_else(|| SceneError::node(node, &format!("{place} POSITION"), "missing"))?
+        .map(|p| world.transform_point3(DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)))
+        .collect();
+    if positions.iter().any(|p| !p.is_finite()) {
+        return Err(SceneError::node(
+            node,
+            &format!("{place} POSITION"),
+            "NaN or infinite coordinates",
+        ));
+    }
+    let uvs: Vec<[f64; 2]> = match reader.read_tex_coords(0) {
+        Some(t) => t.into_f32().map(|u| [u[0] as f64, u[1] as f64]).collect(),
+        None => vec![[0.0, 0.0]; positions.len()],
+    };
+    if uvs.len() != positions.len() {
+        return Err(SceneError::node(
+            node,
+            &format!("{place} TEXCOORD_0"),
+            "count differs from POSITION",
+        ));
+    }
+    let flat: Vec<u32> = match reader.read_indices() {
+        Some(i) => i.into_u32().collect(),
+        None => (0..positions.len() as u32).collect(),
+    };
+    if flat.len() % 3 != 0 {
+        return Err(SceneError::node(
+            node,
+            &format!("{place} indices"),
+            "not a multiple of 3",
+        ));
+    }
+    if let Some(bad) = flat.iter().find(|&&i| i as usize >= positions.len()) {
+        return Err(SceneError::node(
+            node,
+            &format!("{place} indices"),
+            format!("index {bad} out of range ({} vertices)", positions.len()),
+        ));
+    }
+    let indices = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let pbr = prim.material().pbr_metallic_roughness();
+    let f = pbr.base_color_factor();
+    let texture = match pbr.base_color_texture() {
+        Some(info) => {
+            let img = info.texture().source().index();
+            match texture_of_image.get(img).copied().flatten() {
+                Some(t) => t,
+                None => {
+                    let data = images.get(img).ok_or_else(|| {
+                        SceneError::node(node, &format!("{place} baseColorTexture"), "no such image")
+                    })?;
+                    scene.textures.push(to_rgba8(node, data)?);
+                    let t = scene.textures.len() - 1;
+                    if let Some(slot) = texture_of_image.get_mut(img) {
+                        *slot = Some(t);
+                    }
+                    t
+                }
+            }
+        }
+        None => {
+            scene.textures.push(Texture::solid([255; 4]));
+            scene.textures.len() - 1
+        }
+    };
+    Ok(Mesh {
+        name: node.to_string(),
+        positions,
+        uvs,
+        indices,
+        texture,
+        factor: [f[0] as f64, f[1] as f64, f[2] as f64],
+    })
+}
+
+fn to_rgba8(node: &str, d: &gltf::image::Data) -> Result<Texture, SceneError> {
+    use gltf::image::Format;
+    let n = (d.width as usize) * (d.height as usize);
+    let px: Vec<[u8; 4]> = match d.format {
+        Format::R8G8B8A8 => d
+            .pixels
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]])
+            .collect(),
+        Format::R8G8B8 => d
+            .pixels
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2], 255])
+            .collect(),
+        Format::R8G8 => d
+            .pixels
+            .chunks_exact(2)
+            .map(|c| [c[0], c[0], c[0], c[1]])
+            .collect(),
+        Format::R8 => d.pixels.iter().map(|&c| [c, c, c, 255]).collect(),
+        other => {
+            return Err(SceneError::node(
+                node,
+                "baseColorTexture",
+                format!("unsupported pixel format {other:?}"),
+            ));
+        }
+    };
+    if px.len() != n || n == 0 {
+        return Err(SceneError::node(
+            node,
+            "baseColorTexture",
+            "image size does not match its data",
+        ));
+    }
+    Ok(Texture {
+        width: d.width,
+        height: d.height,
+        rgba: px,
+    })
+}

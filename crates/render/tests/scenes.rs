@@ -1,0 +1,171 @@
+//! glTF round trips of the built-in scenes, and bad files that must give an error naming the place.
+use std::path::PathBuf;
+
+use serde_json::Value;
+use vitreous_render::{Primitive, SceneError, assets, load, load_slice, save};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vitreous-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn builtin_scenes_round_trip_through_gltf() {
+    let dir = tmp("roundtrip");
+    for (name, _) in assets::SCENES {
+        let a = assets::builtin(name).unwrap();
+        let path = save(&a, &dir).unwrap();
+        let b = load(&path).unwrap();
+        assert_eq!(b.name, a.name);
+        assert_eq!(b.meshes.len(), a.meshes.len(), "{name}");
+        assert_eq!(b.textures.len(), a.textures.len(), "{name}");
+        assert_eq!(b.glass.len(), a.glass.len());
+        assert_eq!(b.fresnel, a.fresnel);
+        assert!((b.medium_ior - a.medium_ior).abs() < 1e-12);
+        assert!((b.camera.eye - a.camera.eye).length() < 1e-5, "{name} camera");
+        assert!((b.camera.forward - a.camera.forward).length() < 1e-6);
+        assert!((b.camera.yfov - a.camera.yfov).abs() < 1e-6);
+        for (ma, mb) in a.meshes.iter().zip(&b.meshes) {
+            // Meshes come back in reverse node order only if the loader walks a stack: match by name.
+            let mb = b.meshes.iter().find(|m| m.name == ma.name).unwrap_or(mb);
+            assert_eq!(ma.indices, mb.indices, "{name}/{}", ma.name);
+            for (p, q) in ma.positions.iter().zip(&mb.positions) {
+                assert!((*p - *q).length() < 1e-5);
+            }
+            assert_eq!(a.textures[ma.texture], b.textures[mb.texture], "{name} texture");
+        }
+        for (ga, gb) in a.glass.iter().zip(&b.glass) {
+            match (ga.primitive, gb.primitive) {
+                (Primitive::Cuboid(x), Primitive::Cuboid(y)) => {
+                    assert!((x.center - y.center).length() < 1e-6);
+                    for k in 0..3 {
+                        assert!((x.half[k] - y.half[k]).abs() < 1e-6);
+                        assert!(x.axes[k].cross(y.axes[k]).length() < 1e-6);
+                    }
+                    assert!((x.n_glass - y.n_glass).abs() < 1e-12);
+                }
+                (Primitive::Cylinder(x), Primitive::Cylinder(y)) => {
+                    assert!((x.base - y.base).length() < 1e-6 && (x.axis - y.axis).length() < 1e-6);
+                    assert!((x.radius - y.radius).abs() < 1e-6 && (x.height - y.height).abs() < 1e-6);
+                    assert_eq!(x.wall.is_some(), y.wall.is_some());
+                }
+                (Primitive::Sphere(x), Primitive::Sphere(y)) => {
+                    assert!((x.center - y.center).length() < 1e-6 && (x.radius - y.radius).abs() < 1e-6);
+                }
+                _ => panic!("{name}: the primitive changed kind"),
+            }
+        }
+    }
+}
+
+/// The cube-graphics glTF as JSON, to break.
+fn doc(dir: &std::path::Path) -> Value {
+    let path = save(&assets::builtin("cube-graphics").unwrap(), dir).unwrap();
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn load_doc(dir: &std::path::Path, v: &Value) -> Result<vitreous_render::Scene, SceneError> {
+    let path = dir.join("broken.gltf");
+    std::fs::write(&path, serde_json::to_string(v).unwrap()).unwrap();
+    // The broken file refers to the original's buffer and texture, beside it.
+    load(&path)
+}
+
+fn glass_node(v: &mut Value) -> &mut Value {
+    v["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|n| n.get("extras").is_some())
+        .unwrap()
+}
+
+#[test]
+fn bad_files_name_the_node_and_the_field() {
+    let dir = tmp("bad");
+    let base = doc(&dir);
+
+    let mut v = base.clone();
+    glass_node(&mut v)["extras"]["vitreous"]["ior"] = Value::from(0.0);
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(
+        e.contains("cube") && e.contains("extras.vitreous") && e.contains("index"),
+        "{e}"
+    );
+
+    let mut v = base.clone();
+    glass_node(&mut v)["extras"]["vitreous"]["half_extents"] = serde_json::json!([1.0, -1.0, 1.0]);
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(e.contains("cube") && e.contains("extras.vitreous"), "{e}");
+
+    let mut v = base.clone();
+    glass_node(&mut v)["extras"]["vitreous"]["glass"] = Value::from("torus");
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(e.contains("extras.vitreous.glass") && e.contains("torus"), "{e}");
+
+    let mut v = base.clone();
+    glass_node(&mut v)["extras"]["vitreous"]
+        .as_object_mut()
+        .unwrap()
+        .remove("ior");
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(e.contains("extras.vitreous.ior") && e.contains("missing"), "{e}");
+
+    let mut v = base.clone();
+    glass_node(&mut v)["scale"] = serde_json::json!([1.0, 2.0, 1.0]);
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(e.contains("uniform"), "{e}");
+
+    // The camera inside the glass.
+    let mut v = base.clone();
+    let cam = v["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|n| n.get("camera").is_some())
+        .unwrap();
+    cam["translation"] = serde_json::json!([0.1, 1.0, 0.2]);
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(e.contains("inside the glass"), "{e}");
+
+    // No camera at all.
+    let mut v = base.clone();
+    for n in v["nodes"].as_array_mut().unwrap() {
+        n.as_object_mut().unwrap().remove("camera");
+    }
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(e.contains("camera"), "{e}");
+
+    // A zero field of view.
+    let mut v = base.clone();
+    v["cameras"][0]["perspective"]["yfov"] = Value::from(0.0);
+    assert!(load_doc(&dir, &v).is_err());
+
+    // An index out of range: the last index points past the vertices.
+    let mut v = base.clone();
+    v["accessors"][2]["count"] = Value::from(1_000_000);
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(!e.is_empty());
+
+    // Bad scene settings.
+    let mut v = base.clone();
+    v["scenes"][0]["extras"]["vitreous"]["fresnel"] = Value::from("sometimes");
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(e.contains("fresnel"), "{e}");
+
+    // Not glTF at all, and a missing file.
+    assert!(matches!(
+        load_slice(b"not a gltf file", "x"),
+        Err(SceneError::Gltf { .. })
+    ));
+    assert!(matches!(
+        load(&dir.join("missing.gltf")),
+        Err(SceneError::Io { .. })
+    ));
+    // A missing texture file.
+    let mut v = base.clone();
+    v["images"][0]["uri"] = Value::from("no-such-texture.png");
+    assert!(load_doc(&dir, &v).is_err());
+}

@@ -1,0 +1,221 @@
+//! The `trace`, `compare` and `assets` subcommands: library errors become one clear line.
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use vitreous::render::reference::{TraceOptions, Tracer};
+use vitreous::render::{Scene, assets, classmap, compare as cmp};
+
+/// A subcommand's failure, printed as one line.
+pub struct Failure(String);
+
+impl<E: std::fmt::Display> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure(e.to_string())
+    }
+}
+
+/// Prints a failure as `vitreous: ...` and maps it to exit code 1.
+pub fn report(r: Result<(), Failure>) -> ExitCode {
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure(m)) => {
+            eprintln!("vitreous: {m}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `vitreous trace`.
+#[derive(clap::Args)]
+pub struct TraceArgs {
+    /// A built-in scene (`vitreous scenes`) or a .gltf/.glb file.
+    #[arg(default_value = assets::DEFAULT_SCENE)]
+    pub scene: String,
+    /// The image.
+    #[arg(short, long, default_value = "trace.png")]
+    pub output: PathBuf,
+    /// Width in pixels.
+    #[arg(long, default_value_t = 640)]
+    pub width: u32,
+    /// Height in pixels.
+    #[arg(long, default_value_t = 480)]
+    pub height: u32,
+    /// Samples per pixel per axis (N x N stratified).
+    #[arg(long, default_value_t = 1)]
+    pub spp: u32,
+    /// The largest number of glass events on a path.
+    #[arg(long, default_value_t = 10)]
+    pub depth: usize,
+    /// Also write the path-class map, with a legend, here.
+    #[arg(long)]
+    pub classes: Option<PathBuf>,
+    /// Also write one image per class and the combined one into this folder.
+    #[arg(long)]
+    pub layers: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A built-in scene by name, or a file.
+pub fn scene(name: &str) -> Result<Scene, Failure> {
+    if assets::SCENES.iter().any(|(n, _)| *n == name) {
+        return Ok(assets::builtin(name)?);
+    }
+    let path = Path::new(name);
+    if path.extension().is_some_and(|e| e == "gltf" || e == "glb") || path.exists() {
+        return Ok(vitreous::render::load(path)?);
+    }
+    Err(Failure(format!(
+        "no built-in scene and no file named {name:?} (see `vitreous scenes`)"
+    )))
+}
+
+fn check_size(w: u32, h: u32) -> Result<(), Failure> {
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(Failure(format!(
+            "image size {w}x{h}: width and height must be in 1..=16384"
+        )));
+    }
+    Ok(())
+}
+
+fn save_png(path: &Path, rgba: &[u8], w: u32, h: u32) -> Result<(), Failure> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Failure(format!("{}: {e}", dir.display())))?;
+    }
+    image::save_buffer(path, rgba, w, h, image::ColorType::Rgba8)
+        .map_err(|e| Failure(format!("{}: {e}", path.display())))
+}
+
+/// Runs `vitreous trace`.
+pub fn trace(a: &TraceArgs) -> Result<(), Failure> {
+    check_size(a.width, a.height)?;
+    if a.spp == 0 || a.spp > 64 {
+        return Err(Failure(format!("--spp {}: must be in 1..=64", a.spp)));
+    }
+    let scene = scene(&a.scene)?;
+    let opts = TraceOptions {
+        width: a.width,
+        height: a.height,
+        spp: a.spp,
+        max_depth: a.depth.clamp(1, 16),
+        progress: !a.json,
+        ..TraceOptions::default()
+    };
+    let tracer = Tracer::new(&scene, opts).map_err(|e| Failure(format!("scene {}: {e}", scene.name)))?;
+    let img = tracer.render();
+    save_png(&a.output, &img.rgba8(), a.width, a.height)?;
+    let classes = img.classes();
+    if let Some(path) = &a.classes {
+        let (px, h) = classmap::render(&img.class_ids(), a.width, a.height, &|id| img.label(id));
+        let bytes: Vec<u8> = px.into_iter().flatten().collect();
+        save_png(path, &bytes, a.width, h)?;
+    }
+    if let Some(dir) = &a.layers {
+        for (id, label, _) in &classes {
+            let file = format!("{id:05}-{}.png", label.replace(['>', '(', ')', ':'], "_"));
+            save_png(&dir.join(file), &img.layer_rgba8(*id), a.width, a.height)?;
+        }
+        save_png(&dir.join("combined.png"), &img.rgba8(), a.width, a.height)?;
+    }
+    if a.json {
+        let out = serde_json::json!({
+            "scene": scene.name,
+            "width": a.width,
+            "height": a.height,
+            "spp": a.spp,
+            "seconds": img.elapsed.as_secs_f64(),
+            "rays": img.rays,
+            "classes": classes.iter().map(|(id, label, pixels)| serde_json::json!({
+                "id": id, "label": label, "pixels": pixels,
+            })).collect::<Vec<_>>(),
+        });
+        println!("{out}");
+    } else {
+        println!(
+            "{}: {}x{} at {}x{} samples, {} rays in {:.2} s -> {}",
+            scene.name,
+            a.width,
+            a.height,
+            a.spp,
+            a.spp,
+            img.rays,
+            img.elapsed.as_secs_f64(),
+            a.output.display()
+        );
+        for (id, label, pixels) in &classes {
+            println!("  class {id:5} {label:40} {pixels} px");
+        }
+    }
+    Ok(())
+}
+
+/// `vitreous compare`.
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// The reference image.
+    pub reference: PathBuf,
+    /// The image to measure.
+    pub candidate: PathBuf,
+    /// Write the FLIP error map here.
+    #[arg(long)]
+    pub heatmap: Option<PathBuf>,
+    /// Two class maps (reference, candidate) to measure their agreement.
+    #[arg(long, num_args = 2, value_names = ["REF_MAP", "CAND_MAP"])]
+    pub classes: Option<Vec<PathBuf>>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn read_rgba(path: &Path) -> Result<(Vec<u8>, u32, u32), Failure> {
+    let img = image::open(path)
+        .map_err(|e| Failure(format!("{}: {e}", path.display())))?
+        .to_rgba8();
+    let (w, h) = img.dimensions();
+    Ok((img.into_raw(), w, h))
+}
+
+/// Runs `vitreous compare`.
+pub fn compare(a: &CompareArgs) -> Result<(), Failure> {
+    let (r, w, h) = read_rgba(&a.reference)?;
+    let (c, w2, h2) = read_rgba(&a.candidate)?;
+    if (w, h) != (w2, h2) {
+        return Err(cmp::CompareError::Size(w, h, w2, h2).into());
+    }
+    let (mut m, values) = cmp::compare(&r, &c, w, h)?;
+    if let Some(maps) = &a.classes {
+        let (ra, rw, _) = read_rgba(&maps[0])?;
+        let (ca, cw, _) = read_rgba(&maps[1])?;
+        if rw != w || cw != w {
+            return Err(Failure("the class maps must be as wide as the images".into()));
+        }
+        m.class_agreement = Some(cmp::class_agreement(&ra, &ca, w, h)?);
+    }
+    if let Some(path) = &a.heatmap {
+        save_png(path, &cmp::heatmap(&values, w, h), w, h)?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&m).expect("serialisable"));
+    } else {
+        println!(
+            "mean FLIP {:.4}, PSNR {:.2} dB, {:.2}% of pixels over FLIP 0.1{}",
+            m.flip_mean,
+            m.psnr_db,
+            100.0 * m.frac_flip_over_0_1,
+            m.class_agreement
+                .map_or(String::new(), |c| format!(", classes agree on {:.2}%", 100.0 * c))
+        );
+    }
+    Ok(())
+}
+
+/// Runs `vitreous assets`.
+pub fn assets(dir: &Path) -> Result<(), Failure> {
+    for (name, _) in assets::SCENES {
+        let path = vitreous::render::save(&assets::builtin(name)?, dir)?;
+        println!("{}", path.display());
+    }
+    Ok(())
+}
