@@ -21,6 +21,7 @@ mod error;
 pub mod font;
 mod gltf_load;
 mod gltf_save;
+pub mod gpu;
 pub mod reference;
 mod scene;
 

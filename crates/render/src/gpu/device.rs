@@ -1,0 +1,131 @@
+//! Choosing the adapter and opening the device.
+use std::fmt;
+
+/// Which graphics API to ask for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Backend {
+    /// A hardware adapter if there is one, else lavapipe (Vulkan on the CPU), else GL on llvmpipe;
+    /// `WGPU_BACKEND` narrows the search.
+    #[default]
+    Auto,
+    /// Vulkan only.
+    Vulkan,
+    /// OpenGL / GLES only.
+    Gl,
+}
+
+/// Why no GPU could be used.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// No adapter matched.
+    #[error("no GPU adapter found{0} (install mesa-vulkan-drivers for lavapipe, or libegl1 for GL)")]
+    NoAdapter(String),
+    /// The adapter refused a device.
+    #[error("the adapter {adapter} refused a device: {message}")]
+    Device {
+        /// The adapter's name.
+        adapter: String,
+        /// Why.
+        message: String,
+    },
+    /// A buffer could not be read back, or the device was lost.
+    #[error("GPU work failed: {0}")]
+    Work(String),
+    /// The work does not fit the adapter's limits.
+    #[error("too large for this adapter: {0}")]
+    Limits(String),
+}
+
+/// A device and its queue, with what was chosen.
+pub struct Gpu {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter's name, type and backend.
+    pub info: wgpu::AdapterInfo,
+}
+
+impl fmt::Debug for Gpu {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "Gpu({} on {:?})", self.info.name, self.info.backend)
+    }
+}
+
+/// The preference of an adapter: hardware first, then lavapipe (Vulkan on the CPU), then GL.
+fn rank(info: &wgpu::AdapterInfo) -> u32 {
+    use wgpu::DeviceType::*;
+    match (info.device_type, info.backend) {
+        (DiscreteGpu, _) => 0,
+        (IntegratedGpu, _) => 1,
+        (VirtualGpu, _) => 2,
+        (Cpu, wgpu::Backend::Vulkan) => 3,
+        (_, wgpu::Backend::Gl) => 5,
+        _ => 4,
+    }
+}
+
+impl Gpu {
+    /// Opens a device. `adapter` (or `WGPU_ADAPTER_NAME`) picks one whose name contains it,
+    /// ignoring case; `WGPU_BACKEND` narrows [`Backend::Auto`].
+    pub fn new(backend: Backend, adapter: Option<&str>) -> Result<Self, GpuError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        desc.backends = match backend {
+            Backend::Vulkan => wgpu::Backends::VULKAN,
+            Backend::Gl => wgpu::Backends::GL,
+            Backend::Auto if std::env::var_os("WGPU_BACKEND").is_some() => desc.backends,
+            Backend::Auto => wgpu::Backends::all(),
+        };
+        let backends = desc.backends;
+        let instance = wgpu::Instance::new(desc);
+        let name = adapter
+            .map(str::to_string)
+            .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok())
+            .map(|s| s.to_lowercase());
+        let mut adapters: Vec<wgpu::Adapter> = pollster::block_on(instance.enumerate_adapters(backends))
+            .into_iter()
+            .filter(|a| {
+                name.as_ref()
+                    .is_none_or(|n| a.get_info().name.to_lowercase().contains(n))
+            })
+            .collect();
+        adapters.sort_by_key(|a| rank(&a.get_info()));
+        let Some(chosen) = adapters.into_iter().next() else {
+            let what = match &name {
+                Some(n) => format!(" named like {n:?} for {backends:?}"),
+                None => format!(" for {backends:?}"),
+            };
+            return Err(GpuError::NoAdapter(what));
+        };
+        Self::from_adapter(&chosen)
+    }
+
+    /// Opens a device on a given adapter, with the adapter's own limits (wgpu's defaults cap
+    /// storage buffers at 128 MiB and GL at WebGL2 levels).
+    pub fn from_adapter(adapter: &wgpu::Adapter) -> Result<Self, GpuError> {
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("vitreous"),
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::Device {
+            adapter: info.name.clone(),
+            message: e.to_string(),
+        })?;
+        Ok(Self { device, queue, info })
+    }
+
+    /// Wraps a device and queue the caller already has (its own wgpu program).
+    pub fn from_parts(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Self {
+        Self { device, queue, info }
+    }
+
+    /// `"name (backend, type)"`.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} ({:?}, {:?})",
+            self.info.name, self.info.backend, self.info.device_type
+        )
+    }
+}

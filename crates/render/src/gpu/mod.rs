@@ -1,0 +1,12 @@
+//! The GPU side (wgpu 30): choosing an adapter (a hardware GPU, else lavapipe, else GL on
+//! llvmpipe) and the compute solvers of the virtual vertices.
+//!
+//! This is the first part of the GPU renderer: the device and the parallel-stack solver (the
+//! planar classes of the cuboid and the slab). The render passes come next.
+pub mod device;
+pub mod solve;
+
+pub use device::{Backend, Gpu, GpuError};
+
+/// The WGSL sources, by name, for validation and for building pipelines.
+pub const SHADERS: &[(&str, &str)] = &[("stack.wgsl", include_str!("../shaders/stack.wgsl"))];

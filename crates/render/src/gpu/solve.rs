@@ -1,0 +1,200 @@
+//! The compute pass that solves the virtual vertices of the parallel-stack classes.
+use glam::DVec3;
+use wgpu::util::DeviceExt;
+
+use super::{Gpu, GpuError};
+
+/// The floats of one class for `stack.wgsl`.
+pub const CLASS_FLOATS: usize = 48;
+
+/// One class of parallel planes after unfolding, in coordinates relative to the eye, as the
+/// shader reads it: the mirror map, the stack's normal, the planes' distances, the indices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StackClass(pub [f32; CLASS_FLOATS]);
+
+impl StackClass {
+    /// The class of a path from `eye`, if its unfolded planes are parallel (else the non-parallel
+    /// chain solver applies, on the CPU for now) and at most 15 refract.
+    pub fn from_path(path: &vitreous_core::f64::Path, eye: DVec3) -> Option<Self> {
+        let f = |m: DVec3| path.unfold(m + eye).point - eye;
+        let u0 = path.unfold(eye);
+        let k = u0.refractions;
+        if k == 0 || k > 15 || !u0.is_parallel() {
+            return None;
+        }
+        let b = f(DVec3::ZERO);
+        let cols = [f(DVec3::X) - b, f(DVec3::Y) - b, f(DVec3::Z) - b];
+        let mut u = u0.planes[0].normal;
+        if (u0.planes[0].point - eye).dot(u) < 0.0 {
+            u = -u;
+        }
+        let mut d = [0f32; CLASS_FLOATS];
+        for (i, c) in cols.iter().enumerate() {
+            d[3 * i] = c.x as f32;
+            d[3 * i + 1] = c.y as f32;
+            d[3 * i + 2] = c.z as f32;
+        }
+        d[9..12].copy_from_slice(&b.as_vec3().to_array());
+        d[12..15].copy_from_slice(&u.as_vec3().to_array());
+        d[15] = k as f32;
+        for j in 0..k {
+            d[16 + j] = (u0.planes[j].point - eye).dot(u) as f32;
+        }
+        for j in 0..=k {
+            d[32 + j] = u0.indices[j] as f32;
+        }
+        Some(Self(d))
+    }
+}
+
+/// The stack solver's pipeline.
+pub struct StackSolver {
+    pipeline: wgpu::ComputePipeline,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    vertices: u32,
+    classes: u32,
+    max_iterations: u32,
+    _pad: u32,
+}
+
+impl StackSolver {
+    /// Builds the pipeline.
+    pub fn new(gpu: &Gpu) -> Self {
+        let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("stack.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(super::SHADERS[0].1.into()),
+        });
+        let pipeline = gpu
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("stack solver"),
+                layout: None,
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        Self { pipeline }
+    }
+
+    /// Solves every point (relative to the eye) for every class: `out[c * points + v]` is
+    /// `V.xyz` (relative to the eye) and the status code in `w` (0 solved).
+    pub fn solve(
+        &self,
+        gpu: &Gpu,
+        classes: &[StackClass],
+        points: &[[f32; 3]],
+        max_iterations: u32,
+    ) -> Result<Vec<[f32; 4]>, GpuError> {
+        if classes.is_empty() || points.is_empty() {
+            return Ok(Vec::new());
+        }
+        let groups = points.len().div_ceil(64);
+        let limits = gpu.device.limits();
+        let out_size = (classes.len() * points.len() * 16) as u64;
+        if groups > limits.max_compute_workgroups_per_dimension as usize
+            || classes.len() > limits.max_compute_workgroups_per_dimension as usize
+            || out_size > limits.max_storage_buffer_binding_size
+            || out_size > limits.max_buffer_size
+        {
+            return Err(GpuError::Limits(format!(
+                "{} points x {} classes ({} bytes of output)",
+                points.len(),
+                classes.len(),
+                out_size
+            )));
+        }
+        let dev = &gpu.device;
+        let params = Params {
+            vertices: points.len() as u32,
+            classes: classes.len() as u32,
+            max_iterations,
+            _pad: 0,
+        };
+        let pts: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
+        let cls: Vec<f32> = classes.iter().flat_map(|c| c.0).collect();
+        let ub = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let pb = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("points"),
+            contents: bytemuck::cast_slice(&pts),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let cb = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("classes"),
+            contents: bytemuck::cast_slice(&cls),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let ob = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("virtual vertices"),
+            size: out_size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let rb = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("read-back"),
+            size: out_size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = self.pipeline.get_bind_group_layout(0);
+        let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("stack solver"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: ub.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: pb.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: cb.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: ob.as_entire_binding(),
+                },
+            ],
+        });
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("solve") });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("stack solver"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(groups as u32, classes.len() as u32, 1);
+        }
+        enc.copy_buffer_to_buffer(&ob, 0, &rb, 0, out_size);
+        gpu.queue.submit([enc.finish()]);
+        let slice = rb.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        dev.poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Work(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Work(e.to_string()))?
+            .map_err(|e| GpuError::Work(e.to_string()))?;
+        let view = slice
+            .get_mapped_range()
+            .map_err(|e| GpuError::Work(e.to_string()))?;
+        let out: Vec<[f32; 4]> = bytemuck::cast_slice(&view).to_vec();
+        drop(view);
+        rb.unmap();
+        Ok(out)
+    }
+}

@@ -1,0 +1,145 @@
+//! The GPU side against the core: every WGSL shader validates with naga; the compute pass's virtual
+//! vertices equal the f64 core's within 1e-5 relative on the asset scenes. Without an adapter the
+//! GPU tests say so loudly, and fail when `CI` is set.
+use glam::DVec3;
+use vitreous_core::{ClassOptions, SolveOptions};
+use vitreous_render::gpu::solve::{StackClass, StackSolver};
+use vitreous_render::gpu::{Backend, Gpu, SHADERS};
+use vitreous_render::{Primitive, assets};
+
+#[test]
+fn every_shader_parses_and_validates() {
+    for (name, src) in SHADERS {
+        let module = naga::front::wgsl::parse_str(src)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(src, name)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(src, name)));
+    }
+}
+
+/// The GPU, or `None` after saying loudly why there is none (a panic when `CI` is set).
+fn gpu() -> Option<Gpu> {
+    match Gpu::new(Backend::Auto, None) {
+        Ok(g) => {
+            eprintln!("GPU tests on {}", g.describe());
+            Some(g)
+        }
+        Err(e) if std::env::var_os("CI").is_some() => panic!("CI is set and there is no GPU: {e}"),
+        Err(e) => {
+            eprintln!("\n*** SKIPPED: no GPU adapter: {e} ***\n");
+            None
+        }
+    }
+}
+
+#[test]
+fn gpu_stack_solver_matches_the_core() {
+    let Some(gpu) = gpu() else { return };
+    let solver = StackSolver::new(&gpu);
+    let opts = SolveOptions::default();
+    let mut compared = 0;
+    let (mut worst64, mut worst32) = (0.0f64, 0.0f64);
+    for name in [
+        "cube-graphics",
+        "cube-eraser",
+        "cube-three-faces",
+        "plate",
+        "water-tank",
+    ] {
+        let scene = assets::builtin(name).unwrap();
+        let eye = scene.camera.eye;
+        let Primitive::Cuboid(cube) = scene.glass[0].primitive else {
+            continue;
+        };
+        let set = cube.classes(eye, &ClassOptions::default()).unwrap();
+        // The classes the GPU solves, with their paths.
+        let classes: Vec<_> = set
+            .kept()
+            .filter_map(|c| {
+                let path = cube.path(&c.key).ok()?;
+                StackClass::from_path(&path, eye).map(|s| (c.key, c.label.clone(), s))
+            })
+            .collect();
+        assert!(!classes.is_empty(), "{name}: no parallel class");
+        // Every mesh vertex, and a grid of points around the glass.
+        let mut points: Vec<DVec3> = scene
+            .meshes
+            .iter()
+            .flat_map(|m| m.positions.iter().copied())
+            .collect();
+        for i in 0..512 {
+            let t = i as f64 / 512.0;
+            points.push(cube.center + DVec3::new((t * 91.0).sin(), (t * 37.0).cos(), (t * 53.0).sin()) * 3.0);
+        }
+        let rel: Vec<[f32; 3]> = points.iter().map(|p| (*p - eye).as_vec3().to_array()).collect();
+        let stacks: Vec<StackClass> = classes.iter().map(|c| c.2).collect();
+        let out = solver.solve(&gpu, &stacks, &rel, 64).unwrap();
+        let mut mismatched = 0;
+        let mut total = 0;
+        for (ci, (key, label, _)) in classes.iter().enumerate() {
+            for (vi, p) in points.iter().enumerate() {
+                let s = cube.solve(eye, *p, key, &opts);
+                if !s.is_solved() {
+                    continue;
+                }
+                total += 1;
+                let g = out[ci * points.len() + vi];
+                if g[3] != 0.0 {
+                    mismatched += 1;
+                    continue;
+                }
+                let v = DVec3::new(g[0] as f64, g[1] as f64, g[2] as f64) + eye;
+                let scale = (s.virtual_vertex - eye).length().max(cube.half[0]);
+                let dev = (v - s.virtual_vertex).length() / scale;
+                assert!(
+                    dev <= 1e-5,
+                    "{name} {label}: GPU V off by {dev:e} (relative) at point {p:?}"
+                );
+                // And the f32 core, the same arithmetic in the same coordinates.
+                let p32 = f32_path(&cube.path(key).unwrap(), eye);
+                let s32 = p32.solve(vitreous_core::f32::Vec3::ZERO, (*p - eye).as_vec3(), &opts);
+                if s32.is_solved() {
+                    let d32 = (v - eye - s32.virtual_vertex.as_dvec3()).length() / scale;
+                    worst32 = worst32.max(d32);
+                }
+                worst64 = worst64.max(dev);
+                compared += 1;
+            }
+        }
+        // The GPU solves the planes extended; it may not refuse what the core solves, but
+        // within rounding of a zero-thickness layer the two may round differently.
+        assert!(
+            mismatched * 1000 <= total,
+            "{name}: the GPU refused {mismatched} of {total} solvable points"
+        );
+    }
+    eprintln!(
+        "{compared} virtual vertices: worst relative deviation from f64 {worst64:.2e}, from the f32 core {worst32:.2e}"
+    );
+    assert!(compared > 1000, "{compared} virtual vertices compared");
+    // The f32 core does the same arithmetic: a few ulps apart.
+    assert!(
+        worst32 <= 16.0 * f32::EPSILON as f64,
+        "GPU against the f32 core: {worst32:e}"
+    );
+}
+
+/// The f32 twin of a path, in coordinates relative to `origin`.
+fn f32_path(path: &vitreous_core::f64::Path, origin: DVec3) -> vitreous_core::f32::Path {
+    let mut p = vitreous_core::f32::Path::new(path.n_eye() as f32);
+    for e in path.events() {
+        p.push(vitreous_core::f32::Event {
+            plane: vitreous_core::f32::Plane {
+                point: (e.plane.point - origin).as_vec3(),
+                normal: e.plane.normal.as_vec3(),
+            },
+            interaction: e.interaction,
+            n_beyond: e.n_beyond as f32,
+        });
+    }
+    p
+}
