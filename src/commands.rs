@@ -219,3 +219,110 @@ pub fn assets(dir: &Path) -> Result<(), Failure> {
     }
     Ok(())
 }
+
+/// `vitreous render`.
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// A built-in scene (`vitreous scenes`) or a .gltf/.glb file.
+    #[arg(default_value = assets::DEFAULT_SCENE)]
+    pub scene: String,
+    /// The image.
+    #[arg(short, long, default_value = "vitreous.png")]
+    pub output: PathBuf,
+    /// Width in pixels.
+    #[arg(long, default_value_t = 640)]
+    pub width: u32,
+    /// Height in pixels.
+    #[arg(long, default_value_t = 480)]
+    pub height: u32,
+    /// Tessellation: the longest edge, as a fraction of the scene's size.
+    #[arg(long, default_value_t = 1.0 / 128.0)]
+    pub max_edge: f64,
+    /// Also write the path-class map, with a legend, here.
+    #[arg(long)]
+    pub classes: Option<PathBuf>,
+    /// `auto`, `vulkan` or `gl`.
+    #[arg(long, default_value = "auto")]
+    pub backend: String,
+    /// Use the adapter whose name contains this.
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `vitreous render`.
+pub fn render(a: &RenderArgs) -> Result<(), Failure> {
+    use vitreous::render::gpu::{Backend, Gpu, render::RenderOptions};
+    check_size(a.width, a.height)?;
+    if !(a.max_edge > 0.0 && a.max_edge <= 1.0) {
+        return Err(Failure(format!("--max-edge {}: must be in (0, 1]", a.max_edge)));
+    }
+    let backend = match a.backend.as_str() {
+        "auto" => Backend::Auto,
+        "vulkan" => Backend::Vulkan,
+        "gl" => Backend::Gl,
+        other => return Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
+    };
+    let scene = scene(&a.scene)?;
+    let gpu = Gpu::new(backend, a.adapter.as_deref())?;
+    let opts = RenderOptions {
+        width: a.width,
+        height: a.height,
+        max_edge: a.max_edge,
+        ..RenderOptions::default()
+    };
+    let frame = vitreous::render::gpu::render::render(&gpu, &scene, &opts)?;
+    save_png(&a.output, &frame.rgba, a.width, a.height)?;
+    let label = |id: u32| -> String {
+        match id {
+            vitreous::render::reference::DIRECT => "direct".into(),
+            vitreous::render::reference::OTHER => "other".into(),
+            _ => frame
+                .classes
+                .iter()
+                .find(|c| c.0 == id)
+                .map_or(format!("class {id}"), |c| c.1.clone()),
+        }
+    };
+    if let Some(path) = &a.classes {
+        let (px, h) = classmap::render(&frame.class_ids, a.width, a.height, &label);
+        let bytes: Vec<u8> = px.into_iter().flatten().collect();
+        save_png(path, &bytes, a.width, h)?;
+    }
+    if a.json {
+        let out = serde_json::json!({
+            "scene": scene.name,
+            "adapter": gpu.info.name,
+            "backend": format!("{:?}", gpu.info.backend),
+            "width": a.width,
+            "height": a.height,
+            "classes": frame.classes.iter().map(|(id, label, tris, on_gpu)| serde_json::json!({
+                "id": id, "label": label, "triangles": tris, "solved_on_gpu": on_gpu,
+            })).collect::<Vec<_>>(),
+            "tessellated_triangles": frame.tessellated_triangles,
+            "solve_ms": frame.solve_ms,
+            "classify_ms": frame.classify_ms,
+            "raster_ms": frame.raster_ms,
+            "total_ms": frame.solve_ms + frame.classify_ms + frame.raster_ms,
+            "timing_source": "cpu wall time around each stage (one frame)",
+        });
+        println!("{out}");
+    } else {
+        println!(
+            "{} on {}: {}x{}, {} classes, {} triangles; solve {:.1} ms, classify {:.1} ms, raster {:.1} ms -> {}",
+            scene.name,
+            gpu.describe(),
+            a.width,
+            a.height,
+            frame.classes.len(),
+            frame.tessellated_triangles,
+            frame.solve_ms,
+            frame.classify_ms,
+            frame.raster_ms,
+            a.output.display()
+        );
+    }
+    Ok(())
+}

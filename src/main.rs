@@ -28,6 +28,8 @@ enum Command {
     },
     /// Traces a scene exactly (the reference): colour, path-class map, per-class layers.
     Trace(commands::TraceArgs),
+    /// Renders a scene with the chapter's method on the GPU (virtual vertices, rasterised).
+    Render(commands::RenderArgs),
     /// Lists the built-in scenes.
     Scenes,
     /// Compares two images: mean FLIP, PSNR, pixels over FLIP 0.1, class agreement.
@@ -47,6 +49,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Stability { json, seed } => run_stability(json, seed),
         Command::Trace(a) => commands::report(commands::trace(&a)),
+        Command::Render(a) => commands::report(commands::render(&a)),
         Command::Scenes => {
             for (name, line) in vitreous::render::assets::SCENES {
                 println!("{name:18} {line}");

@@ -4,9 +4,15 @@
 //! This is the first part of the GPU renderer: the device and the parallel-stack solver (the
 //! planar classes of the cuboid and the slab). The render passes come next.
 pub mod device;
+pub mod render;
 pub mod solve;
+mod tessellate;
 
 pub use device::{Backend, Gpu, GpuError};
 
 /// The WGSL sources, by name, for validation and for building pipelines.
-pub const SHADERS: &[(&str, &str)] = &[("stack.wgsl", include_str!("../shaders/stack.wgsl"))];
+pub const SHADERS: &[(&str, &str)] = &[
+    ("stack.wgsl", include_str!("../shaders/stack.wgsl")),
+    ("mesh.wgsl", include_str!("../shaders/mesh.wgsl")),
+    ("composite.wgsl", include_str!("../shaders/composite.wgsl")),
+];

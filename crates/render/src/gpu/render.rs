@@ -1,0 +1,676 @@
+//! A first GPU renderer: the chapter's method on wgpu. The meshes are tessellated; the virtual
+//! vertices of every kept class are solved (the parallel-stack classes by the compute pass, the
+//! others on the CPU by the core for now); each class's virtual meshes are rasterised into a layer
+//! and added, weighted per pixel by the class's share of the pixel's eye ray (exact
+//! classification, on the CPU for now), with the background where a class's layer is empty.
+use std::collections::HashMap;
+use std::time::Instant;
+
+use glam::{DMat4, DVec3};
+use rayon::prelude::*;
+use vitreous_core::f64::glass::{ClassifyLimits, classify};
+use vitreous_core::{ClassKey, ClassOptions, SolveOptions};
+use wgpu::util::DeviceExt;
+
+use super::solve::{StackClass, StackSolver};
+use super::tessellate::tessellate;
+use super::{Gpu, GpuError, SHADERS};
+use crate::scene::{Primitive, Scene};
+
+/// How to render.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Tessellation: no edge longer than this fraction of the scene's size (default 1/128).
+    pub max_edge: f64,
+    /// The most triangles after tessellation.
+    pub max_triangles: usize,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            width: 640,
+            height: 480,
+            max_edge: 1.0 / 128.0,
+            max_triangles: 4_000_000,
+        }
+    }
+}
+
+/// A rendered frame.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// sRGB RGBA bytes.
+    pub rgba: Vec<u8>,
+    /// The dominant class of each pixel (the reference tracer's ids).
+    pub class_ids: Vec<u32>,
+    /// The classes drawn: id, label, triangles drawn, solved on the GPU.
+    pub classes: Vec<(u32, String, usize, bool)>,
+    /// Triangles after tessellation.
+    pub tessellated_triangles: usize,
+    /// Milliseconds: solving the virtual vertices (GPU and CPU), classifying, rasterising.
+    pub solve_ms: f64,
+    /// Classifying the pixels.
+    pub classify_ms: f64,
+    /// Rasterising and compositing.
+    pub raster_ms: f64,
+}
+
+/// Renders a scene (its first glass primitive).
+pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, GpuError> {
+    let (w, h) = (opts.width, opts.height);
+    let eye = scene.camera.eye;
+    // Tessellate every mesh into one vertex array, keeping per-mesh index ranges.
+    let (mut lo, mut hi) = (eye, eye);
+    for m in &scene.meshes {
+        for p in &m.positions {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+    }
+    let size = (hi - lo).length().max(1e-9);
+    let mut positions: Vec<DVec3> = Vec::new();
+    let mut uvs: Vec<[f32; 2]> = Vec::new();
+    let mut tris: Vec<u32> = Vec::new();
+    let mut ranges = Vec::new();
+    for m in &scene.meshes {
+        let (p, u, t) = tessellate(
+            &m.positions,
+            &m.uvs,
+            &m.indices,
+            opts.max_edge * size,
+            opts.max_triangles,
+        );
+        let base = positions.len() as u32;
+        let first = tris.len() as u32;
+        positions.extend(p);
+        uvs.extend(u.iter().map(|x| [x[0] as f32, x[1] as f32]));
+        tris.extend(t.iter().flatten().map(|i| i + base));
+        ranges.push((first, tris.len() as u32, m.texture));
+    }
+    let nv = positions.len();
+    let tessellated = tris.len() / 3;
+    // The classes: slot 0 the direct view, then the kept classes of the first primitive, then a
+    // last slot for light no drawn class carries (the background).
+    let solve_start = Instant::now();
+    let glass = scene.glass.first();
+    let mut keys: Vec<(ClassKey, u32, String)> = Vec::new();
+    if let Some(g) = glass {
+        let set = g
+            .primitive
+            .classes(
+                eye,
+                &ClassOptions {
+                    fresnel: scene.fresnel,
+                    ..ClassOptions::default()
+                },
+            )
+            .map_err(|e| GpuError::Work(format!("{}: {e}", g.name)))?;
+        for c in set.kept() {
+            keys.push((c.key, c.id as u32, c.label.clone()));
+        }
+    }
+    let slots = keys.len() + 2;
+    let mut vv: Vec<[f32; 4]> = Vec::with_capacity(slots * nv);
+    let rel: Vec<[f32; 3]> = positions
+        .iter()
+        .map(|p| (*p - eye).as_vec3().to_array())
+        .collect();
+    vv.extend(rel.iter().map(|p| [p[0], p[1], p[2], 0.0]));
+    let mut on_gpu = vec![false; keys.len()];
+    if let Some(g) = glass {
+        // The stack classes in one dispatch.
+        let mut stack = Vec::new();
+        let mut stack_of = vec![None; keys.len()];
+        if let Primitive::Cuboid(c) = g.primitive {
+            for (k, (key, _, _)) in keys.iter().enumerate() {
+                if let Some(s) = c.path(key).ok().and_then(|p| StackClass::from_path(&p, eye)) {
+                    stack_of[k] = Some(stack.len());
+                    stack.push(s);
+                    on_gpu[k] = true;
+                }
+            }
+        }
+        let solved = StackSolver::new(gpu).solve(gpu, &stack, &rel, 64)?;
+        let sopts = SolveOptions {
+            fresnel: scene.fresnel,
+            ..SolveOptions::default()
+        };
+        for (k, (key, _, _)) in keys.iter().enumerate() {
+            match stack_of[k] {
+                Some(s) => vv.extend_from_slice(&solved[s * nv..(s + 1) * nv]),
+                None => {
+                    let cpu: Vec<[f32; 4]> = positions
+                        .par_iter()
+                        .map(|p| {
+                            let s = match g.primitive {
+                                Primitive::Cuboid(c) => c.solve(eye, *p, key, &sopts),
+                                Primitive::Cylinder(c) => c.solve(eye, *p, key, &sopts),
+                                Primitive::Sphere(b) => b.solve(eye, *p, key, &sopts),
+                            };
+                            let r = (s.virtual_vertex - eye).as_vec3();
+                            [r.x, r.y, r.z, if s.is_solved() { 0.0 } else { 1.0 }]
+                        })
+                        .collect();
+                    vv.extend(cpu);
+                }
+            }
+        }
+    }
+    // The background slot draws nothing.
+    vv.extend(std::iter::repeat_n([0.0, 0.0, 0.0, 1.0], nv));
+    let solve_ms = solve_start.elapsed().as_secs_f64() * 1e3;
+    // Exact classification of every pixel's eye ray: the weight of each slot.
+    let class_start = Instant::now();
+    let slot_of: HashMap<ClassKey, usize> = keys.iter().enumerate().map(|(k, c)| (c.0, k + 1)).collect();
+    let limits = ClassifyLimits {
+        max_events: 4,
+        min_weight: 1e-4,
+        fresnel: scene.fresnel,
+    };
+    let per_pixel: Vec<(Vec<f32>, u32)> = (0..w * h)
+        .into_par_iter()
+        .map(|k| {
+            let (i, j) = (k % w, k / w);
+            let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
+            let mut wts = vec![0f32; slots];
+            match glass.map(|g| classify(g.primitive.glass(), eye, d, &limits)) {
+                None => wts[0] = 1.0,
+                Some(Err(_)) => wts[slots - 1] = 1.0,
+                Some(Ok(b)) => {
+                    let mut total = 0.0;
+                    for br in b.as_slice() {
+                        let slot = if br.key.is_empty() {
+                            0
+                        } else {
+                            slot_of.get(&br.key).copied().unwrap_or(slots - 1)
+                        };
+                        wts[slot] += br.weight as f32;
+                        total += br.weight as f32;
+                    }
+                    wts[slots - 1] += (1.0 - total).max(0.0);
+                }
+            }
+            let best = (0..slots).max_by(|&a, &b| wts[a].total_cmp(&wts[b])).unwrap_or(0);
+            let id = if best == 0 {
+                crate::reference::DIRECT
+            } else if best == slots - 1 {
+                crate::reference::OTHER
+            } else {
+                keys[best - 1].1
+            };
+            (wts, id)
+        })
+        .collect();
+    let class_ids: Vec<u32> = per_pixel.iter().map(|p| p.1).collect();
+    let weights: Vec<f32> = per_pixel.into_iter().flat_map(|p| p.0).collect();
+    let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
+    let raster_start = Instant::now();
+    let rgba = raster(
+        gpu, scene, w, h, &vv, &uvs, &tris, &ranges, &weights, slots, nv, size,
+    )?;
+    let raster_ms = raster_start.elapsed().as_secs_f64() * 1e3;
+    let mut classes = vec![(crate::reference::DIRECT, "direct".to_string(), tessellated, false)];
+    for (k, (_, id, label)) in keys.iter().enumerate() {
+        let drawn = tris
+            .chunks_exact(3)
+            .filter(|t| t.iter().all(|&i| vv[(k + 1) * nv + i as usize][3] == 0.0))
+            .count();
+        classes.push((*id, label.clone(), drawn, on_gpu[k]));
+    }
+    Ok(Frame {
+        width: w,
+        height: h,
+        rgba,
+        class_ids,
+        classes,
+        tessellated_triangles: tessellated,
+        solve_ms,
+        classify_ms,
+        raster_ms,
+    })
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct CameraU {
+    view_proj: [[f32; 4]; 4],
+    vertices: u32,
+    pad: [u32; 3],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct FrameU {
+    width: u32,
+    slots: u32,
+    pad: [u32; 2],
+}
+
+fn f16_to_f32(h: u16) -> f32 {
+    let s = ((h >> 15) & 1) as u32;
+    let e = ((h >> 10) & 0x1f) as i32;
+    let m = (h & 0x3ff) as u32;
+    let v = if e == 0 {
+        (m as f32) * 2f32.powi(-24)
+    } else if e == 31 {
+        if m == 0 { f32::INFINITY } else { f32::NAN }
+    } else {
+        (1.0 + m as f32 / 1024.0) * 2f32.powi(e - 15)
+    };
+    if s == 1 { -v } else { v }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn raster(
+    gpu: &Gpu,
+    scene: &Scene,
+    w: u32,
+    h: u32,
+    vv: &[[f32; 4]],
+    uvs: &[[f32; 2]],
+    tris: &[u32],
+    ranges: &[(u32, u32, usize)],
+    weights: &[f32],
+    slots: usize,
+    nv: usize,
+    size: f64,
+) -> Result<Vec<u8>, GpuError> {
+    let dev = &gpu.device;
+    let limits = dev.limits();
+    for (what, bytes) in [
+        ("virtual vertices", vv.len() * 16),
+        ("pixel weights", weights.len() * 4),
+    ] {
+        if bytes as u64 > limits.max_storage_buffer_binding_size {
+            return Err(GpuError::Limits(format!("{what}: {bytes} bytes")));
+        }
+    }
+    if tris.is_empty() {
+        return Err(GpuError::Work("the scene has no triangles".into()));
+    }
+    let module = |name: &str| {
+        let src = SHADERS
+            .iter()
+            .find(|s| s.0 == name)
+            .map(|s| s.1)
+            .unwrap_or_default();
+        dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(name),
+            source: wgpu::ShaderSource::Wgsl(src.into()),
+        })
+    };
+    let (mesh_sm, comp_sm) = (module("mesh.wgsl"), module("composite.wgsl"));
+    let hdr = wgpu::TextureFormat::Rgba16Float;
+    let usage_rt = wgpu::TextureUsages::RENDER_ATTACHMENT
+        | wgpu::TextureUsages::TEXTURE_BINDING
+        | wgpu::TextureUsages::COPY_SRC;
+    let tex2d = |label: &str, format, usage| {
+        dev.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+    };
+    let layer = tex2d("layer", hdr, usage_rt);
+    let accum = tex2d("accumulated", hdr, usage_rt);
+    let depth = tex2d(
+        "depth",
+        wgpu::TextureFormat::Depth32Float,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+    );
+    let (layer_v, accum_v, depth_v) = (
+        layer.create_view(&Default::default()),
+        accum.create_view(&Default::default()),
+        depth.create_view(&Default::default()),
+    );
+    // The camera at the origin (coordinates relative to the eye), the tracer's pinhole.
+    let cam = &scene.camera;
+    let (f, u) = (cam.forward, cam.up);
+    let r = f.cross(u);
+    let view = DMat4::from_cols(
+        glam::DVec4::new(r.x, u.x, -f.x, 0.0),
+        glam::DVec4::new(r.y, u.y, -f.y, 0.0),
+        glam::DVec4::new(r.z, u.z, -f.z, 0.0),
+        glam::DVec4::W,
+    );
+    // Right-handed perspective to wgpu's depth range [0, 1].
+    let (near, far) = (1e-4 * size, 1e3 * size);
+    let fy = 1.0 / (0.5 * cam.yfov).tan();
+    let aspect = w as f64 / h as f64;
+    let proj = DMat4::from_cols(
+        glam::DVec4::new(fy / aspect, 0.0, 0.0, 0.0),
+        glam::DVec4::new(0.0, fy, 0.0, 0.0),
+        glam::DVec4::new(0.0, 0.0, far / (near - far), -1.0),
+        glam::DVec4::new(0.0, 0.0, near * far / (near - far), 0.0),
+    );
+    let cam_u = CameraU {
+        view_proj: (proj * view).as_mat4().to_cols_array_2d(),
+        vertices: nv as u32,
+        pad: [0; 3],
+    };
+    let buf = |label: &str, contents: &[u8], usage| {
+        dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents,
+            usage,
+        })
+    };
+    let storage = wgpu::BufferUsages::STORAGE;
+    let cam_b = buf("camera", bytemuck::bytes_of(&cam_u), wgpu::BufferUsages::UNIFORM);
+    let vv_b = buf("virtual vertices", bytemuck::cast_slice(vv), storage);
+    let uv_b = buf("uvs", bytemuck::cast_slice(uvs), storage);
+    let tri_b = buf("triangles", bytemuck::cast_slice(tris), storage);
+    let frame_u = FrameU {
+        width: w,
+        slots: slots as u32,
+        pad: [0; 2],
+    };
+    let frame_b = buf("frame", bytemuck::bytes_of(&frame_u), wgpu::BufferUsages::UNIFORM);
+    let wt_b = buf("weights", bytemuck::cast_slice(weights), storage);
+    let sampler = dev.create_sampler(&wgpu::SamplerDescriptor {
+        address_mode_u: wgpu::AddressMode::Repeat,
+        address_mode_v: wgpu::AddressMode::Repeat,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    let mesh_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("virtual meshes"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &mesh_sm,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: wgpu::TextureFormat::Depth32Float,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &mesh_sm,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: hdr,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let add = wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::One,
+        operation: wgpu::BlendOperation::Add,
+    };
+    let comp_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("composite"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &comp_sm,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &comp_sm,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: hdr,
+                blend: Some(wgpu::BlendState {
+                    color: add,
+                    alpha: add,
+                }),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let mesh_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("mesh"),
+        layout: &mesh_p.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: cam_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: vv_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: uv_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: tri_b.as_entire_binding(),
+            },
+        ],
+    });
+    let tex_bgs: Vec<wgpu::BindGroup> = scene
+        .textures
+        .iter()
+        .map(|t| {
+            let tex = dev.create_texture_with_data(
+                &gpu.queue,
+                &wgpu::TextureDescriptor {
+                    label: Some("texture"),
+                    size: wgpu::Extent3d {
+                        width: t.width,
+                        height: t.height,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba8UnormSrgb,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                },
+                wgpu::util::TextureDataOrder::LayerMajor,
+                bytemuck::cast_slice(&t.rgba),
+            );
+            let view = tex.create_view(&Default::default());
+            dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("texture"),
+                layout: &mesh_p.get_bind_group_layout(1),
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Sampler(&sampler),
+                    },
+                ],
+            })
+        })
+        .collect();
+    let comp_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("composite"),
+        layout: &comp_p.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wt_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::TextureView(&layer_v),
+            },
+        ],
+    });
+    let bg = scene.background;
+    let bg_color = wgpu::Color {
+        r: bg[0],
+        g: bg[1],
+        b: bg[2],
+        a: 1.0,
+    };
+    let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+    {
+        let _clear = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("clear"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &accum_v,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+    }
+    for slot in 0..slots as u32 {
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("class layer"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &layer_v,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(bg_color),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_v,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if (slot as usize) < slots - 1 {
+                pass.set_pipeline(&mesh_p);
+                pass.set_bind_group(0, &mesh_bg, &[]);
+                for &(first, end, texture) in ranges {
+                    pass.set_bind_group(1, &tex_bgs[texture], &[]);
+                    pass.draw(first..end, slot..slot + 1);
+                }
+            }
+        }
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("composite"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &accum_v,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&comp_p);
+        pass.set_bind_group(0, &comp_bg, &[]);
+        pass.draw(0..3, slot..slot + 1);
+    }
+    // Read back the accumulated image: rows padded to 256 bytes.
+    let row = (w * 8).div_ceil(256) * 256;
+    let read = dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("read-back"),
+        size: (row * h) as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    enc.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: &accum,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &read,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row),
+                rows_per_image: Some(h),
+            },
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+    );
+    gpu.queue.submit([enc.finish()]);
+    let slice = read.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    dev.poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| GpuError::Work(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| GpuError::Work(e.to_string()))?
+        .map_err(|e| GpuError::Work(e.to_string()))?;
+    let data = slice
+        .get_mapped_range()
+        .map_err(|e| GpuError::Work(e.to_string()))?;
+    let mut rgba = Vec::with_capacity((w * h * 4) as usize);
+    for j in 0..h as usize {
+        let r = &data[j * row as usize..j * row as usize + (w * 8) as usize];
+        for px in r.chunks_exact(8) {
+            for c in 0..3 {
+                let v = f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]]));
+                rgba.push(crate::linear_to_srgb(v as f64));
+            }
+            rgba.push(255);
+        }
+    }
+    drop(data);
+    read.unmap();
+    Ok(rgba)
+}

@@ -1,0 +1,37 @@
+// Adds one class's layer, weighted per pixel by the class's share of the pixel's eye ray (exact
+// classification), into the accumulated image (additive blending). A full-screen triangle;
+// instance_index is the class slot.
+
+struct Frame {
+    width: u32,
+    slots: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> weights: array<f32>;
+@group(0) @binding(2) var layer: texture_2d<f32>;
+
+struct Out {
+    @builtin(position) pos: vec4<f32>,
+    @location(0) @interpolate(flat) slot: u32,
+}
+
+@vertex
+fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) slot: u32) -> Out {
+    let x = f32((vi << 1u) & 2u);
+    let y = f32(vi & 2u);
+    var o: Out;
+    o.pos = vec4<f32>(2.0 * x - 1.0, 1.0 - 2.0 * y, 0.0, 1.0);
+    o.slot = slot;
+    return o;
+}
+
+@fragment
+fn fs_main(in: Out) -> @location(0) vec4<f32> {
+    let p = vec2<u32>(in.pos.xy);
+    let w = weights[(p.y * frame.width + p.x) * frame.slots + in.slot];
+    let c = textureLoad(layer, p, 0).rgb;
+    return vec4<f32>(w * c, 0.0);
+}
