@@ -143,3 +143,58 @@ fn f32_path(path: &vitreous_core::f64::Path, origin: DVec3) -> vitreous_core::f3
     }
     p
 }
+
+fn flip_against_reference(gpu: &Gpu, name: &str, w: u32, h: u32, max_edge: f64) -> (f64, f64) {
+    use vitreous_render::gpu::render::{RenderOptions, render};
+    use vitreous_render::reference::{TraceOptions, Tracer};
+    let scene = assets::builtin(name).unwrap();
+    let frame = render(
+        gpu,
+        &scene,
+        &RenderOptions {
+            width: w,
+            height: h,
+            max_edge,
+            ..RenderOptions::default()
+        },
+    )
+    .unwrap();
+    let reference = Tracer::new(
+        &scene,
+        TraceOptions {
+            width: w,
+            height: h,
+            spp: 4,
+            ..TraceOptions::default()
+        },
+    )
+    .unwrap()
+    .render();
+    let (m, _) = vitreous_render::compare::compare(&reference.rgba8(), &frame.rgba, w, h).unwrap();
+    let ids = reference.class_ids();
+    let agree = ids.iter().zip(&frame.class_ids).filter(|(a, b)| a == b).count() as f64 / ids.len() as f64;
+    (m.flip_mean, agree)
+}
+
+#[test]
+fn gpu_images_match_the_reference_tracer_on_the_cube_scenes() {
+    let Some(gpu) = gpu() else { return };
+    for name in ["cube-graphics", "cube-eraser", "cube-three-faces"] {
+        let (flip, agree) = flip_against_reference(&gpu, name, 128, 96, 1.0 / 128.0);
+        eprintln!(
+            "{name}: mean FLIP {flip:.4} against the tracer at 4x4 spp, classes agree on {:.2}%",
+            100.0 * agree
+        );
+        assert!(flip <= 0.05, "{name}: mean FLIP {flip}");
+        assert!(agree >= 0.99, "{name}: classes agree on {agree}");
+    }
+}
+
+#[test]
+fn finer_tessellation_lowers_the_error() {
+    let Some(gpu) = gpu() else { return };
+    let coarse = flip_against_reference(&gpu, "cube-graphics", 128, 96, 1.0 / 8.0).0;
+    let fine = flip_against_reference(&gpu, "cube-graphics", 128, 96, 1.0 / 128.0).0;
+    eprintln!("cube-graphics: mean FLIP {coarse:.4} with edges of 1/8 of the scene, {fine:.4} with 1/128");
+    assert!(fine < coarse, "finer {fine} vs coarser {coarse}");
+}

@@ -28,6 +28,9 @@ pub struct RenderOptions {
     pub max_edge: f64,
     /// The most triangles after tessellation.
     pub max_triangles: usize,
+    /// Supersampling: `s x s` samples per pixel (rendered at `s` times the size, averaged in
+    /// linear light; default 2).
+    pub supersample: u32,
 }
 
 impl Default for RenderOptions {
@@ -37,6 +40,7 @@ impl Default for RenderOptions {
             height: 480,
             max_edge: 1.0 / 128.0,
             max_triangles: 4_000_000,
+            supersample: 2,
         }
     }
 }
@@ -66,7 +70,8 @@ pub struct Frame {
 
 /// Renders a scene (its first glass primitive).
 pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, GpuError> {
-    let (w, h) = (opts.width, opts.height);
+    let ss = opts.supersample.clamp(1, 4);
+    let (w, h) = (opts.width * ss, opts.height * ss);
     let eye = scene.camera.eye;
     // Tessellate every mesh into one vertex array, keeping per-mesh index ranges.
     let (mut lo, mut hi) = (eye, eye);
@@ -210,13 +215,66 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
             (wts, id)
         })
         .collect();
-    let class_ids: Vec<u32> = per_pixel.iter().map(|p| p.1).collect();
+    // The dominant class at each output pixel's centre.
+    let (ow, oh) = (opts.width, opts.height);
+    let class_ids: Vec<u32> = if ss == 1 {
+        per_pixel.iter().map(|p| p.1).collect()
+    } else {
+        (0..ow * oh)
+            .into_par_iter()
+            .map(|k| {
+                let d = scene
+                    .camera
+                    .ray((k % ow) as f64 + 0.5, (k / ow) as f64 + 0.5, ow, oh);
+                let Some(g) = glass else {
+                    return crate::reference::DIRECT;
+                };
+                let Ok(b) = classify(g.primitive.glass(), eye, d, &limits) else {
+                    return crate::reference::OTHER;
+                };
+                let mut wts = vec![0f64; slots];
+                for br in b.as_slice() {
+                    let slot = if br.key.is_empty() {
+                        0
+                    } else {
+                        slot_of.get(&br.key).copied().unwrap_or(slots - 1)
+                    };
+                    wts[slot] += br.weight;
+                }
+                match (0..slots).max_by(|&a, &b| wts[a].total_cmp(&wts[b])).unwrap_or(0) {
+                    0 => crate::reference::DIRECT,
+                    s if s == slots - 1 => crate::reference::OTHER,
+                    s => keys[s - 1].1,
+                }
+            })
+            .collect()
+    };
     let weights: Vec<f32> = per_pixel.into_iter().flat_map(|p| p.0).collect();
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     let raster_start = Instant::now();
-    let rgba = raster(
+    let linear = raster(
         gpu, scene, w, h, &vv, &uvs, &tris, &ranges, &weights, slots, nv, size,
     )?;
+    // Average each s x s block in linear light, then encode.
+    let mut rgba = Vec::with_capacity((ow * oh * 4) as usize);
+    let inv = 1.0 / (ss * ss) as f64;
+    for j in 0..oh {
+        for i in 0..ow {
+            let mut c = [0f64; 3];
+            for b in 0..ss {
+                for a in 0..ss {
+                    let k = ((j * ss + b) * w + i * ss + a) as usize;
+                    for ch in 0..3 {
+                        c[ch] += linear[3 * k + ch] as f64;
+                    }
+                }
+            }
+            for ch in c {
+                rgba.push(crate::linear_to_srgb(ch * inv));
+            }
+            rgba.push(255);
+        }
+    }
     let raster_ms = raster_start.elapsed().as_secs_f64() * 1e3;
     let mut classes = vec![(crate::reference::DIRECT, "direct".to_string(), tessellated, false)];
     for (k, (_, id, label)) in keys.iter().enumerate() {
@@ -227,8 +285,8 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
         classes.push((*id, label.clone(), drawn, on_gpu[k]));
     }
     Ok(Frame {
-        width: w,
-        height: h,
+        width: ow,
+        height: oh,
         rgba,
         class_ids,
         classes,
@@ -283,7 +341,7 @@ fn raster(
     slots: usize,
     nv: usize,
     size: f64,
-) -> Result<Vec<u8>, GpuError> {
+) -> Result<Vec<f32>, GpuError> {
     let dev = &gpu.device;
     let limits = dev.limits();
     for (what, bytes) in [
@@ -659,18 +717,16 @@ fn raster(
     let data = slice
         .get_mapped_range()
         .map_err(|e| GpuError::Work(e.to_string()))?;
-    let mut rgba = Vec::with_capacity((w * h * 4) as usize);
+    let mut linear = Vec::with_capacity((w * h * 3) as usize);
     for j in 0..h as usize {
         let r = &data[j * row as usize..j * row as usize + (w * 8) as usize];
         for px in r.chunks_exact(8) {
             for c in 0..3 {
-                let v = f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]]));
-                rgba.push(crate::linear_to_srgb(v as f64));
+                linear.push(f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]])));
             }
-            rgba.push(255);
         }
     }
     drop(data);
     read.unmap();
-    Ok(rgba)
+    Ok(linear)
 }
