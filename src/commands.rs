@@ -298,8 +298,8 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "backend": format!("{:?}", gpu.info.backend),
             "width": a.width,
             "height": a.height,
-            "classes": frame.classes.iter().map(|(id, label, tris, on_gpu)| serde_json::json!({
-                "id": id, "label": label, "triangles": tris, "solved_on_gpu": on_gpu,
+            "classes": frame.classes.iter().map(|(id, label, tris, on_gpu, drawn)| serde_json::json!({
+                "id": id, "label": label, "triangles": tris, "solved_on_gpu": on_gpu, "drawn": drawn,
             })).collect::<Vec<_>>(),
             "tessellated_triangles": frame.tessellated_triangles,
             "solve_ms": frame.solve_ms,
@@ -311,12 +311,13 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         println!("{out}");
     } else {
         println!(
-            "{} on {}: {}x{}, {} classes, {} triangles; solve {:.1} ms, classify {:.1} ms, raster {:.1} ms -> {}",
+            "{} on {}: {}x{}, {} classes kept, {} drawn, {} triangles; solve {:.1} ms, classify {:.1} ms, raster {:.1} ms -> {}",
             scene.name,
             gpu.describe(),
             a.width,
             a.height,
             frame.classes.len(),
+            frame.classes.iter().filter(|c| c.4).count(),
             frame.tessellated_triangles,
             frame.solve_ms,
             frame.classify_ms,

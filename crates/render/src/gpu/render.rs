@@ -17,6 +17,9 @@ use super::tessellate::tessellate;
 use super::{Gpu, GpuError, SHADERS};
 use crate::scene::{Primitive, Scene};
 
+/// The classes kept per pixel for compositing.
+const PARTS: usize = 8;
+
 /// How to render.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderOptions {
@@ -56,8 +59,9 @@ pub struct Frame {
     pub rgba: Vec<u8>,
     /// The dominant class of each pixel (the reference tracer's ids).
     pub class_ids: Vec<u32>,
-    /// The classes drawn: id, label, triangles drawn, solved on the GPU.
-    pub classes: Vec<(u32, String, usize, bool)>,
+    /// The classes kept for the eye: id, label, triangles with a virtual vertex at every corner,
+    /// solved on the GPU, drawn (taken by some pixel's ray).
+    pub classes: Vec<(u32, String, usize, bool, bool)>,
     /// Triangles after tessellation.
     pub tessellated_triangles: usize,
     /// Milliseconds: solving the virtual vertices (GPU and CPU), classifying, rasterising.
@@ -249,11 +253,43 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
             })
             .collect()
     };
-    let weights: Vec<f32> = per_pixel.into_iter().flat_map(|p| p.0).collect();
+    // Only the classes some pixel's ray takes are drawn: the listing's bound keeps every class
+    // that could contribute; the classification says which do.
+    let mut active = vec![false; slots];
+    for p in &per_pixel {
+        for (s, &wt) in p.0.iter().enumerate() {
+            if wt > 0.0 {
+                active[s] = true;
+            }
+        }
+    }
+    // Each pixel keeps its PARTS heaviest classes; the rest of its weight goes to the background.
+    let weights: Vec<u32> = per_pixel
+        .into_par_iter()
+        .flat_map_iter(|(wts, _)| {
+            let mut order: Vec<usize> = (0..slots).filter(|&s| wts[s] > 0.0).collect();
+            order.sort_by(|&a, &b| wts[b].total_cmp(&wts[a]));
+            let mut packed = [u32::MAX; PARTS];
+            let mut rest: f32 = order.iter().skip(PARTS - 1).map(|&s| wts[s]).sum();
+            let mut n = 0;
+            for &s in order.iter().take(PARTS - 1) {
+                if s == slots - 1 {
+                    rest += wts[s];
+                    continue;
+                }
+                packed[n] = ((s as u32) << 16) | (wts[s].clamp(0.0, 1.0) * 65535.0).round() as u32;
+                n += 1;
+            }
+            if rest > 0.0 {
+                packed[n] = (((slots - 1) as u32) << 16) | (rest.clamp(0.0, 1.0) * 65535.0).round() as u32;
+            }
+            packed
+        })
+        .collect();
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     let raster_start = Instant::now();
     let linear = raster(
-        gpu, scene, w, h, &vv, &uvs, &tris, &ranges, &weights, slots, nv, size,
+        gpu, scene, w, h, &vv, &uvs, &tris, &ranges, &weights, &active, nv, size,
     )?;
     // Average each s x s block in linear light, then encode.
     let mut rgba = Vec::with_capacity((ow * oh * 4) as usize);
@@ -276,13 +312,19 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
         }
     }
     let raster_ms = raster_start.elapsed().as_secs_f64() * 1e3;
-    let mut classes = vec![(crate::reference::DIRECT, "direct".to_string(), tessellated, false)];
+    let mut classes = vec![(
+        crate::reference::DIRECT,
+        "direct".to_string(),
+        tessellated,
+        false,
+        active[0],
+    )];
     for (k, (_, id, label)) in keys.iter().enumerate() {
         let drawn = tris
             .chunks_exact(3)
             .filter(|t| t.iter().all(|&i| vv[(k + 1) * nv + i as usize][3] == 0.0))
             .count();
-        classes.push((*id, label.clone(), drawn, on_gpu[k]));
+        classes.push((*id, label.clone(), drawn, on_gpu[k], active[k + 1]));
     }
     Ok(Frame {
         width: ow,
@@ -309,7 +351,7 @@ struct CameraU {
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct FrameU {
     width: u32,
-    slots: u32,
+    parts: u32,
     pad: [u32; 2],
 }
 
@@ -337,8 +379,8 @@ fn raster(
     uvs: &[[f32; 2]],
     tris: &[u32],
     ranges: &[(u32, u32, usize)],
-    weights: &[f32],
-    slots: usize,
+    weights: &[u32],
+    active: &[bool],
     nv: usize,
     size: f64,
 ) -> Result<Vec<f32>, GpuError> {
@@ -438,7 +480,7 @@ fn raster(
     let tri_b = buf("triangles", bytemuck::cast_slice(tris), storage);
     let frame_u = FrameU {
         width: w,
-        slots: slots as u32,
+        parts: PARTS as u32,
         pad: [0; 2],
     };
     let frame_b = buf("frame", bytemuck::bytes_of(&frame_u), wgpu::BufferUsages::UNIFORM);
@@ -620,7 +662,8 @@ fn raster(
             multiview_mask: None,
         });
     }
-    for slot in 0..slots as u32 {
+    let slots = active.len();
+    for slot in (0..slots as u32).filter(|&s| active[s as usize]) {
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("class layer"),

@@ -1,16 +1,17 @@
 // Adds one class's layer, weighted per pixel by the class's share of the pixel's eye ray (exact
 // classification), into the accumulated image (additive blending). A full-screen triangle;
-// instance_index is the class slot.
+// instance_index is the class slot. Each pixel keeps its `frame.parts` largest classes, packed as
+// `slot << 16 | weight * 65535` (slot 0xffff: none).
 
 struct Frame {
     width: u32,
-    slots: u32,
+    parts: u32,
     _pad0: u32,
     _pad1: u32,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-@group(0) @binding(1) var<storage, read> weights: array<f32>;
+@group(0) @binding(1) var<storage, read> parts: array<u32>;
 @group(0) @binding(2) var layer: texture_2d<f32>;
 
 struct Out {
@@ -31,7 +32,14 @@ fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) slot: u32) -
 @fragment
 fn fs_main(in: Out) -> @location(0) vec4<f32> {
     let p = vec2<u32>(in.pos.xy);
-    let w = weights[(p.y * frame.width + p.x) * frame.slots + in.slot];
+    let base = (p.y * frame.width + p.x) * frame.parts;
+    var w = 0.0;
+    for (var k = 0u; k < frame.parts; k++) {
+        let e = parts[base + k];
+        if (e >> 16u) == in.slot {
+            w += f32(e & 0xffffu) / 65535.0;
+        }
+    }
     let c = textureLoad(layer, p, 0).rgb;
     return vec4<f32>(w * c, 0.0);
 }
