@@ -198,3 +198,84 @@ fn finer_tessellation_lowers_the_error() {
     eprintln!("cube-graphics: mean FLIP {coarse:.4} with edges of 1/8 of the scene, {fine:.4} with 1/128");
     assert!(fine < coarse, "finer {fine} vs coarser {coarse}");
 }
+
+#[test]
+fn gpu_classification_matches_the_core_classifier() {
+    use vitreous_core::f64::glass::{ClassifyLimits, classify};
+    use vitreous_render::gpu::classify::{BoxClassifier, PARTS, read_u32};
+    let Some(gpu) = gpu() else { return };
+    let classifier = BoxClassifier::new(&gpu);
+    for name in ["cube-graphics", "cube-eraser", "water-tank"] {
+        let scene = assets::builtin(name).unwrap();
+        let Primitive::Cuboid(cube) = scene.glass[0].primitive else {
+            continue;
+        };
+        let set = cube.classes(scene.camera.eye, &ClassOptions::default()).unwrap();
+        let slots: Vec<_> = set
+            .kept()
+            .enumerate()
+            .map(|(k, c)| (c.key, k as u32 + 1))
+            .collect();
+        let background = slots.len() as u32 + 1;
+        let (w, h) = (96u32, 72u32);
+        let buf = classifier
+            .run(
+                &gpu,
+                &cube,
+                &scene.camera,
+                w,
+                h,
+                &slots,
+                background,
+                scene.fresnel,
+                1e-4,
+            )
+            .unwrap();
+        let parts = read_u32(&gpu, &buf).unwrap();
+        let limits = ClassifyLimits {
+            max_events: 4,
+            min_weight: 1e-4,
+            fresnel: scene.fresnel,
+        };
+        let mut differ = 0;
+        for j in 0..h {
+            for i in 0..w {
+                let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
+                let b = classify(&cube, scene.camera.eye, d, &limits).unwrap();
+                let mut cpu = vec![0f64; background as usize + 1];
+                let mut total = 0.0;
+                for br in b.as_slice() {
+                    let s = if br.key.is_empty() {
+                        0
+                    } else {
+                        slots.iter().find(|x| x.0 == br.key).map_or(background, |x| x.1)
+                    };
+                    cpu[s as usize] += br.weight;
+                    total += br.weight;
+                }
+                cpu[background as usize] += (1.0 - total).max(0.0);
+                let mut gpu_w = vec![0f64; background as usize + 1];
+                for k in 0..PARTS {
+                    let e = parts[((j * w + i) as usize) * PARTS + k];
+                    if e != u32::MAX {
+                        gpu_w[(e >> 16) as usize] += (e & 0xffff) as f64 / 65535.0;
+                    }
+                }
+                // The eight heaviest are kept: compare those, the rest is the background's.
+                let worst = cpu
+                    .iter()
+                    .zip(&gpu_w)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                if worst > 2e-3 {
+                    differ += 1;
+                }
+            }
+        }
+        eprintln!(
+            "{name}: GPU and core classification differ on {differ} of {} pixels",
+            w * h
+        );
+        assert!(differ * 200 <= (w * h) as usize, "{name}: {differ} pixels differ");
+    }
+}

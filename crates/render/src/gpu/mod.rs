@@ -3,6 +3,7 @@
 //!
 //! This is the first part of the GPU renderer: the device and the parallel-stack solver (the
 //! planar classes of the cuboid and the slab). The render passes come next.
+pub mod classify;
 pub mod device;
 pub mod render;
 pub mod solve;
@@ -15,4 +16,5 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("stack.wgsl", include_str!("../shaders/stack.wgsl")),
     ("mesh.wgsl", include_str!("../shaders/mesh.wgsl")),
     ("composite.wgsl", include_str!("../shaders/composite.wgsl")),
+    ("classify.wgsl", include_str!("../shaders/classify.wgsl")),
 ];

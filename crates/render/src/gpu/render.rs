@@ -185,45 +185,9 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
         min_weight: 1e-4,
         fresnel: scene.fresnel,
     };
-    let per_pixel: Vec<(Vec<f32>, u32)> = (0..w * h)
-        .into_par_iter()
-        .map(|k| {
-            let (i, j) = (k % w, k / w);
-            let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
-            let mut wts = vec![0f32; slots];
-            match glass.map(|g| classify(g.primitive.glass(), eye, d, &limits)) {
-                None => wts[0] = 1.0,
-                Some(Err(_)) => wts[slots - 1] = 1.0,
-                Some(Ok(b)) => {
-                    let mut total = 0.0;
-                    for br in b.as_slice() {
-                        let slot = if br.key.is_empty() {
-                            0
-                        } else {
-                            slot_of.get(&br.key).copied().unwrap_or(slots - 1)
-                        };
-                        wts[slot] += br.weight as f32;
-                        total += br.weight as f32;
-                    }
-                    wts[slots - 1] += (1.0 - total).max(0.0);
-                }
-            }
-            let best = (0..slots).max_by(|&a, &b| wts[a].total_cmp(&wts[b])).unwrap_or(0);
-            let id = if best == 0 {
-                crate::reference::DIRECT
-            } else if best == slots - 1 {
-                crate::reference::OTHER
-            } else {
-                keys[best - 1].1
-            };
-            (wts, id)
-        })
-        .collect();
     // The dominant class at each output pixel's centre.
     let (ow, oh) = (opts.width, opts.height);
-    let class_ids: Vec<u32> = if ss == 1 {
-        per_pixel.iter().map(|p| p.1).collect()
-    } else {
+    let class_ids: Vec<u32> = {
         (0..ow * oh)
             .into_par_iter()
             .map(|k| {
@@ -253,39 +217,108 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
             })
             .collect()
     };
-    // Only the classes some pixel's ray takes are drawn: the listing's bound keeps every class
-    // that could contribute; the classification says which do.
-    let mut active = vec![false; slots];
-    for p in &per_pixel {
-        for (s, &wt) in p.0.iter().enumerate() {
-            if wt > 0.0 {
-                active[s] = true;
+    // The classes' weights in every (sub)pixel: on the GPU for a box, else on the CPU.
+    let cube = match glass.map(|g| g.primitive) {
+        Some(Primitive::Cuboid(c)) => Some(c),
+        _ => None,
+    };
+    let (weights, active): (Vec<u32>, Vec<bool>) = if let Some(cube) = cube {
+        let table: Vec<(ClassKey, u32)> = keys
+            .iter()
+            .enumerate()
+            .map(|(k, c)| (c.0, k as u32 + 1))
+            .collect();
+        let buf = super::classify::BoxClassifier::new(gpu).run(
+            gpu,
+            &cube,
+            &scene.camera,
+            w,
+            h,
+            &table,
+            (slots - 1) as u32,
+            scene.fresnel,
+            1e-4,
+        )?;
+        let packed = super::classify::read_u32(gpu, &buf)?;
+        let mut active = vec![false; slots];
+        for &e in &packed {
+            if e != u32::MAX && (e & 0xffff) > 0 {
+                active[((e >> 16) as usize).min(slots - 1)] = true;
             }
         }
-    }
-    // Each pixel keeps its PARTS heaviest classes; the rest of its weight goes to the background.
-    let weights: Vec<u32> = per_pixel
-        .into_par_iter()
-        .flat_map_iter(|(wts, _)| {
-            let mut order: Vec<usize> = (0..slots).filter(|&s| wts[s] > 0.0).collect();
-            order.sort_by(|&a, &b| wts[b].total_cmp(&wts[a]));
-            let mut packed = [u32::MAX; PARTS];
-            let mut rest: f32 = order.iter().skip(PARTS - 1).map(|&s| wts[s]).sum();
-            let mut n = 0;
-            for &s in order.iter().take(PARTS - 1) {
-                if s == slots - 1 {
-                    rest += wts[s];
-                    continue;
+        (packed, active)
+    } else {
+        let per_pixel: Vec<(Vec<f32>, u32)> = (0..w * h)
+            .into_par_iter()
+            .map(|k| {
+                let (i, j) = (k % w, k / w);
+                let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
+                let mut wts = vec![0f32; slots];
+                match glass.map(|g| classify(g.primitive.glass(), eye, d, &limits)) {
+                    None => wts[0] = 1.0,
+                    Some(Err(_)) => wts[slots - 1] = 1.0,
+                    Some(Ok(b)) => {
+                        let mut total = 0.0;
+                        for br in b.as_slice() {
+                            let slot = if br.key.is_empty() {
+                                0
+                            } else {
+                                slot_of.get(&br.key).copied().unwrap_or(slots - 1)
+                            };
+                            wts[slot] += br.weight as f32;
+                            total += br.weight as f32;
+                        }
+                        wts[slots - 1] += (1.0 - total).max(0.0);
+                    }
                 }
-                packed[n] = ((s as u32) << 16) | (wts[s].clamp(0.0, 1.0) * 65535.0).round() as u32;
-                n += 1;
+                let best = (0..slots).max_by(|&a, &b| wts[a].total_cmp(&wts[b])).unwrap_or(0);
+                let id = if best == 0 {
+                    crate::reference::DIRECT
+                } else if best == slots - 1 {
+                    crate::reference::OTHER
+                } else {
+                    keys[best - 1].1
+                };
+                (wts, id)
+            })
+            .collect();
+        // Only the classes some pixel's ray takes are drawn: the listing's bound keeps every class
+        // that could contribute; the classification says which do.
+        let mut active = vec![false; slots];
+        for p in &per_pixel {
+            for (s, &wt) in p.0.iter().enumerate() {
+                if wt > 0.0 {
+                    active[s] = true;
+                }
             }
-            if rest > 0.0 {
-                packed[n] = (((slots - 1) as u32) << 16) | (rest.clamp(0.0, 1.0) * 65535.0).round() as u32;
-            }
-            packed
-        })
-        .collect();
+        }
+        // Each pixel keeps its PARTS heaviest classes; the rest of its weight goes to the background.
+        let weights: Vec<u32> = per_pixel
+            .into_par_iter()
+            .flat_map_iter(|(wts, _)| {
+                let mut order: Vec<usize> = (0..slots).filter(|&s| wts[s] > 0.0).collect();
+                order.sort_by(|&a, &b| wts[b].total_cmp(&wts[a]));
+                let mut packed = [u32::MAX; PARTS];
+                let mut rest: f32 = order.iter().skip(PARTS - 1).map(|&s| wts[s]).sum();
+                let mut n = 0;
+                for &s in order.iter().take(PARTS - 1) {
+                    if s == slots - 1 {
+                        rest += wts[s];
+                        continue;
+                    }
+                    packed[n] = ((s as u32) << 16) | (wts[s].clamp(0.0, 1.0) * 65535.0).round() as u32;
+                    n += 1;
+                }
+                if rest > 0.0 {
+                    packed[n] =
+                        (((slots - 1) as u32) << 16) | (rest.clamp(0.0, 1.0) * 65535.0).round() as u32;
+                }
+                packed
+            })
+            .collect();
+
+        (weights, active)
+    };
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     let raster_start = Instant::now();
     let linear = raster(
