@@ -99,6 +99,32 @@ impl BoxClassifier {
         if size > gpu.device.limits().max_storage_buffer_binding_size {
             return Err(GpuError::Limits(format!("class weights: {size} bytes")));
         }
+        let out = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("class weights"),
+            size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        self.run_into(gpu, cube, camera, width, height, slots, background, fresnel, min_weight, &out);
+        Ok(out)
+    }
+
+    /// [`BoxClassifier::run`] into a buffer of the caller's (at least `width * height * PARTS`
+    /// `u32`s, with `STORAGE` usage).
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_into(
+        &self,
+        gpu: &Gpu,
+        cube: &Cuboid,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        slots: &[(ClassKey, u32)],
+        background: u32,
+        fresnel: FresnelModel,
+        min_weight: f32,
+        out: &wgpu::Buffer,
+    ) {
         let mut table = vec![u32::MAX; CODES];
         for (key, slot) in slots {
             if let Some(c) = code(key) {
@@ -142,12 +168,6 @@ impl BoxClassifier {
             contents: bytemuck::cast_slice(&table),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let out = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("class weights"),
-            size,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
         let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("classify"),
             layout: &self.pipeline.get_bind_group_layout(0),
@@ -179,7 +199,6 @@ impl BoxClassifier {
             pass.dispatch_workgroups(width.div_ceil(8), height.div_ceil(8), 1);
         }
         gpu.queue.submit([enc.finish()]);
-        Ok(out)
     }
 }
 

@@ -321,9 +321,9 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
     };
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     let raster_start = Instant::now();
-    let linear = raster(
-        gpu, scene, w, h, &vv, &uvs, &tris, &ranges, &weights, &active, nv, size,
-    )?;
+    let raster = Raster::new(gpu, scene, w, h, &vv, &uvs, &tris, &ranges, &weights, nv, size)?;
+    raster.draw(gpu, &active);
+    let linear = raster.read(gpu)?;
     // Average each s x s block in linear light, then encode.
     let mut rgba = Vec::with_capacity((ow * oh * 4) as usize);
     let inv = 1.0 / (ss * ss) as f64;
@@ -402,21 +402,41 @@ fn f16_to_f32(h: u16) -> f32 {
     if s == 1 { -v } else { v }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn raster(
-    gpu: &Gpu,
-    scene: &Scene,
+
+/// The GPU objects of a frame, built once: pipelines, buffers, textures, targets.
+struct Raster {
     w: u32,
     h: u32,
-    vv: &[[f32; 4]],
-    uvs: &[[f32; 2]],
-    tris: &[u32],
-    ranges: &[(u32, u32, usize)],
-    weights: &[u32],
-    active: &[bool],
-    nv: usize,
-    size: f64,
-) -> Result<Vec<f32>, GpuError> {
+    mesh_p: wgpu::RenderPipeline,
+    comp_p: wgpu::RenderPipeline,
+    mesh_bg: wgpu::BindGroup,
+    comp_bg: wgpu::BindGroup,
+    tex_bgs: Vec<wgpu::BindGroup>,
+    ranges: Vec<(u32, u32, usize)>,
+    layer_v: wgpu::TextureView,
+    accum_v: wgpu::TextureView,
+    depth_v: wgpu::TextureView,
+    accum: wgpu::Texture,
+    bg_color: wgpu::Color,
+    vv_b: wgpu::Buffer,
+    wt_b: wgpu::Buffer,
+}
+
+impl Raster {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        gpu: &Gpu,
+        scene: &Scene,
+        w: u32,
+        h: u32,
+        vv: &[[f32; 4]],
+        uvs: &[[f32; 2]],
+        tris: &[u32],
+        ranges: &[(u32, u32, usize)],
+        weights: &[u32],
+        nv: usize,
+        size: f64,
+    ) -> Result<Self, GpuError> {
     let dev = &gpu.device;
     let limits = dev.limits();
     for (what, bytes) in [
@@ -676,6 +696,33 @@ fn raster(
         b: bg[2],
         a: 1.0,
     };
+        Ok(Self {
+            w,
+            h,
+            mesh_p,
+            comp_p,
+            mesh_bg,
+            comp_bg,
+            tex_bgs,
+            ranges: ranges.to_vec(),
+            layer_v,
+            accum_v,
+            depth_v,
+            accum,
+            bg_color,
+            vv_b,
+            wt_b,
+        })
+    }
+
+    /// Draws every active class's layer and composites it.
+    fn draw(&self, gpu: &Gpu, active: &[bool]) {
+        let dev = &gpu.device;
+        let (w, h) = (self.w, self.h);
+        let _ = (w, h);
+        let (mesh_p, comp_p, mesh_bg, comp_bg) = (&self.mesh_p, &self.comp_p, &self.mesh_bg, &self.comp_bg);
+        let (layer_v, accum_v, depth_v, bg_color) = (&self.layer_v, &self.accum_v, &self.depth_v, self.bg_color);
+        let (tex_bgs, ranges) = (&self.tex_bgs, &self.ranges);
     let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
     {
         let _clear = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -723,7 +770,7 @@ fn raster(
             });
             if (slot as usize) < slots - 1 {
                 pass.set_pipeline(&mesh_p);
-                pass.set_bind_group(0, &mesh_bg, &[]);
+                pass.set_bind_group(0, mesh_bg, &[]);
                 for &(first, end, texture) in ranges {
                     pass.set_bind_group(1, &tex_bgs[texture], &[]);
                     pass.draw(first..end, slot..slot + 1);
@@ -747,9 +794,17 @@ fn raster(
             multiview_mask: None,
         });
         pass.set_pipeline(&comp_p);
-        pass.set_bind_group(0, &comp_bg, &[]);
+        pass.set_bind_group(0, comp_bg, &[]);
         pass.draw(0..3, slot..slot + 1);
     }
+        gpu.queue.submit([enc.finish()]);
+    }
+
+    /// Reads the accumulated image back, linear RGB.
+    fn read(&self, gpu: &Gpu) -> Result<Vec<f32>, GpuError> {
+        let dev = &gpu.device;
+        let (w, h, accum) = (self.w, self.h, &self.accum);
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
     // Read back the accumulated image: rows padded to 256 bytes.
     let row = (w * 8).div_ceil(256) * 256;
     let read = dev.create_buffer(&wgpu::BufferDescriptor {
@@ -805,4 +860,5 @@ fn raster(
     drop(data);
     read.unmap();
     Ok(linear)
+    }
 }

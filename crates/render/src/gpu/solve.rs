@@ -81,6 +81,56 @@ impl StackSolver {
         Self { pipeline }
     }
 
+    /// Records the solve of `vertices` points for `classes` classes into `enc`: the buffers are the
+    /// points (`vec4` each), the classes' data ([`StackClass`]), the output (`vec4` per slot and
+    /// vertex) and each class's output slot (`u32`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn encode(
+        &self,
+        gpu: &Gpu,
+        enc: &mut wgpu::CommandEncoder,
+        vertices: u32,
+        classes: u32,
+        max_iterations: u32,
+        points: &wgpu::Buffer,
+        class_data: &wgpu::Buffer,
+        out: &wgpu::Buffer,
+        class_slots: &wgpu::Buffer,
+    ) {
+        let params = Params {
+            vertices,
+            classes,
+            max_iterations,
+            _pad: 0,
+        };
+        let ub = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let layout = self.pipeline.get_bind_group_layout(0);
+        let entries: Vec<wgpu::BindGroupEntry> = [&ub, points, class_data, out, class_slots]
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        let bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("stack solver"),
+            layout: &layout,
+            entries: &entries,
+        });
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("stack solver"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups(vertices.div_ceil(64), classes, 1);
+    }
+
     /// Solves every point (relative to the eye) for every class: `out[c * points + v]` is
     /// `V.xyz` (relative to the eye) and the status code in `w` (0 solved).
     pub fn solve(
@@ -144,11 +194,21 @@ impl StackSolver {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let ids: Vec<u32> = (0..classes.len() as u32).collect();
+        let sb = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("class slots"),
+            contents: bytemuck::cast_slice(&ids),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
         let layout = self.pipeline.get_bind_group_layout(0);
         let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("stack solver"),
             layout: &layout,
             entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: sb.as_entire_binding(),
+                },
                 wgpu::BindGroupEntry {
                     binding: 0,
                     resource: ub.as_entire_binding(),

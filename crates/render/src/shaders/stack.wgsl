@@ -22,6 +22,8 @@ struct Params {
 @group(0) @binding(1) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> class_data: array<f32>;
 @group(0) @binding(3) var<storage, read_write> out: array<vec4<f32>>;
+// The output slot of each class: it writes out[slot * vertices + v].
+@group(0) @binding(4) var<storage, read> class_slot: array<u32>;
 
 const EPS: f32 = 1.1920929e-7;
 
@@ -59,7 +61,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if v >= params.vertices || c >= params.classes {
         return;
     }
-    let slot = c * params.vertices + v;
+    let slot = class_slot[c] * params.vertices + v;
     let m = points[v].xyz;
     let a = mat3x3<f32>(
         vec3<f32>(cf(c, 0u), cf(c, 1u), cf(c, 2u)),
