@@ -247,9 +247,20 @@ pub struct RenderArgs {
     /// Use the adapter whose name contains this.
     #[arg(long)]
     pub adapter: Option<String>,
+    /// Samples per pixel per axis (rendered larger and averaged in linear light).
+    #[arg(long, default_value_t = 2)]
+    pub supersample: u32,
+    /// Frames to time after a warm-up (medians are reported).
+    #[arg(long, default_value_t = 20)]
+    pub repeat: u32,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() { 0.0 } else { v[v.len() / 2] }
 }
 
 /// Runs `vitreous render`.
@@ -271,9 +282,34 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         width: a.width,
         height: a.height,
         max_edge: a.max_edge,
+        supersample: a.supersample,
         ..RenderOptions::default()
     };
-    let frame = vitreous::render::gpu::render::render(&gpu, &scene, &opts)?;
+    if !(1..=4).contains(&a.supersample) {
+        return Err(Failure(format!(
+            "--supersample {}: must be in 1..=4",
+            a.supersample
+        )));
+    }
+    if a.repeat == 0 || a.repeat > 10_000 {
+        return Err(Failure(format!("--repeat {}: must be in 1..=10000", a.repeat)));
+    }
+    let prepare = std::time::Instant::now();
+    let renderer = vitreous::render::gpu::render::Renderer::new(&gpu, &scene, &opts)?;
+    let prepare_ms = prepare.elapsed().as_secs_f64() * 1e3;
+    renderer.frame(&gpu)?; // warm-up
+    let mut times = Vec::with_capacity(a.repeat as usize);
+    for _ in 0..a.repeat {
+        times.push(renderer.frame(&gpu)?);
+    }
+    let frame = renderer.image(&gpu)?;
+    let med = |f: fn(&vitreous::render::gpu::render::Timing) -> f64| median(times.iter().map(f).collect());
+    let (solve_ms, classify_ms, raster_ms, total_ms) = (
+        med(|t| t.solve_ms),
+        med(|t| t.classify_ms),
+        med(|t| t.raster_ms),
+        med(|t| t.total_ms),
+    );
     save_png(&a.output, &frame.rgba, a.width, a.height)?;
     let label = |id: u32| -> String {
         match id {
@@ -302,16 +338,18 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
                 "id": id, "label": label, "triangles": tris, "solved_on_gpu": on_gpu, "drawn": drawn,
             })).collect::<Vec<_>>(),
             "tessellated_triangles": frame.tessellated_triangles,
-            "solve_ms": frame.solve_ms,
-            "classify_ms": frame.classify_ms,
-            "raster_ms": frame.raster_ms,
-            "total_ms": frame.solve_ms + frame.classify_ms + frame.raster_ms,
-            "timing_source": "cpu wall time around each stage (one frame)",
+            "repeat": a.repeat,
+            "solve_ms": solve_ms,
+            "classify_ms": classify_ms,
+            "raster_ms": raster_ms,
+            "total_ms": total_ms,
+            "prepare_ms": prepare_ms,
+            "timing_source": "cpu wall time around each stage, waiting for the GPU; medians over --repeat frames after a warm-up",
         });
         println!("{out}");
     } else {
         println!(
-            "{} on {}: {}x{}, {} classes kept, {} drawn, {} triangles; solve {:.1} ms, classify {:.1} ms, raster {:.1} ms -> {}",
+            "{} on {}: {}x{}, {} classes kept, {} drawn, {} triangles; medians of {} frames: solve {:.1} ms, classify {:.1} ms, raster {:.1} ms, total {:.1} ms (prepared in {:.0} ms) -> {}",
             scene.name,
             gpu.describe(),
             a.width,
@@ -319,9 +357,12 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             frame.classes.len(),
             frame.classes.iter().filter(|c| c.4).count(),
             frame.tessellated_triangles,
-            frame.solve_ms,
-            frame.classify_ms,
-            frame.raster_ms,
+            a.repeat,
+            solve_ms,
+            classify_ms,
+            raster_ms,
+            total_ms,
+            prepare_ms,
             a.output.display()
         );
     }

@@ -105,7 +105,9 @@ impl BoxClassifier {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        self.run_into(gpu, cube, camera, width, height, slots, background, fresnel, min_weight, &out);
+        self.run_into(
+            gpu, cube, camera, width, height, slots, background, fresnel, min_weight, &out,
+        );
         Ok(out)
     }
 

@@ -74,6 +74,16 @@ pub struct Frame {
 
 /// Renders a scene (its first glass primitive).
 pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, GpuError> {
+    let r = Renderer::new(gpu, scene, opts)?;
+    let t = r.frame(gpu)?;
+    let mut f = r.image(gpu)?;
+    f.classify_ms = t.classify_ms;
+    f.raster_ms = t.raster_ms;
+    f.solve_ms += t.solve_ms;
+    Ok(f)
+}
+
+fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, GpuError> {
     let ss = opts.supersample.clamp(1, 4);
     let (w, h) = (opts.width * ss, opts.height * ss);
     let eye = scene.camera.eye;
@@ -135,15 +145,17 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
         .collect();
     vv.extend(rel.iter().map(|p| [p[0], p[1], p[2], 0.0]));
     let mut on_gpu = vec![false; keys.len()];
+    let mut stack: Vec<StackClass> = Vec::new();
+    let mut stack_slots: Vec<u32> = Vec::new();
     if let Some(g) = glass {
         // The stack classes in one dispatch.
-        let mut stack = Vec::new();
         let mut stack_of = vec![None; keys.len()];
         if let Primitive::Cuboid(c) = g.primitive {
             for (k, (key, _, _)) in keys.iter().enumerate() {
                 if let Some(s) = c.path(key).ok().and_then(|p| StackClass::from_path(&p, eye)) {
                     stack_of[k] = Some(stack.len());
                     stack.push(s);
+                    stack_slots.push(k as u32 + 1);
                     on_gpu[k] = true;
                 }
             }
@@ -222,12 +234,12 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
         Some(Primitive::Cuboid(c)) => Some(c),
         _ => None,
     };
+    let table: Vec<(ClassKey, u32)> = keys
+        .iter()
+        .enumerate()
+        .map(|(k, c)| (c.0, k as u32 + 1))
+        .collect();
     let (weights, active): (Vec<u32>, Vec<bool>) = if let Some(cube) = cube {
-        let table: Vec<(ClassKey, u32)> = keys
-            .iter()
-            .enumerate()
-            .map(|(k, c)| (c.0, k as u32 + 1))
-            .collect();
         let buf = super::classify::BoxClassifier::new(gpu).run(
             gpu,
             &cube,
@@ -320,31 +332,7 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
         (weights, active)
     };
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
-    let raster_start = Instant::now();
     let raster = Raster::new(gpu, scene, w, h, &vv, &uvs, &tris, &ranges, &weights, nv, size)?;
-    raster.draw(gpu, &active);
-    let linear = raster.read(gpu)?;
-    // Average each s x s block in linear light, then encode.
-    let mut rgba = Vec::with_capacity((ow * oh * 4) as usize);
-    let inv = 1.0 / (ss * ss) as f64;
-    for j in 0..oh {
-        for i in 0..ow {
-            let mut c = [0f64; 3];
-            for b in 0..ss {
-                for a in 0..ss {
-                    let k = ((j * ss + b) * w + i * ss + a) as usize;
-                    for ch in 0..3 {
-                        c[ch] += linear[3 * k + ch] as f64;
-                    }
-                }
-            }
-            for ch in c {
-                rgba.push(crate::linear_to_srgb(ch * inv));
-            }
-            rgba.push(255);
-        }
-    }
-    let raster_ms = raster_start.elapsed().as_secs_f64() * 1e3;
     let mut classes = vec![(
         crate::reference::DIRECT,
         "direct".to_string(),
@@ -359,17 +347,187 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
             .count();
         classes.push((*id, label.clone(), drawn, on_gpu[k], active[k + 1]));
     }
-    Ok(Frame {
-        width: ow,
-        height: oh,
-        rgba,
+    let dev = &gpu.device;
+    let init = |label: &str, contents: &[u8]| {
+        dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents,
+            usage: wgpu::BufferUsages::STORAGE,
+        })
+    };
+    let pts: Vec<[f32; 4]> = rel.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
+    let data: Vec<f32> = stack.iter().flat_map(|c| c.0).collect();
+    let compute = (!stack.is_empty()).then(|| StackFrame {
+        solver: StackSolver::new(gpu),
+        points: init("points", bytemuck::cast_slice(&pts)),
+        data: init("stack classes", bytemuck::cast_slice(&data)),
+        slots: init("stack slots", bytemuck::cast_slice(&stack_slots)),
+        classes: stack.len() as u32,
+    });
+    let box_classify = cube.map(|c| (super::classify::BoxClassifier::new(gpu), c, table.clone()));
+    Ok(Renderer {
+        raster,
+        active,
         class_ids,
         classes,
-        tessellated_triangles: tessellated,
-        solve_ms,
-        classify_ms,
-        raster_ms,
+        tessellated,
+        init_ms: solve_ms + classify_ms,
+        compute,
+        box_classify,
+        camera: scene.camera,
+        fresnel: scene.fresnel,
+        nv: nv as u32,
+        slots: slots as u32,
+        ss,
+        out: (ow, oh),
     })
+}
+
+/// The per-frame solve of the stack classes.
+struct StackFrame {
+    solver: StackSolver,
+    points: wgpu::Buffer,
+    data: wgpu::Buffer,
+    slots: wgpu::Buffer,
+    classes: u32,
+}
+
+/// A scene prepared for the GPU, for one camera and size: tessellated meshes, the classes, the
+/// CPU-solved virtual vertices, pipelines, buffers and targets. Each [`Renderer::frame`] runs the
+/// per-frame GPU work (the stack solve, the box classification, the class layers); [`Renderer::image`]
+/// reads the result back.
+pub struct Renderer {
+    raster: Raster,
+    active: Vec<bool>,
+    class_ids: Vec<u32>,
+    classes: Vec<(u32, String, usize, bool, bool)>,
+    tessellated: usize,
+    init_ms: f64,
+    compute: Option<StackFrame>,
+    box_classify: Option<(
+        super::classify::BoxClassifier,
+        vitreous_core::f64::Cuboid,
+        Vec<(ClassKey, u32)>,
+    )>,
+    camera: crate::scene::Camera,
+    fresnel: vitreous_core::FresnelModel,
+    nv: u32,
+    slots: u32,
+    ss: u32,
+    out: (u32, u32),
+}
+
+/// The wall time of one frame's stages, milliseconds (each stage waits for the GPU).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timing {
+    /// The virtual vertices of the stack classes (compute pass).
+    pub solve_ms: f64,
+    /// The per-pixel classification (compute pass; none for curved glass, classified once).
+    pub classify_ms: f64,
+    /// The class layers and their compositing.
+    pub raster_ms: f64,
+    /// All of it.
+    pub total_ms: f64,
+}
+
+impl Renderer {
+    /// Prepares a scene (see [`render`]).
+    pub fn new(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Self, GpuError> {
+        prepare(gpu, scene, opts)
+    }
+
+    /// Runs one frame on the GPU and waits for it.
+    pub fn frame(&self, gpu: &Gpu) -> Result<Timing, GpuError> {
+        let wait = || -> Result<(), GpuError> {
+            gpu.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map(|_| ())
+                .map_err(|e| GpuError::Work(e.to_string()))
+        };
+        let t0 = Instant::now();
+        if let Some(c) = &self.compute {
+            let mut enc = gpu
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("solve") });
+            c.solver.encode(
+                gpu,
+                &mut enc,
+                self.nv,
+                c.classes,
+                64,
+                &c.points,
+                &c.data,
+                &self.raster.vv_b,
+                &c.slots,
+            );
+            gpu.queue.submit([enc.finish()]);
+            wait()?;
+        }
+        let t1 = Instant::now();
+        if let Some((classifier, cube, table)) = &self.box_classify {
+            classifier.run_into(
+                gpu,
+                cube,
+                &self.camera,
+                self.raster.w,
+                self.raster.h,
+                table,
+                self.slots - 1,
+                self.fresnel,
+                1e-4,
+                &self.raster.wt_b,
+            );
+            wait()?;
+        }
+        let t2 = Instant::now();
+        self.raster.draw(gpu, &self.active);
+        wait()?;
+        let t3 = Instant::now();
+        let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+        Ok(Timing {
+            solve_ms: ms(t0, t1),
+            classify_ms: ms(t1, t2),
+            raster_ms: ms(t2, t3),
+            total_ms: ms(t0, t3),
+        })
+    }
+
+    /// Reads the last frame back: the image (averaged over the supersamples) and what was drawn.
+    pub fn image(&self, gpu: &Gpu) -> Result<Frame, GpuError> {
+        let linear = self.raster.read(gpu)?;
+        let (ow, oh) = self.out;
+        let (ss, w) = (self.ss, self.raster.w);
+        let mut rgba = Vec::with_capacity((ow * oh * 4) as usize);
+        let inv = 1.0 / (ss * ss) as f64;
+        for j in 0..oh {
+            for i in 0..ow {
+                let mut c = [0f64; 3];
+                for b in 0..ss {
+                    for a in 0..ss {
+                        let k = ((j * ss + b) * w + i * ss + a) as usize;
+                        for ch in 0..3 {
+                            c[ch] += linear[3 * k + ch] as f64;
+                        }
+                    }
+                }
+                for ch in c {
+                    rgba.push(crate::linear_to_srgb(ch * inv));
+                }
+                rgba.push(255);
+            }
+        }
+        Ok(Frame {
+            width: ow,
+            height: oh,
+            rgba,
+            class_ids: self.class_ids.clone(),
+            classes: self.classes.clone(),
+            tessellated_triangles: self.tessellated,
+            solve_ms: self.init_ms,
+            classify_ms: 0.0,
+            raster_ms: 0.0,
+        })
+    }
 }
 
 #[repr(C)]
@@ -401,7 +559,6 @@ fn f16_to_f32(h: u16) -> f32 {
     };
     if s == 1 { -v } else { v }
 }
-
 
 /// The GPU objects of a frame, built once: pipelines, buffers, textures, targets.
 struct Raster {
@@ -437,265 +594,265 @@ impl Raster {
         nv: usize,
         size: f64,
     ) -> Result<Self, GpuError> {
-    let dev = &gpu.device;
-    let limits = dev.limits();
-    for (what, bytes) in [
-        ("virtual vertices", vv.len() * 16),
-        ("pixel weights", weights.len() * 4),
-    ] {
-        if bytes as u64 > limits.max_storage_buffer_binding_size {
-            return Err(GpuError::Limits(format!("{what}: {bytes} bytes")));
+        let dev = &gpu.device;
+        let limits = dev.limits();
+        for (what, bytes) in [
+            ("virtual vertices", vv.len() * 16),
+            ("pixel weights", weights.len() * 4),
+        ] {
+            if bytes as u64 > limits.max_storage_buffer_binding_size {
+                return Err(GpuError::Limits(format!("{what}: {bytes} bytes")));
+            }
         }
-    }
-    if tris.is_empty() {
-        return Err(GpuError::Work("the scene has no triangles".into()));
-    }
-    let module = |name: &str| {
-        let src = SHADERS
-            .iter()
-            .find(|s| s.0 == name)
-            .map(|s| s.1)
-            .unwrap_or_default();
-        dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(name),
-            source: wgpu::ShaderSource::Wgsl(src.into()),
-        })
-    };
-    let (mesh_sm, comp_sm) = (module("mesh.wgsl"), module("composite.wgsl"));
-    let hdr = wgpu::TextureFormat::Rgba16Float;
-    let usage_rt = wgpu::TextureUsages::RENDER_ATTACHMENT
-        | wgpu::TextureUsages::TEXTURE_BINDING
-        | wgpu::TextureUsages::COPY_SRC;
-    let tex2d = |label: &str, format, usage| {
-        dev.create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage,
-            view_formats: &[],
-        })
-    };
-    let layer = tex2d("layer", hdr, usage_rt);
-    let accum = tex2d("accumulated", hdr, usage_rt);
-    let depth = tex2d(
-        "depth",
-        wgpu::TextureFormat::Depth32Float,
-        wgpu::TextureUsages::RENDER_ATTACHMENT,
-    );
-    let (layer_v, accum_v, depth_v) = (
-        layer.create_view(&Default::default()),
-        accum.create_view(&Default::default()),
-        depth.create_view(&Default::default()),
-    );
-    // The camera at the origin (coordinates relative to the eye), the tracer's pinhole.
-    let cam = &scene.camera;
-    let (f, u) = (cam.forward, cam.up);
-    let r = f.cross(u);
-    let view = DMat4::from_cols(
-        glam::DVec4::new(r.x, u.x, -f.x, 0.0),
-        glam::DVec4::new(r.y, u.y, -f.y, 0.0),
-        glam::DVec4::new(r.z, u.z, -f.z, 0.0),
-        glam::DVec4::W,
-    );
-    // Right-handed perspective to wgpu's depth range [0, 1].
-    let (near, far) = (1e-4 * size, 1e3 * size);
-    let fy = 1.0 / (0.5 * cam.yfov).tan();
-    let aspect = w as f64 / h as f64;
-    let proj = DMat4::from_cols(
-        glam::DVec4::new(fy / aspect, 0.0, 0.0, 0.0),
-        glam::DVec4::new(0.0, fy, 0.0, 0.0),
-        glam::DVec4::new(0.0, 0.0, far / (near - far), -1.0),
-        glam::DVec4::new(0.0, 0.0, near * far / (near - far), 0.0),
-    );
-    let cam_u = CameraU {
-        view_proj: (proj * view).as_mat4().to_cols_array_2d(),
-        vertices: nv as u32,
-        pad: [0; 3],
-    };
-    let buf = |label: &str, contents: &[u8], usage| {
-        dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents,
-            usage,
-        })
-    };
-    let storage = wgpu::BufferUsages::STORAGE;
-    let cam_b = buf("camera", bytemuck::bytes_of(&cam_u), wgpu::BufferUsages::UNIFORM);
-    let vv_b = buf("virtual vertices", bytemuck::cast_slice(vv), storage);
-    let uv_b = buf("uvs", bytemuck::cast_slice(uvs), storage);
-    let tri_b = buf("triangles", bytemuck::cast_slice(tris), storage);
-    let frame_u = FrameU {
-        width: w,
-        parts: PARTS as u32,
-        pad: [0; 2],
-    };
-    let frame_b = buf("frame", bytemuck::bytes_of(&frame_u), wgpu::BufferUsages::UNIFORM);
-    let wt_b = buf("weights", bytemuck::cast_slice(weights), storage);
-    let sampler = dev.create_sampler(&wgpu::SamplerDescriptor {
-        address_mode_u: wgpu::AddressMode::Repeat,
-        address_mode_v: wgpu::AddressMode::Repeat,
-        mag_filter: wgpu::FilterMode::Linear,
-        min_filter: wgpu::FilterMode::Linear,
-        ..Default::default()
-    });
-    let mesh_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("virtual meshes"),
-        layout: None,
-        vertex: wgpu::VertexState {
-            module: &mesh_sm,
-            entry_point: Some("vs_main"),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: wgpu::TextureFormat::Depth32Float,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &mesh_sm,
-            entry_point: Some("fs_main"),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format: hdr,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
-    let add = wgpu::BlendComponent {
-        src_factor: wgpu::BlendFactor::One,
-        dst_factor: wgpu::BlendFactor::One,
-        operation: wgpu::BlendOperation::Add,
-    };
-    let comp_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("composite"),
-        layout: None,
-        vertex: wgpu::VertexState {
-            module: &comp_sm,
-            entry_point: Some("vs_main"),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: None,
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &comp_sm,
-            entry_point: Some("fs_main"),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format: hdr,
-                blend: Some(wgpu::BlendState {
-                    color: add,
-                    alpha: add,
-                }),
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
-    let mesh_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("mesh"),
-        layout: &mesh_p.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: cam_b.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: vv_b.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: uv_b.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 3,
-                resource: tri_b.as_entire_binding(),
-            },
-        ],
-    });
-    let tex_bgs: Vec<wgpu::BindGroup> = scene
-        .textures
-        .iter()
-        .map(|t| {
-            let tex = dev.create_texture_with_data(
-                &gpu.queue,
-                &wgpu::TextureDescriptor {
-                    label: Some("texture"),
-                    size: wgpu::Extent3d {
-                        width: t.width,
-                        height: t.height,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba8UnormSrgb,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                },
-                wgpu::util::TextureDataOrder::LayerMajor,
-                bytemuck::cast_slice(&t.rgba),
-            );
-            let view = tex.create_view(&Default::default());
-            dev.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("texture"),
-                layout: &mesh_p.get_bind_group_layout(1),
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::Sampler(&sampler),
-                    },
-                ],
+        if tris.is_empty() {
+            return Err(GpuError::Work("the scene has no triangles".into()));
+        }
+        let module = |name: &str| {
+            let src = SHADERS
+                .iter()
+                .find(|s| s.0 == name)
+                .map(|s| s.1)
+                .unwrap_or_default();
+            dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(name),
+                source: wgpu::ShaderSource::Wgsl(src.into()),
             })
-        })
-        .collect();
-    let comp_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("composite"),
-        layout: &comp_p.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: frame_b.as_entire_binding(),
+        };
+        let (mesh_sm, comp_sm) = (module("mesh.wgsl"), module("composite.wgsl"));
+        let hdr = wgpu::TextureFormat::Rgba16Float;
+        let usage_rt = wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC;
+        let tex2d = |label: &str, format, usage| {
+            dev.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let layer = tex2d("layer", hdr, usage_rt);
+        let accum = tex2d("accumulated", hdr, usage_rt);
+        let depth = tex2d(
+            "depth",
+            wgpu::TextureFormat::Depth32Float,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let (layer_v, accum_v, depth_v) = (
+            layer.create_view(&Default::default()),
+            accum.create_view(&Default::default()),
+            depth.create_view(&Default::default()),
+        );
+        // The camera at the origin (coordinates relative to the eye), the tracer's pinhole.
+        let cam = &scene.camera;
+        let (f, u) = (cam.forward, cam.up);
+        let r = f.cross(u);
+        let view = DMat4::from_cols(
+            glam::DVec4::new(r.x, u.x, -f.x, 0.0),
+            glam::DVec4::new(r.y, u.y, -f.y, 0.0),
+            glam::DVec4::new(r.z, u.z, -f.z, 0.0),
+            glam::DVec4::W,
+        );
+        // Right-handed perspective to wgpu's depth range [0, 1].
+        let (near, far) = (1e-4 * size, 1e3 * size);
+        let fy = 1.0 / (0.5 * cam.yfov).tan();
+        let aspect = w as f64 / h as f64;
+        let proj = DMat4::from_cols(
+            glam::DVec4::new(fy / aspect, 0.0, 0.0, 0.0),
+            glam::DVec4::new(0.0, fy, 0.0, 0.0),
+            glam::DVec4::new(0.0, 0.0, far / (near - far), -1.0),
+            glam::DVec4::new(0.0, 0.0, near * far / (near - far), 0.0),
+        );
+        let cam_u = CameraU {
+            view_proj: (proj * view).as_mat4().to_cols_array_2d(),
+            vertices: nv as u32,
+            pad: [0; 3],
+        };
+        let buf = |label: &str, contents: &[u8], usage| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let storage = wgpu::BufferUsages::STORAGE;
+        let cam_b = buf("camera", bytemuck::bytes_of(&cam_u), wgpu::BufferUsages::UNIFORM);
+        let vv_b = buf("virtual vertices", bytemuck::cast_slice(vv), storage);
+        let uv_b = buf("uvs", bytemuck::cast_slice(uvs), storage);
+        let tri_b = buf("triangles", bytemuck::cast_slice(tris), storage);
+        let frame_u = FrameU {
+            width: w,
+            parts: PARTS as u32,
+            pad: [0; 2],
+        };
+        let frame_b = buf("frame", bytemuck::bytes_of(&frame_u), wgpu::BufferUsages::UNIFORM);
+        let wt_b = buf("weights", bytemuck::cast_slice(weights), storage);
+        let sampler = dev.create_sampler(&wgpu::SamplerDescriptor {
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let mesh_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("virtual meshes"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &mesh_sm,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
             },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wt_b.as_entire_binding(),
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth32Float,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &mesh_sm,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: hdr,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let add = wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::One,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Add,
+        };
+        let comp_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("composite"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &comp_sm,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
             },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: wgpu::BindingResource::TextureView(&layer_v),
-            },
-        ],
-    });
-    let bg = scene.background;
-    let bg_color = wgpu::Color {
-        r: bg[0],
-        g: bg[1],
-        b: bg[2],
-        a: 1.0,
-    };
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &comp_sm,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: hdr,
+                    blend: Some(wgpu::BlendState {
+                        color: add,
+                        alpha: add,
+                    }),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let mesh_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("mesh"),
+            layout: &mesh_p.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: cam_b.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: vv_b.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: uv_b.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: tri_b.as_entire_binding(),
+                },
+            ],
+        });
+        let tex_bgs: Vec<wgpu::BindGroup> = scene
+            .textures
+            .iter()
+            .map(|t| {
+                let tex = dev.create_texture_with_data(
+                    &gpu.queue,
+                    &wgpu::TextureDescriptor {
+                        label: Some("texture"),
+                        size: wgpu::Extent3d {
+                            width: t.width,
+                            height: t.height,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+                        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                        view_formats: &[],
+                    },
+                    wgpu::util::TextureDataOrder::LayerMajor,
+                    bytemuck::cast_slice(&t.rgba),
+                );
+                let view = tex.create_view(&Default::default());
+                dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("texture"),
+                    layout: &mesh_p.get_bind_group_layout(1),
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::TextureView(&view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::Sampler(&sampler),
+                        },
+                    ],
+                })
+            })
+            .collect();
+        let comp_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("composite"),
+            layout: &comp_p.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: frame_b.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wt_b.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&layer_v),
+                },
+            ],
+        });
+        let bg = scene.background;
+        let bg_color = wgpu::Color {
+            r: bg[0],
+            g: bg[1],
+            b: bg[2],
+            a: 1.0,
+        };
         Ok(Self {
             w,
             h,
@@ -721,82 +878,83 @@ impl Raster {
         let (w, h) = (self.w, self.h);
         let _ = (w, h);
         let (mesh_p, comp_p, mesh_bg, comp_bg) = (&self.mesh_p, &self.comp_p, &self.mesh_bg, &self.comp_bg);
-        let (layer_v, accum_v, depth_v, bg_color) = (&self.layer_v, &self.accum_v, &self.depth_v, self.bg_color);
+        let (layer_v, accum_v, depth_v, bg_color) =
+            (&self.layer_v, &self.accum_v, &self.depth_v, self.bg_color);
         let (tex_bgs, ranges) = (&self.tex_bgs, &self.ranges);
-    let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-    {
-        let _clear = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("clear"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &accum_v,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-    }
-    let slots = active.len();
-    for slot in (0..slots as u32).filter(|&s| active[s as usize]) {
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         {
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("class layer"),
+            let _clear = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("clear"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &layer_v,
+                    view: &accum_v,
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(bg_color),
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
                         store: wgpu::StoreOp::Store,
                     },
                 })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_v,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
+                depth_stencil_attachment: None,
                 timestamp_writes: None,
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if (slot as usize) < slots - 1 {
-                pass.set_pipeline(&mesh_p);
-                pass.set_bind_group(0, mesh_bg, &[]);
-                for &(first, end, texture) in ranges {
-                    pass.set_bind_group(1, &tex_bgs[texture], &[]);
-                    pass.draw(first..end, slot..slot + 1);
+        }
+        let slots = active.len();
+        for slot in (0..slots as u32).filter(|&s| active[s as usize]) {
+            {
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("class layer"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &layer_v,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(bg_color),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &depth_v,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(1.0),
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                if (slot as usize) < slots - 1 {
+                    pass.set_pipeline(&mesh_p);
+                    pass.set_bind_group(0, mesh_bg, &[]);
+                    for &(first, end, texture) in ranges {
+                        pass.set_bind_group(1, &tex_bgs[texture], &[]);
+                        pass.draw(first..end, slot..slot + 1);
+                    }
                 }
             }
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("composite"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &accum_v,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&comp_p);
+            pass.set_bind_group(0, comp_bg, &[]);
+            pass.draw(0..3, slot..slot + 1);
         }
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("composite"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &accum_v,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&comp_p);
-        pass.set_bind_group(0, comp_bg, &[]);
-        pass.draw(0..3, slot..slot + 1);
-    }
         gpu.queue.submit([enc.finish()]);
     }
 
@@ -805,60 +963,60 @@ impl Raster {
         let dev = &gpu.device;
         let (w, h, accum) = (self.w, self.h, &self.accum);
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
-    // Read back the accumulated image: rows padded to 256 bytes.
-    let row = (w * 8).div_ceil(256) * 256;
-    let read = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("read-back"),
-        size: (row * h) as u64,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    enc.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture: &accum,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
-        },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &read,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(row),
-                rows_per_image: Some(h),
+        // Read back the accumulated image: rows padded to 256 bytes.
+        let row = (w * 8).div_ceil(256) * 256;
+        let read = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("read-back"),
+            size: (row * h) as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &accum,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
             },
-        },
-        wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-    );
-    gpu.queue.submit([enc.finish()]);
-    let slice = read.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    dev.poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Work(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| GpuError::Work(e.to_string()))?
-        .map_err(|e| GpuError::Work(e.to_string()))?;
-    let data = slice
-        .get_mapped_range()
-        .map_err(|e| GpuError::Work(e.to_string()))?;
-    let mut linear = Vec::with_capacity((w * h * 3) as usize);
-    for j in 0..h as usize {
-        let r = &data[j * row as usize..j * row as usize + (w * 8) as usize];
-        for px in r.chunks_exact(8) {
-            for c in 0..3 {
-                linear.push(f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]])));
+            wgpu::TexelCopyBufferInfo {
+                buffer: &read,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        gpu.queue.submit([enc.finish()]);
+        let slice = read.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        dev.poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Work(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Work(e.to_string()))?
+            .map_err(|e| GpuError::Work(e.to_string()))?;
+        let data = slice
+            .get_mapped_range()
+            .map_err(|e| GpuError::Work(e.to_string()))?;
+        let mut linear = Vec::with_capacity((w * h * 3) as usize);
+        for j in 0..h as usize {
+            let r = &data[j * row as usize..j * row as usize + (w * 8) as usize];
+            for px in r.chunks_exact(8) {
+                for c in 0..3 {
+                    linear.push(f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]])));
+                }
             }
         }
-    }
-    drop(data);
-    read.unmap();
-    Ok(linear)
+        drop(data);
+        read.unmap();
+        Ok(linear)
     }
 }
