@@ -383,6 +383,13 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     })
 }
 
+/// The per-frame classification of a box: the pipeline, the box, the drawn classes' slots.
+type BoxClassify = (
+    super::classify::BoxClassifier,
+    vitreous_core::f64::Cuboid,
+    Vec<(ClassKey, u32)>,
+);
+
 /// The per-frame solve of the stack classes.
 struct StackFrame {
     solver: StackSolver,
@@ -404,11 +411,7 @@ pub struct Renderer {
     tessellated: usize,
     init_ms: f64,
     compute: Option<StackFrame>,
-    box_classify: Option<(
-        super::classify::BoxClassifier,
-        vitreous_core::f64::Cuboid,
-        Vec<(ClassKey, u32)>,
-    )>,
+    box_classify: Option<BoxClassify>,
     camera: crate::scene::Camera,
     fresnel: vitreous_core::FresnelModel,
     nv: u32,
@@ -886,7 +889,7 @@ impl Raster {
             let _clear = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("clear"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &accum_v,
+                    view: accum_v,
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
@@ -906,7 +909,7 @@ impl Raster {
                 let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("class layer"),
                     color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &layer_v,
+                        view: layer_v,
                         depth_slice: None,
                         resolve_target: None,
                         ops: wgpu::Operations {
@@ -915,7 +918,7 @@ impl Raster {
                         },
                     })],
                     depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view: &depth_v,
+                        view: depth_v,
                         depth_ops: Some(wgpu::Operations {
                             load: wgpu::LoadOp::Clear(1.0),
                             store: wgpu::StoreOp::Store,
@@ -927,7 +930,7 @@ impl Raster {
                     multiview_mask: None,
                 });
                 if (slot as usize) < slots - 1 {
-                    pass.set_pipeline(&mesh_p);
+                    pass.set_pipeline(mesh_p);
                     pass.set_bind_group(0, mesh_bg, &[]);
                     for &(first, end, texture) in ranges {
                         pass.set_bind_group(1, &tex_bgs[texture], &[]);
@@ -938,7 +941,7 @@ impl Raster {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("composite"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &accum_v,
+                    view: accum_v,
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
@@ -951,7 +954,7 @@ impl Raster {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&comp_p);
+            pass.set_pipeline(comp_p);
             pass.set_bind_group(0, comp_bg, &[]);
             pass.draw(0..3, slot..slot + 1);
         }
@@ -973,7 +976,7 @@ impl Raster {
         });
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &accum,
+                texture: accum,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
