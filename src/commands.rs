@@ -247,6 +247,10 @@ pub struct RenderArgs {
     /// Use the adapter whose name contains this.
     #[arg(long)]
     pub adapter: Option<String>,
+    /// Where the virtual vertices are solved: `compute` (a compute pass) or `vertex` (the vertex
+    /// shader).
+    #[arg(long, default_value = "compute")]
+    pub mode: String,
     /// Samples per pixel per axis (rendered larger and averaged in linear light).
     #[arg(long, default_value_t = 2)]
     pub supersample: u32,
@@ -283,6 +287,11 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         height: a.height,
         max_edge: a.max_edge,
         supersample: a.supersample,
+        mode: match a.mode.as_str() {
+            "compute" => vitreous::render::gpu::render::Mode::Compute,
+            "vertex" => vitreous::render::gpu::render::Mode::Vertex,
+            other => return Err(Failure(format!("--mode {other}: must be compute or vertex"))),
+        },
         ..RenderOptions::default()
     };
     if !(1..=4).contains(&a.supersample) {
@@ -344,6 +353,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "raster_ms": raster_ms,
             "total_ms": total_ms,
             "prepare_ms": prepare_ms,
+            "mode": a.mode,
             "timing_source": "cpu wall time around each stage, waiting for the GPU; medians over --repeat frames after a warm-up",
         });
         println!("{out}");

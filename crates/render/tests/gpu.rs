@@ -279,3 +279,41 @@ fn gpu_classification_matches_the_core_classifier() {
         assert!(differ * 200 <= (w * h) as usize, "{name}: {differ} pixels differ");
     }
 }
+
+#[test]
+fn compute_and_vertex_modes_give_the_same_image() {
+    use vitreous_render::gpu::render::{Mode, RenderOptions, render};
+    let Some(gpu) = gpu() else { return };
+    for name in ["cube-graphics", "cube-eraser"] {
+        let scene = assets::builtin(name).unwrap();
+        let opts = |mode| RenderOptions {
+            width: 96,
+            height: 72,
+            mode,
+            ..RenderOptions::default()
+        };
+        let a = render(&gpu, &scene, &opts(Mode::Compute)).unwrap();
+        let b = render(&gpu, &scene, &opts(Mode::Vertex)).unwrap();
+        let differ = a
+            .rgba
+            .chunks(4)
+            .zip(b.rgba.chunks(4))
+            .filter(|(x, y)| x != y)
+            .count();
+        let worst = a
+            .rgba
+            .iter()
+            .zip(&b.rgba)
+            .map(|(x, y)| (*x as i32 - *y as i32).abs())
+            .max()
+            .unwrap();
+        eprintln!(
+            "{name}: compute and vertex modes differ on {differ} of {} pixels, by up to {worst}",
+            96 * 72
+        );
+        assert!(
+            differ * 500 <= 96 * 72 && worst <= 2,
+            "{name}: {differ} pixels differ by up to {worst}"
+        );
+    }
+}

@@ -13,7 +13,20 @@ pub use device::{Backend, Gpu, GpuError};
 
 /// The WGSL sources, by name, for validation and for building pipelines.
 pub const SHADERS: &[(&str, &str)] = &[
-    ("stack.wgsl", include_str!("../shaders/stack.wgsl")),
+    (
+        "stack.wgsl",
+        concat!(
+            include_str!("../shaders/stack.wgsl"),
+            include_str!("../shaders/stack_lib.wgsl")
+        ),
+    ),
+    (
+        "mesh_solve.wgsl",
+        concat!(
+            include_str!("../shaders/mesh_solve.wgsl"),
+            include_str!("../shaders/stack_lib.wgsl")
+        ),
+    ),
     ("mesh.wgsl", include_str!("../shaders/mesh.wgsl")),
     ("composite.wgsl", include_str!("../shaders/composite.wgsl")),
     ("classify.wgsl", include_str!("../shaders/classify.wgsl")),

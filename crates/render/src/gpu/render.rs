@@ -17,6 +17,16 @@ use super::tessellate::tessellate;
 use super::{Gpu, GpuError, SHADERS};
 use crate::scene::{Primitive, Scene};
 
+/// Where the virtual vertices of the stack classes are solved.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Mode {
+    /// A compute pass writes them into a buffer, which the vertex shader reads.
+    #[default]
+    Compute,
+    /// The vertex shader solves each vertex itself (three times, once per triangle corner).
+    Vertex,
+}
+
 /// The classes kept per pixel for compositing.
 const PARTS: usize = 8;
 
@@ -31,6 +41,8 @@ pub struct RenderOptions {
     pub max_edge: f64,
     /// The most triangles after tessellation.
     pub max_triangles: usize,
+    /// Where the stack classes' virtual vertices are solved.
+    pub mode: Mode,
     /// Supersampling: `s x s` samples per pixel (rendered at `s` times the size, averaged in
     /// linear light; default 2).
     pub supersample: u32,
@@ -44,6 +56,7 @@ impl Default for RenderOptions {
             max_edge: 1.0 / 128.0,
             max_triangles: 4_000_000,
             supersample: 2,
+            mode: Mode::Compute,
         }
     }
 }
@@ -332,7 +345,6 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         (weights, active)
     };
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
-    let raster = Raster::new(gpu, scene, w, h, &vv, &uvs, &tris, &ranges, &weights, nv, size)?;
     let mut classes = vec![(
         crate::reference::DIRECT,
         "direct".to_string(),
@@ -364,8 +376,35 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         slots: init("stack slots", bytemuck::cast_slice(&stack_slots)),
         classes: stack.len() as u32,
     });
+    let mut slot_class = vec![u32::MAX; slots];
+    for (k, &slot) in stack_slots.iter().enumerate() {
+        slot_class[slot as usize] = k as u32;
+    }
+    let vertex_mode = match (&compute, opts.mode) {
+        (Some(c), Mode::Vertex) => Some((
+            &c.points,
+            &c.data,
+            init("slot classes", bytemuck::cast_slice(&slot_class)),
+        )),
+        _ => None,
+    };
+    let raster = Raster::new(
+        gpu,
+        scene,
+        w,
+        h,
+        &vv,
+        &uvs,
+        &tris,
+        &ranges,
+        &weights,
+        nv,
+        size,
+        vertex_mode.as_ref().map(|(p, d, sc)| (*p, *d, sc)),
+    )?;
     let box_classify = cube.map(|c| (super::classify::BoxClassifier::new(gpu), c, table.clone()));
     Ok(Renderer {
+        mode: opts.mode,
         raster,
         active,
         class_ids,
@@ -404,6 +443,7 @@ struct StackFrame {
 /// per-frame GPU work (the stack solve, the box classification, the class layers); [`Renderer::image`]
 /// reads the result back.
 pub struct Renderer {
+    mode: Mode,
     raster: Raster,
     active: Vec<bool>,
     class_ids: Vec<u32>,
@@ -448,7 +488,7 @@ impl Renderer {
                 .map_err(|e| GpuError::Work(e.to_string()))
         };
         let t0 = Instant::now();
-        if let Some(c) = &self.compute {
+        if let (Some(c), Mode::Compute) = (&self.compute, self.mode) {
             let mut enc = gpu
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("solve") });
@@ -596,6 +636,7 @@ impl Raster {
         weights: &[u32],
         nv: usize,
         size: f64,
+        vertex_mode: Option<(&wgpu::Buffer, &wgpu::Buffer, &wgpu::Buffer)>,
     ) -> Result<Self, GpuError> {
         let dev = &gpu.device;
         let limits = dev.limits();
@@ -621,7 +662,12 @@ impl Raster {
                 source: wgpu::ShaderSource::Wgsl(src.into()),
             })
         };
-        let (mesh_sm, comp_sm) = (module("mesh.wgsl"), module("composite.wgsl"));
+        let mesh_name = if vertex_mode.is_some() {
+            "mesh_solve.wgsl"
+        } else {
+            "mesh.wgsl"
+        };
+        let (mesh_sm, comp_sm) = (module(mesh_name), module("composite.wgsl"));
         let hdr = wgpu::TextureFormat::Rgba16Float;
         let usage_rt = wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
@@ -769,27 +815,36 @@ impl Raster {
             multiview_mask: None,
             cache: None,
         });
+        let mut entries = vec![
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: cam_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: vv_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: uv_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: tri_b.as_entire_binding(),
+            },
+        ];
+        if let Some((points, data, slot_class)) = vertex_mode {
+            for (binding, b) in [(4, points), (5, data), (6, slot_class)] {
+                entries.push(wgpu::BindGroupEntry {
+                    binding,
+                    resource: b.as_entire_binding(),
+                });
+            }
+        }
         let mesh_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("mesh"),
             layout: &mesh_p.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: cam_b.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: vv_b.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: uv_b.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: tri_b.as_entire_binding(),
-                },
-            ],
+            entries: &entries,
         });
         let tex_bgs: Vec<wgpu::BindGroup> = scene
             .textures
