@@ -241,6 +241,9 @@ pub struct RenderArgs {
     /// Also write the path-class map, with a legend, here.
     #[arg(long)]
     pub classes: Option<PathBuf>,
+    /// Also write one image per drawn class and the combined one into this folder.
+    #[arg(long)]
+    pub layers: Option<PathBuf>,
     /// `auto`, `vulkan` or `gl`.
     #[arg(long, default_value = "auto")]
     pub backend: String,
@@ -312,6 +315,18 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         times.push(renderer.frame(&gpu)?);
     }
     let frame = renderer.image(&gpu)?;
+    if let Some(dir) = &a.layers {
+        for (id, rgba) in renderer.layers(&gpu)? {
+            let label = frame
+                .classes
+                .iter()
+                .find(|c| c.0 == id)
+                .map_or("other".to_string(), |c| c.1.clone());
+            let file = format!("{id:05}-{}.png", label.replace(['>', '(', ')', ':'], "_"));
+            save_png(&dir.join(file), &rgba, a.width, a.height)?;
+        }
+        save_png(&dir.join("combined.png"), &frame.rgba, a.width, a.height)?;
+    }
     let med = |f: fn(&vitreous::render::gpu::render::Timing) -> f64| median(times.iter().map(f).collect());
     let (solve_ms, classify_ms, raster_ms, total_ms) = (
         med(|t| t.solve_ms),

@@ -317,3 +317,41 @@ fn compute_and_vertex_modes_give_the_same_image() {
         );
     }
 }
+
+#[test]
+fn gpu_layers_sum_to_the_image() {
+    use vitreous_render::gpu::render::{RenderOptions, Renderer};
+    use vitreous_render::srgb_to_linear;
+    let Some(gpu) = gpu() else { return };
+    let scene = assets::builtin("cube-eraser").unwrap();
+    let r = Renderer::new(
+        &gpu,
+        &scene,
+        &RenderOptions {
+            width: 80,
+            height: 60,
+            ..RenderOptions::default()
+        },
+    )
+    .unwrap();
+    r.frame(&gpu).unwrap();
+    let combined = r.image(&gpu).unwrap().rgba;
+    let layers = r.layers(&gpu).unwrap();
+    assert!(layers.len() >= 5, "{} layers", layers.len());
+    let (mut worst, mut sum_err) = (0.0f64, 0.0f64);
+    for k in 0..combined.len() {
+        if k % 4 == 3 {
+            continue;
+        }
+        let sum: f64 = layers.iter().map(|(_, l)| srgb_to_linear(l[k])).sum();
+        let e = (sum - srgb_to_linear(combined[k])).abs();
+        worst = worst.max(e);
+        sum_err += e;
+    }
+    let mean = sum_err / (combined.len() as f64 * 0.75);
+    // Each layer is rounded to 8 bits on its own.
+    assert!(
+        worst <= 0.03 && mean <= 0.003,
+        "layers against the image: worst {worst}, mean {mean}"
+    );
+}

@@ -535,6 +535,36 @@ impl Renderer {
         })
     }
 
+    /// Each drawn class's contribution alone (the chapter's Figs. 15 and 17): id and sRGB RGBA,
+    /// the background's (light no drawn class carries) as [`crate::reference::OTHER`]. Runs a
+    /// frame per class.
+    pub fn layers(&self, gpu: &Gpu) -> Result<Vec<(u32, Vec<u8>)>, GpuError> {
+        let mut out = Vec::new();
+        let slots = self.active.len();
+        for s in (0..slots).filter(|&s| self.active[s]) {
+            let mut only = vec![false; slots];
+            only[s] = true;
+            self.raster.draw(gpu, &only);
+            let id = if s == 0 {
+                crate::reference::DIRECT
+            } else if s == slots - 1 {
+                crate::reference::OTHER
+            } else {
+                self.classes[s].0
+            };
+            out.push((id, self.image(gpu)?.rgba));
+        }
+        // Leave the full frame in place.
+        self.raster.draw(gpu, &self.active);
+        Ok(out)
+    }
+
+    /// The accumulated image of the last frame (linear RGB in `Rgba16Float`, `supersample` times the
+    /// output size): for a program of its own to sample or copy into its render target.
+    pub fn texture(&self) -> &wgpu::Texture {
+        &self.raster.accum
+    }
+
     /// Reads the last frame back: the image (averaged over the supersamples) and what was drawn.
     pub fn image(&self, gpu: &Gpu) -> Result<Frame, GpuError> {
         let linear = self.raster.read(gpu)?;
