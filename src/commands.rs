@@ -250,6 +250,10 @@ pub struct RenderArgs {
     /// Use the adapter whose name contains this.
     #[arg(long)]
     pub adapter: Option<String>,
+    /// Adaptive tessellation (glass boxes): the largest distance, in pixels of the supersampled
+    /// image, between a displaced edge's midpoint and its chord; 0 for uniform tessellation.
+    #[arg(long, default_value_t = 0.0)]
+    pub tolerance: f64,
     /// Where the virtual vertices are solved: `compute` (a compute pass) or `vertex` (the vertex
     /// shader).
     #[arg(long, default_value = "compute")]
@@ -290,6 +294,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         height: a.height,
         max_edge: a.max_edge,
         supersample: a.supersample,
+        tolerance: (a.tolerance > 0.0).then_some(a.tolerance),
         mode: match a.mode.as_str() {
             "compute" => vitreous::render::gpu::render::Mode::Compute,
             "vertex" => vitreous::render::gpu::render::Mode::Vertex,
@@ -297,6 +302,12 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         },
         ..RenderOptions::default()
     };
+    if !(a.tolerance >= 0.0 && a.tolerance.is_finite()) {
+        return Err(Failure(format!(
+            "--tolerance {}: must be a finite number >= 0",
+            a.tolerance
+        )));
+    }
     if !(1..=4).contains(&a.supersample) {
         return Err(Failure(format!(
             "--supersample {}: must be in 1..=4",

@@ -357,8 +357,12 @@ pub struct Unfolded {
 }
 
 impl Unfolded {
-    /// `true` when every refracting plane is parallel to the first (within rounding).
+    /// `true` when every refracting plane is parallel to the first (within rounding); `true` for
+    /// a chain of at most one plane.
     pub fn is_parallel(&self) -> bool {
+        if self.refractions <= 1 {
+            return true;
+        }
         let n0 = self.planes[0].normal;
         self.planes[1..self.refractions]
             .iter()

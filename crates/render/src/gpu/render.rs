@@ -43,6 +43,10 @@ pub struct RenderOptions {
     pub max_triangles: usize,
     /// Where the stack classes' virtual vertices are solved.
     pub mode: Mode,
+    /// Adaptive tessellation for glass boxes: split an edge while, seen through a class some
+    /// pixel takes, its displaced midpoint lies more than this many pixels (of the supersampled
+    /// image) from its chord, starting from edges of `max_edge`. `None`: uniform, `max_edge` only.
+    pub tolerance: Option<f64>,
     /// Supersampling: `s x s` samples per pixel (rendered at `s` times the size, averaged in
     /// linear light; default 2).
     pub supersample: u32,
@@ -57,6 +61,7 @@ impl Default for RenderOptions {
             max_triangles: 4_000_000,
             supersample: 2,
             mode: Mode::Compute,
+            tolerance: None,
         }
     }
 }
@@ -113,6 +118,74 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     let mut uvs: Vec<[f32; 2]> = Vec::new();
     let mut tris: Vec<u32> = Vec::new();
     let mut ranges = Vec::new();
+    // The classes some ray takes, on a coarse grid of the image: what adaptive tessellation
+    // measures the bending of.
+    let probe: Vec<(ClassKey, vitreous_core::f64::Cuboid)> =
+        match (opts.tolerance, scene.glass.first().map(|g| g.primitive)) {
+            (Some(_), Some(Primitive::Cuboid(c))) => {
+                let limits = ClassifyLimits {
+                    max_events: 4,
+                    min_weight: 1.0 / 512.0,
+                    fresnel: scene.fresnel,
+                };
+                let mut taken: Vec<ClassKey> = Vec::new();
+                for j in 0..48 {
+                    for i in 0..64 {
+                        let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, 64, 48);
+                        if let Ok(b) = classify(&c, eye, d, &limits) {
+                            for br in b.as_slice() {
+                                if !br.key.is_empty() && !taken.contains(&br.key) {
+                                    taken.push(br.key);
+                                }
+                            }
+                        }
+                    }
+                }
+                taken.into_iter().map(|k| (k, c)).collect()
+            }
+            _ => Vec::new(),
+        };
+    let cam = scene.camera;
+    let right = cam.forward.cross(cam.up);
+    let t = (0.5 * cam.yfov).tan();
+    let aspect = w as f64 / h as f64;
+    let sopts = SolveOptions {
+        fresnel: scene.fresnel,
+        ..SolveOptions::default()
+    };
+    // The extended solve the GPU does (the planes beyond the faces, no check of the finite
+    // faces): the unfolded parallel stack.
+    let paths: Vec<Option<vitreous_core::f64::Path>> = probe
+        .iter()
+        .map(|(key, cube)| {
+            cube.path(key)
+                .ok()
+                .filter(|p| p.unfold(eye).refractions > 0 && p.unfold(eye).is_parallel())
+        })
+        .collect();
+    let virtual_pos = |c: usize, p: DVec3| -> Option<DVec3> {
+        let path = paths[c].as_ref()?;
+        let u = path.unfold(p);
+        let route = vitreous_core::f64::stack::solve_stack(
+            eye,
+            &u.planes[..u.refractions],
+            &u.indices[..u.refractions + 1],
+            u.point,
+            &sopts,
+        )
+        .ok()?;
+        Some(route.virtual_vertex)
+    };
+    let project = |v: DVec3| -> Option<[f64; 2]> {
+        let d = v - eye;
+        let z = d.dot(cam.forward);
+        if !(z > 0.0) {
+            return None;
+        }
+        let x = d.dot(right) / z / (t * aspect);
+        let y = d.dot(cam.up) / z / t;
+        Some([(x + 1.0) * 0.5 * w as f64, (1.0 - y) * 0.5 * h as f64])
+    };
     for m in &scene.meshes {
         let (p, u, t) = tessellate(
             &m.positions,
@@ -121,6 +194,20 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             opts.max_edge * size,
             opts.max_triangles,
         );
+        let (p, u, t) = match opts.tolerance {
+            Some(tol) if !probe.is_empty() => super::tessellate::adaptive(
+                &p,
+                &u,
+                &t,
+                probe.len(),
+                &virtual_pos,
+                &project,
+                tol,
+                opts.max_triangles,
+                8,
+            ),
+            _ => (p, u, t),
+        };
         let base = positions.len() as u32;
         let first = tris.len() as u32;
         positions.extend(p);

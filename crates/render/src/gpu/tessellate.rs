@@ -33,3 +33,188 @@ pub fn tessellate(
     }
     (pos, uv, out)
 }
+
+/// Adaptive tessellation: an edge is split when, seen through any class, the displaced image of
+/// its midpoint lies more than `tolerance` pixels from where the rasteriser puts it: the
+/// projection of the midpoint of its displaced ends (perspective-correct interpolation puts the
+/// texture's midpoint there), which bounds both the straightness of the displaced edge and the
+/// swimming of its texture. Where a class's image ends along an edge (one end without a path), the
+/// edge is split while it is longer than `tolerance` on screen. Edges are judged on their own and
+/// triangles split by how many of their edges are split (1: two triangles, 2: three, 3: four), so
+/// neighbours agree and no crack opens. `virtual_pos(class, p)` is the virtual vertex (`None`: no
+/// path), cached per vertex; `project` maps it to pixels. Stops after `max_levels` rounds or at
+/// `max_triangles`.
+#[allow(clippy::too_many_arguments)]
+pub fn adaptive(
+    positions: &[DVec3],
+    uvs: &[[f64; 2]],
+    tris: &[[u32; 3]],
+    classes: usize,
+    virtual_pos: &(dyn Fn(usize, DVec3) -> Option<DVec3> + Sync),
+    project: &(dyn Fn(DVec3) -> Option<[f64; 2]> + Sync),
+    tolerance: f64,
+    max_triangles: usize,
+    max_levels: usize,
+) -> (Vec<DVec3>, Vec<[f64; 2]>, Vec<[u32; 3]>) {
+    use rayon::prelude::*;
+    use std::collections::HashMap;
+    let mut pos = positions.to_vec();
+    let mut uv = uvs.to_vec();
+    let mut tris = tris.to_vec();
+    let mut vp: Vec<Vec<Option<DVec3>>> = Vec::new();
+    let fill = |from: usize, pos: &[DVec3], vp: &mut Vec<Vec<Option<DVec3>>>| {
+        let new: Vec<Vec<Option<DVec3>>> = pos[from..]
+            .par_iter()
+            .map(|p| (0..classes).map(|c| virtual_pos(c, *p)).collect())
+            .collect();
+        vp.extend(new);
+    };
+    fill(0, &pos, &mut vp);
+    let dist = |a: Option<[f64; 2]>, b: Option<[f64; 2]>| match (a, b) {
+        (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt(),
+        _ => 0.0,
+    };
+    for _ in 0..max_levels {
+        let mut edges: Vec<(u32, u32)> = tris
+            .iter()
+            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+            .map(|(a, b)| (a.min(b), a.max(b)))
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        let split: Vec<bool> = edges
+            .par_iter()
+            .map(|&(a, b)| {
+                let m = 0.5 * (pos[a as usize] + pos[b as usize]);
+                (0..classes).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
+                    (Some(va), Some(vb)) => {
+                        let Some(vm) = virtual_pos(c, m) else { return true };
+                        dist(project(vm), project(0.5 * (va + vb))) > tolerance
+                    }
+                    (None, None) => false,
+                    (Some(v), None) | (None, Some(v)) => match virtual_pos(c, m) {
+                        Some(vm) => dist(project(vm), project(v)) > tolerance,
+                        None => false,
+                    },
+                })
+            })
+            .collect();
+        if !split.iter().any(|&s| s) {
+            break;
+        }
+        let first_new = pos.len();
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        for (k, &(a, b)) in edges.iter().enumerate() {
+            if split[k] {
+                pos.push(0.5 * (pos[a as usize] + pos[b as usize]));
+                let (p, q) = (uv[a as usize], uv[b as usize]);
+                uv.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])]);
+                mid.insert((a, b), (pos.len() - 1) as u32);
+            }
+        }
+        let m_of = |a: u32, b: u32| mid.get(&(a.min(b), a.max(b))).copied();
+        let mut next = Vec::with_capacity(tris.len() * 2);
+        for t in &tris {
+            let [a, b, c] = *t;
+            match (m_of(a, b), m_of(b, c), m_of(c, a)) {
+                (None, None, None) => next.push(*t),
+                (Some(ab), None, None) => next.extend([[a, ab, c], [ab, b, c]]),
+                (None, Some(bc), None) => next.extend([[a, b, bc], [a, bc, c]]),
+                (None, None, Some(ca)) => next.extend([[a, b, ca], [ca, b, c]]),
+                (Some(ab), Some(bc), None) => next.extend([[a, ab, c], [ab, bc, c], [ab, b, bc]]),
+                (None, Some(bc), Some(ca)) => next.extend([[a, b, ca], [ca, b, bc], [ca, bc, c]]),
+                (Some(ab), None, Some(ca)) => next.extend([[a, ab, ca], [ab, b, c], [ab, c, ca]]),
+                (Some(ab), Some(bc), Some(ca)) => {
+                    next.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]])
+                }
+            }
+        }
+        tris = next;
+        fill(first_new, &pos, &mut vp);
+        if tris.len() >= max_triangles {
+            break;
+        }
+    }
+    (pos, uv, tris)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn area(pos: &[DVec3], t: &[[u32; 3]]) -> f64 {
+        t.iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| pos[i as usize]);
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    }
+
+    #[test]
+    fn uniform_tessellation_bounds_the_edges_and_keeps_the_area() {
+        let pos = [DVec3::ZERO, DVec3::X * 4.0, DVec3::Y * 2.0];
+        let (p, _, t) = tessellate(&pos, &[[0.0, 0.0]; 3], &[[0, 1, 2]], 0.5, 1 << 20);
+        assert!((area(&p, &t) - 4.0).abs() < 1e-12);
+        for tri in &t {
+            let [a, b, c] = tri.map(|i| p[i as usize]);
+            assert!((b - a).length().max((c - b).length()).max((a - c).length()) <= 0.5 + 1e-12);
+        }
+    }
+
+    #[test]
+    fn adaptive_tessellation_splits_where_the_image_bends_and_opens_no_crack() {
+        // A square in z = 5 seen from the origin; the "class" bends it by x^4, whose curvature grows
+        // with x^2, so the edges far from x = 0 need more splitting.
+        let pos = [
+            DVec3::new(-2.0, -2.0, 5.0),
+            DVec3::new(2.0, -2.0, 5.0),
+            DVec3::new(2.0, 2.0, 5.0),
+            DVec3::new(-2.0, 2.0, 5.0),
+        ];
+        let tris = [[0, 1, 2], [0, 2, 3]];
+        let bend = |_c: usize, p: DVec3| Some(DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z));
+        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
+        let (p, _, t) = adaptive(
+            &pos,
+            &[[0.0, 0.0]; 4],
+            &tris,
+            1,
+            &bend,
+            &project,
+            0.25,
+            1 << 20,
+            10,
+        );
+        assert!(t.len() > 2, "no split");
+        assert!((area(&p, &t) - 16.0).abs() < 1e-9, "area {}", area(&p, &t));
+        // Conforming: every edge is shared by at most two triangles, and no vertex lies inside
+        // another triangle's edge (a T-junction, where a crack would open).
+        let mut count = std::collections::HashMap::new();
+        for tri in &t {
+            for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
+                *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            }
+        }
+        assert!(count.values().all(|&n| n <= 2));
+        for (&(a, b), _) in count.iter().filter(|(_, n)| **n == 1) {
+            let (pa, pb) = (p[a as usize], p[b as usize]);
+            let on_boundary = |q: DVec3| q.x.abs() == 2.0 || q.y.abs() == 2.0;
+            // A lone edge must lie on the square's boundary.
+            assert!(
+                on_boundary(0.5 * (pa + pb)),
+                "inner edge {pa:?}-{pb:?} has one triangle"
+            );
+        }
+        // And where the bend is strong the triangles are smaller.
+        let mean_x = |f: &dyn Fn(f64) -> bool| {
+            let v: Vec<f64> = t
+                .iter()
+                .filter(|tri| f(tri.iter().map(|&i| p[i as usize].x).sum::<f64>() / 3.0))
+                .map(|tri| area(&p, std::slice::from_ref(tri)))
+                .collect();
+            v.iter().sum::<f64>() / v.len().max(1) as f64
+        };
+        assert!(mean_x(&|x| x.abs() > 1.5) < mean_x(&|x| x.abs() < 0.5));
+    }
+}
