@@ -118,7 +118,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     let mut uvs: Vec<[f32; 2]> = Vec::new();
     let mut tris: Vec<u32> = Vec::new();
     let mut ranges = Vec::new();
-    // The classes some ray takes, on a coarse grid of the image: what adaptive tessellation
+    // The classes some ray takes, on a 128 x 96 grid of the image: what adaptive tessellation
     // measures the bending of.
     let probe: Vec<(ClassKey, vitreous_core::f64::Cuboid)> =
         match (opts.tolerance, scene.glass.first().map(|g| g.primitive)) {
