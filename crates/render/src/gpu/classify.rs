@@ -4,7 +4,7 @@ use vitreous_core::f64::Cuboid;
 use vitreous_core::{ClassKey, FresnelModel, Interaction};
 use wgpu::util::DeviceExt;
 
-use super::{Gpu, GpuError, SHADERS};
+use super::{Gpu, GpuError};
 use crate::scene::Camera;
 
 /// Entries per pixel in the packed class weights.
@@ -57,26 +57,9 @@ pub struct BoxClassifier {
 impl BoxClassifier {
     /// Builds the pipeline.
     pub fn new(gpu: &Gpu) -> Self {
-        let src = SHADERS
-            .iter()
-            .find(|s| s.0 == "classify.wgsl")
-            .map(|s| s.1)
-            .unwrap_or_default();
-        let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("classify.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(src.into()),
-        });
-        let pipeline = gpu
-            .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("classify"),
-                layout: None,
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-        Self { pipeline }
+        Self {
+            pipeline: gpu.compute_pipeline("classify.wgsl"),
+        }
     }
 
     /// Classifies the `width x height` pixels of `camera` through `cube` into a storage buffer of
@@ -218,22 +201,6 @@ pub fn read_u32(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u32>, GpuError> 
         .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
     enc.copy_buffer_to_buffer(buffer, 0, &read, 0, size);
     gpu.queue.submit([enc.finish()]);
-    let slice = read.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    gpu.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Work(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| GpuError::Work(e.to_string()))?
-        .map_err(|e| GpuError::Work(e.to_string()))?;
-    let data = slice
-        .get_mapped_range()
-        .map_err(|e| GpuError::Work(e.to_string()))?;
-    let out = bytemuck::cast_slice(&data).to_vec();
-    drop(data);
-    read.unmap();
-    Ok(out)
+    let bytes = gpu.read_mapped(&read)?;
+    Ok(bytemuck::cast_slice(&bytes).to_vec())
 }

@@ -121,6 +121,49 @@ impl Gpu {
         Self { device, queue, info }
     }
 
+    /// Maps a `MAP_READ` buffer after the submitted work, waits, and returns its bytes.
+    pub fn read_mapped(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Work(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Work(e.to_string()))?
+            .map_err(|e| GpuError::Work(e.to_string()))?;
+        let bytes = slice
+            .get_mapped_range()
+            .map_err(|e| GpuError::Work(e.to_string()))?
+            .to_vec();
+        buffer.unmap();
+        Ok(bytes)
+    }
+
+    /// A compute pipeline of one of [`super::SHADERS`], entry point `main`, layout from the shader.
+    pub fn compute_pipeline(&self, shader: &str) -> wgpu::ComputePipeline {
+        let src = super::SHADERS
+            .iter()
+            .find(|s| s.0 == shader)
+            .map(|s| s.1)
+            .unwrap_or_default();
+        let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(shader),
+            source: wgpu::ShaderSource::Wgsl(src.into()),
+        });
+        self.device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(shader),
+                layout: None,
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+    }
+
     /// `"name (backend, type)"`.
     pub fn describe(&self) -> String {
         format!(

@@ -1168,19 +1168,7 @@ impl Raster {
             },
         );
         gpu.queue.submit([enc.finish()]);
-        let slice = read.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        dev.poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Work(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| GpuError::Work(e.to_string()))?
-            .map_err(|e| GpuError::Work(e.to_string()))?;
-        let data = slice
-            .get_mapped_range()
-            .map_err(|e| GpuError::Work(e.to_string()))?;
+        let data = gpu.read_mapped(&read)?;
         let mut linear = Vec::with_capacity((w * h * 3) as usize);
         for j in 0..h as usize {
             let r = &data[j * row as usize..j * row as usize + (w * 8) as usize];
@@ -1190,8 +1178,6 @@ impl Raster {
                 }
             }
         }
-        drop(data);
-        read.unmap();
         Ok(linear)
     }
 }

@@ -64,21 +64,9 @@ struct Params {
 impl StackSolver {
     /// Builds the pipeline.
     pub fn new(gpu: &Gpu) -> Self {
-        let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("stack.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(super::SHADERS[0].1.into()),
-        });
-        let pipeline = gpu
-            .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("stack solver"),
-                layout: None,
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-        Self { pipeline }
+        Self {
+            pipeline: gpu.compute_pipeline("stack.wgsl"),
+        }
     }
 
     /// Records the solve of `vertices` points for `classes` classes into `enc`: the buffers are the
@@ -239,22 +227,7 @@ impl StackSolver {
         }
         enc.copy_buffer_to_buffer(&ob, 0, &rb, 0, out_size);
         gpu.queue.submit([enc.finish()]);
-        let slice = rb.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        dev.poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Work(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| GpuError::Work(e.to_string()))?
-            .map_err(|e| GpuError::Work(e.to_string()))?;
-        let view = slice
-            .get_mapped_range()
-            .map_err(|e| GpuError::Work(e.to_string()))?;
-        let out: Vec<[f32; 4]> = bytemuck::cast_slice(&view).to_vec();
-        drop(view);
-        rb.unmap();
-        Ok(out)
+        let bytes = gpu.read_mapped(&rb)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
     }
 }
