@@ -706,6 +706,54 @@ struct FrameU {
     pad: [u32; 2],
 }
 
+/// A texture's mip chain, each level the 2 x 2 box average of the one above in linear light
+/// (odd sizes clamp): the level count and the bytes, level after level.
+fn mip_chain(t: &crate::scene::Texture) -> (u32, Vec<u8>) {
+    let mut levels = 1;
+    let mut data: Vec<u8> = t.rgba.iter().flatten().copied().collect();
+    let (mut w, mut h) = (t.width as usize, t.height as usize);
+    let mut cur: Vec<[f64; 4]> = t
+        .rgba
+        .iter()
+        .map(|p| {
+            [
+                crate::srgb_to_linear(p[0]),
+                crate::srgb_to_linear(p[1]),
+                crate::srgb_to_linear(p[2]),
+                p[3] as f64,
+            ]
+        })
+        .collect();
+    while w > 1 || h > 1 {
+        let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+        let mut next = vec![[0.0; 4]; nw * nh];
+        for j in 0..nh {
+            for i in 0..nw {
+                let mut acc = [0.0; 4];
+                for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let p = cur[(2 * j + dj).min(h - 1) * w + (2 * i + di).min(w - 1)];
+                    for k in 0..4 {
+                        acc[k] += 0.25 * p[k];
+                    }
+                }
+                next[j * nw + i] = acc;
+            }
+        }
+        for p in &next {
+            data.extend([
+                crate::linear_to_srgb(p[0]),
+                crate::linear_to_srgb(p[1]),
+                crate::linear_to_srgb(p[2]),
+                p[3].round().clamp(0.0, 255.0) as u8,
+            ]);
+        }
+        cur = next;
+        (w, h) = (nw, nh);
+        levels += 1;
+    }
+    (levels, data)
+}
+
 fn f16_to_f32(h: u16) -> f32 {
     let s = ((h >> 15) & 1) as u32;
     let e = ((h >> 10) & 0x1f) as i32;
@@ -866,6 +914,7 @@ impl Raster {
             address_mode_v: wgpu::AddressMode::Repeat,
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
         let mesh_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -967,6 +1016,7 @@ impl Raster {
             .textures
             .iter()
             .map(|t| {
+                let (levels, data) = mip_chain(t);
                 let tex = dev.create_texture_with_data(
                     &gpu.queue,
                     &wgpu::TextureDescriptor {
@@ -976,7 +1026,7 @@ impl Raster {
                             height: t.height,
                             depth_or_array_layers: 1,
                         },
-                        mip_level_count: 1,
+                        mip_level_count: levels,
                         sample_count: 1,
                         dimension: wgpu::TextureDimension::D2,
                         format: wgpu::TextureFormat::Rgba8UnormSrgb,
@@ -984,7 +1034,7 @@ impl Raster {
                         view_formats: &[],
                     },
                     wgpu::util::TextureDataOrder::LayerMajor,
-                    bytemuck::cast_slice(&t.rgba),
+                    &data,
                 );
                 let view = tex.create_view(&Default::default());
                 dev.create_bind_group(&wgpu::BindGroupDescriptor {
