@@ -570,3 +570,18 @@ fn bad_primitives_and_eyes_inside_are_refused() {
             .is_solved()
     );
 }
+
+#[test]
+fn unfolding_a_path_without_refractions_is_well_defined() {
+    // A mirror-only path unfolds to no plane: parallel by definition, not a panic.
+    let plane = vitreous_core::f64::Plane::new(Vec3::ZERO, Vec3::Y).unwrap();
+    let u = vitreous_core::f64::Path::new(1.0)
+        .reflect(plane, 1.5)
+        .unfold(Vec3::new(0.0, 1.0, 0.0));
+    assert_eq!(u.refractions, 0);
+    assert!(u.is_parallel());
+    let one = vitreous_core::f64::Path::new(1.0)
+        .refract(plane, 1.5)
+        .unfold(Vec3::new(0.0, -1.0, 0.0));
+    assert!(one.is_parallel());
+}

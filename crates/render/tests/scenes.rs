@@ -169,3 +169,51 @@ fn bad_files_name_the_node_and_the_field() {
     v["images"][0]["uri"] = Value::from("no-such-texture.png");
     assert!(load_doc(&dir, &v).is_err());
 }
+
+/// A `.glb` of a saved `.gltf`: its JSON and its buffer in one file (textures stay beside it).
+fn to_glb(gltf: &std::path::Path) -> PathBuf {
+    let mut doc: Value = serde_json::from_str(&std::fs::read_to_string(gltf).unwrap()).unwrap();
+    let bin_name = doc["buffers"][0]["uri"].as_str().unwrap().to_string();
+    let mut bin = std::fs::read(gltf.with_file_name(bin_name)).unwrap();
+    doc["buffers"][0].as_object_mut().unwrap().remove("uri");
+    let mut json = serde_json::to_vec(&doc).unwrap();
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((json.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(&json);
+    out.extend((bin.len() as u32).to_le_bytes());
+    out.extend(b"BIN\0");
+    out.extend(&bin);
+    let path = gltf.with_extension("glb");
+    std::fs::write(&path, out).unwrap();
+    path
+}
+
+#[test]
+fn a_glb_loads_like_its_gltf() {
+    let dir = tmp("glb");
+    for name in ["cube-graphics", "cylinder-eraser", "paperweight"] {
+        let path = save(&assets::builtin(name).unwrap(), &dir).unwrap();
+        let a = load(&path).unwrap();
+        let b = load(&to_glb(&path)).unwrap();
+        assert_eq!(a.meshes, b.meshes, "{name}");
+        assert_eq!(a.glass, b.glass, "{name}");
+        assert_eq!(a.camera, b.camera, "{name}");
+        assert_eq!(a.textures, b.textures, "{name}");
+        // A truncated .glb is an error, not a panic.
+        let bytes = std::fs::read(dir.join(format!("{name}.glb"))).unwrap();
+        let cut = dir.join(format!("{name}-cut.glb"));
+        std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+        assert!(matches!(load(&cut), Err(SceneError::Gltf { .. })));
+    }
+}
