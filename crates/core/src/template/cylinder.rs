@@ -304,9 +304,12 @@ impl Cylinder {
     /// the axial component of `n d` is conserved along the whole path: `c = n_0 sin(gamma_0)`. In the
     /// cross-section the ray then obeys Snell's law with Bravais' effective indices
     /// `n'_j = sqrt(n_j^2 - c^2)`, and it climbs `c L_j / n'_j` over a horizontal length `L_j` in
-    /// layer `j`. For each `c`, [`Rings::solve`] finds the impact parameter that reaches the point's
-    /// projection; an outer Illinois iteration on `c` (as `c_max sin(g)`) matches the point's
-    /// height. Cap classes are parallel-plane paths solved by [`Path::solve`]. The walls and caps
+    /// layer `j`. Damped Newton on the aim and the elevation (`c = c_max sin(g)`) matches the
+    /// point's polar angle and height at once, started from every image that [`Rings::solve`]
+    /// finds in the cross-section at the straight line's elevation, then at the horizontal, then at
+    /// 48 others (a class can exist in a narrow window of elevations only). The last digits come
+    /// from a shooting polish through the infinite walls. Cap classes are parallel-plane paths
+    /// solved by [`Path::solve`]. The walls and caps
     /// are extended beyond their finite extent; [`super::glass::follow`] tells whether the ray
     /// stays on them. `V` is on the eye ray at the path's length.
     pub fn solve_detailed(
@@ -316,6 +319,35 @@ impl Cylinder {
         key: &ClassKey,
         opts: &SolveOptions,
     ) -> (Solution, Option<CrossSection>) {
+        self.solve_from(eye, point, key, opts, None)
+    }
+
+    /// A fast solve for drawing meshes: Newton warm-started from the eye ray of a nearby point's
+    /// solution (the previous vertex), else started from the images at the straight line's
+    /// elevation and at the horizontal only (not the full search of 50 elevations, which proves
+    /// that no path exists and dominates the cost where a class does not see most of a mesh). It
+    /// may miss a path in a narrow window of elevations, and it does not count the images.
+    pub fn solve_near(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        key: &ClassKey,
+        opts: &SolveOptions,
+        near: Option<&Solution>,
+    ) -> Solution {
+        let hint = near.filter(|s| s.is_solved()).map(|s| s.direction);
+        self.solve_from(eye, point, key, opts, Some(hint)).0
+    }
+
+    fn solve_from(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        key: &ClassKey,
+        opts: &SolveOptions,
+        fast: Option<Option<Vec3>>,
+    ) -> (Solution, Option<CrossSection>) {
+        let hint = fast.flatten();
         let fail = |e: NoPath, it: u32| (Solution::failed(e, eye, point, it), None);
         if !eye.is_finite() || !point.is_finite() {
             return fail(InvalidInput::NonFinite.into(), 0);
@@ -456,6 +488,24 @@ impl Cylinder {
         let c0 = (n[0] * dz / u.length().max(Real::MIN_POSITIVE)).clamp(-0.999 * n_cap, 0.999 * n_cap);
         let g0 = math::atan2(c0, math::sqrt((n_cap * n_cap - c0 * c0).max(0.0)));
         let mut found: Option<(Real, Real, u8)> = None;
+        let mut warm = false;
+        // A warm start: the aim and elevation of a nearby point's eye ray.
+        if let Some(hd) = hint {
+            let hz = hd.dot(self.axis);
+            let hh = hd - hz * self.axis;
+            let c = n[0] * hz;
+            if hh.length() > 0.0 && hh.dot(ex) < 0.0 && math::abs(c) < n_cap {
+                let b = d * hh.dot(ey) / hh.length();
+                let g = math::atan2(c / n_cap, math::sqrt((1.0 - (c / n_cap) * (c / n_cap)).max(0.0)));
+                for branch in 0..2u8 {
+                    if let Some((b, g)) = newton(b, g, branch as usize, &mut evaluations) {
+                        found = Some((b, g, branch));
+                        warm = true;
+                        break;
+                    }
+                }
+            }
+        }
         // Then the horizontal plane (the chapter's cross-section), then 48 elevations across the
         // whole range, nearest the straight line's first: a class can exist in a narrow window of
         // elevations only (between a grazing limit and a fold).
@@ -469,7 +519,11 @@ impl Cylinder {
                 .partial_cmp(&math::abs(b - g0))
                 .unwrap_or(core::cmp::Ordering::Equal)
         });
-        'starts: for gs in starts {
+        let searched = if fast.is_some() { 2 } else { starts.len() };
+        'starts: for gs in starts.into_iter().take(searched) {
+            if found.is_some() {
+                break;
+            }
             let mut roots = rings::Roots::NONE;
             if on_axis {
                 roots.count = 2;
@@ -505,7 +559,7 @@ impl Cylinder {
             return fail(NoPath::Unreachable, iterations);
         };
         let c = c_of(g);
-        let images = if on_axis {
+        let images = if on_axis || warm || fast.is_some() {
             1
         } else {
             let roots = self.rings(c).solve(d, steps, rho, psi, SAMPLES);

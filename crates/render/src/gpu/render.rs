@@ -269,16 +269,28 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             match stack_of[k] {
                 Some(s) => vv.extend_from_slice(&solved[s * nv..(s + 1) * nv]),
                 None => {
+                    // In chunks of neighbouring vertices, each warm-started from the one before.
                     let cpu: Vec<[f32; 4]> = positions
-                        .par_iter()
-                        .map(|p| {
-                            let s = match g.primitive {
-                                Primitive::Cuboid(c) => c.solve(eye, *p, key, &sopts),
-                                Primitive::Cylinder(c) => c.solve(eye, *p, key, &sopts),
-                                Primitive::Sphere(b) => b.solve(eye, *p, key, &sopts),
-                            };
-                            let r = (s.virtual_vertex - eye).as_vec3();
-                            [r.x, r.y, r.z, if s.is_solved() { 0.0 } else { 1.0 }]
+                        .par_chunks(64)
+                        .flat_map_iter(|chunk| {
+                            let mut last: Option<vitreous_core::f64::Solution> = None;
+                            chunk
+                                .iter()
+                                .map(|p| {
+                                    let s = match g.primitive {
+                                        Primitive::Cylinder(c) => {
+                                            c.solve_near(eye, *p, key, &sopts, last.as_ref())
+                                        }
+                                        Primitive::Cuboid(c) => c.solve(eye, *p, key, &sopts),
+                                        Primitive::Sphere(b) => b.solve(eye, *p, key, &sopts),
+                                    };
+                                    if s.is_solved() {
+                                        last = Some(s);
+                                    }
+                                    let r = (s.virtual_vertex - eye).as_vec3();
+                                    [r.x, r.y, r.z, if s.is_solved() { 0.0 } else { 1.0 }]
+                                })
+                                .collect::<Vec<_>>()
                         })
                         .collect();
                     vv.extend(cpu);
