@@ -355,3 +355,48 @@ fn gpu_layers_sum_to_the_image() {
         "layers against the image: worst {worst}, mean {mean}"
     );
 }
+
+#[test]
+fn gl_and_vulkan_give_the_same_image() {
+    use vitreous_render::gpu::render::{RenderOptions, render};
+    let open = |b| match Gpu::new(b, None) {
+        Ok(g) => Some(g),
+        Err(e) if std::env::var_os("CI").is_some() => panic!("CI is set and there is no {b:?} adapter: {e}"),
+        Err(e) => {
+            eprintln!("\n*** SKIPPED: no {b:?} adapter: {e} ***\n");
+            None
+        }
+    };
+    let (Some(vk), Some(gl)) = (open(Backend::Vulkan), open(Backend::Gl)) else {
+        return;
+    };
+    let scene = assets::builtin("cube-eraser").unwrap();
+    let opts = RenderOptions {
+        width: 96,
+        height: 72,
+        ..RenderOptions::default()
+    };
+    let (a, b) = (
+        render(&vk, &scene, &opts).unwrap(),
+        render(&gl, &scene, &opts).unwrap(),
+    );
+    let (m, _) = vitreous_render::compare::compare(&a.rgba, &b.rgba, 96, 72).unwrap();
+    let off = a
+        .rgba
+        .chunks(4)
+        .zip(b.rgba.chunks(4))
+        .filter(|(x, y)| x.iter().zip(y.iter()).any(|(p, q)| p.abs_diff(*q) > 2))
+        .count();
+    eprintln!(
+        "{} against {}: mean FLIP {:.5}, {off} pixels differ by more than 2 levels",
+        vk.describe(),
+        gl.describe(),
+        m.flip_mean
+    );
+    // The two rasterisers may round a few edge pixels differently.
+    assert!(
+        m.flip_mean <= 0.002 && off * 100 <= 96 * 72,
+        "Vulkan and GL: FLIP {}, {off} pixels",
+        m.flip_mean
+    );
+}
