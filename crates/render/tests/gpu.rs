@@ -177,9 +177,14 @@ fn flip_against_reference(gpu: &Gpu, name: &str, w: u32, h: u32, max_edge: f64) 
 }
 
 #[test]
-fn gpu_images_match_the_reference_tracer_on_the_cube_scenes() {
+fn gpu_images_match_the_reference_tracer_on_the_cube_and_cup_scenes() {
     let Some(gpu) = gpu() else { return };
-    for name in ["cube-graphics", "cube-eraser", "cube-three-faces"] {
+    for name in [
+        "cube-graphics",
+        "cube-eraser",
+        "cube-three-faces",
+        "cylinder-eraser",
+    ] {
         let (flip, agree) = flip_against_reference(&gpu, name, 128, 96, 1.0 / 128.0);
         eprintln!(
             "{name}: mean FLIP {flip:.4} against the tracer at 4x4 spp, classes agree on {:.2}%",

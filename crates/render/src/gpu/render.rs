@@ -229,6 +229,10 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
                 eye,
                 &ClassOptions {
                     fresnel: scene.fresnel,
+                    // A cup is open: light that ends inside its wall's circle leaves by the top
+                    // and shows the background. (Objects inside the glass, a fish in a tank, need
+                    // the classification to meet objects, which it does not yet.)
+                    inside: matches!(g.primitive, Primitive::Cylinder(c) if c.wall.is_some()),
                     ..ClassOptions::default()
                 },
             )
