@@ -34,19 +34,56 @@ pub enum Expect {
     NoPath,
 }
 
+/// What an instance solves.
+#[derive(Clone, Copy, Debug)]
+pub enum Subject {
+    /// A path of planes, by [`Path::solve`].
+    Path(Path),
+    /// A class of a glass primitive, by the primitive's solver.
+    Primitive(primitives::Prim, ClassKey),
+}
+
 /// One solve to check.
 #[derive(Clone, Copy, Debug)]
 pub struct Instance {
-    /// The path class.
-    pub path: Path,
+    /// What is solved.
+    pub subject: Subject,
     /// The eye.
     pub eye: Vec3,
     /// The point.
     pub point: Vec3,
     /// What must come out.
     pub expect: Expect,
-    /// A glass primitive and its class, solved by the primitive instead of `path`.
-    pub prim: Option<(primitives::Prim, ClassKey)>,
+}
+
+impl Instance {
+    /// An instance of a path.
+    pub fn path(path: Path, eye: Vec3, point: Vec3, expect: Expect) -> Self {
+        Self {
+            subject: Subject::Path(path),
+            eye,
+            point,
+            expect,
+        }
+    }
+
+    /// An instance of a primitive's class.
+    pub fn primitive(prim: primitives::Prim, key: ClassKey, eye: Vec3, point: Vec3, expect: Expect) -> Self {
+        Self {
+            subject: Subject::Primitive(prim, key),
+            eye,
+            point,
+            expect,
+        }
+    }
+
+    /// The class, for a primitive's instance.
+    pub fn key(&self) -> Option<ClassKey> {
+        match self.subject {
+            Subject::Primitive(_, key) => Some(key),
+            Subject::Path(_) => None,
+        }
+    }
 }
 
 /// A row of the table.
@@ -169,13 +206,7 @@ fn point_along(path: &Path, eye: Vec3, dir: Vec3, dist: f64) -> Option<Vec3> {
 /// event; `None` when the ray misses an event or is totally reflected.
 fn traced(path: Path, eye: Vec3, dir: Vec3, dist: f64) -> Option<Instance> {
     let point = point_along(&path, eye, dir, dist)?;
-    Some(Instance {
-        prim: None,
-        path,
-        eye,
-        point,
-        expect: Expect::Solvable,
-    })
+    Some(Instance::path(path, eye, point, Expect::Solvable))
 }
 
 fn random_slab(rng: &Rng, n_glass: f64, n_medium: f64, thickness: f64) -> Slab {
@@ -253,13 +284,7 @@ fn build_normal_incidence(rng: &Rng) -> Vec<Instance> {
         };
         let (a, _) = n.any_orthonormal_pair();
         let point = slab.back().point - n * rng.log_range(1e-2, 1e2) + a * off;
-        out.push(Instance {
-            prim: None,
-            path,
-            eye,
-            point,
-            expect: Expect::Solvable,
-        });
+        out.push(Instance::path(path, eye, point, Expect::Solvable));
     }
     out
 }
@@ -362,22 +387,10 @@ fn build_point_on_front(rng: &Rng) -> Vec<Instance> {
         let point = slab.front.point + a * rng.range(-3.0, 3.0) + b * rng.range(-3.0, 3.0);
         if i % 2 == 0 {
             let path = slab.transmission_path(eye).unwrap();
-            out.push(Instance {
-                prim: None,
-                path,
-                eye,
-                point,
-                expect: Expect::NoPath,
-            });
+            out.push(Instance::path(path, eye, point, Expect::NoPath));
         } else {
             let path = slab.reflection_path(eye).unwrap();
-            out.push(Instance {
-                prim: None,
-                path,
-                eye,
-                point,
-                expect: Expect::Solvable,
-            });
+            out.push(Instance::path(path, eye, point, Expect::Solvable));
         }
     }
     out
@@ -398,13 +411,7 @@ fn build_beyond_reach(rng: &Rng) -> Vec<Instance> {
         let reach = h * crit.tan();
         let point = slab.back().point + a * reach * rng.range(1.0 + 1e-6, 10.0);
         let path = slab.transmission_path(eye).unwrap();
-        out.push(Instance {
-            prim: None,
-            path,
-            eye,
-            point,
-            expect: Expect::NoPath,
-        });
+        out.push(Instance::path(path, eye, point, Expect::NoPath));
     }
     out
 }
@@ -424,13 +431,7 @@ fn critical(rng: &Rng, offset: f64, interaction: Interaction) -> Vec<Instance> {
             Interaction::Reflect => Path::new(ng).reflect(plane, 1.0),
         };
         let inst = match point_along(&path, eye, dir, rng.log_range(0.1, 10.0)) {
-            Some(point) => Instance {
-                prim: None,
-                path,
-                eye,
-                point,
-                expect: Expect::Solvable,
-            },
+            Some(point) => Instance::path(path, eye, point, Expect::Solvable),
             None => {
                 // Above the critical angle no refraction exists: ask for a point in the plane
                 // beyond the reach of the grazing exit ray.
@@ -438,13 +439,7 @@ fn critical(rng: &Rng, offset: f64, interaction: Interaction) -> Vec<Instance> {
                 let lateral = (hit - eye) - (hit - eye).dot(n) * n;
                 let point = hit + lateral * rng.range(1e-6, 1.0);
                 let point = point - plane.signed_distance(point) * n;
-                Instance {
-                    prim: None,
-                    path,
-                    eye,
-                    point,
-                    expect: Expect::NoPath,
-                }
+                Instance::path(path, eye, point, Expect::NoPath)
             }
         };
         out.push(inst);
@@ -474,47 +469,22 @@ fn build_non_finite(rng: &Rng) -> Vec<Instance> {
         let path = slab.transmission_path(eye).unwrap();
         let point = slab.back().point - slab.front.normal;
         let inst = match i % 5 {
-            0 => Instance {
-                prim: None,
-                path,
-                eye: Vec3::new(b, 0.0, 0.0),
-                point,
-                expect: Expect::NoPath,
-            },
-            1 => Instance {
-                prim: None,
-                path,
-                eye,
-                point: Vec3::new(0.0, b, 0.0),
-                expect: Expect::NoPath,
-            },
-            2 => Instance {
-                prim: None,
-                path: Path::new(b).refract(slab.front, 1.5),
-                eye,
-                point,
-                expect: Expect::NoPath,
-            },
+            0 => Instance::path(path, Vec3::new(b, 0.0, 0.0), point, Expect::NoPath),
+            1 => Instance::path(path, eye, Vec3::new(0.0, b, 0.0), Expect::NoPath),
+            2 => Instance::path(Path::new(b).refract(slab.front, 1.5), eye, point, Expect::NoPath),
             3 => {
                 let p = Plane {
                     point: Vec3::new(0.0, 0.0, b),
                     normal: Vec3::Z,
                 };
-                Instance {
-                    prim: None,
-                    path: Path::new(1.0).refract(p, 1.5),
-                    eye,
-                    point,
-                    expect: Expect::NoPath,
-                }
+                Instance::path(Path::new(1.0).refract(p, 1.5), eye, point, Expect::NoPath)
             }
-            _ => Instance {
-                prim: None,
-                path: Path::new(1.0).refract(slab.front, 0.0),
+            _ => Instance::path(
+                Path::new(1.0).refract(slab.front, 0.0),
                 eye,
                 point,
-                expect: Expect::NoPath,
-            },
+                Expect::NoPath,
+            ),
         };
         out.push(inst);
     }
@@ -666,13 +636,7 @@ fn build_prism(rng: &Rng) -> Vec<Instance> {
             continue;
         }
         let point = t.origin + t.direction * rng.log_range(0.1, 100.0);
-        out.push(Instance {
-            prim: None,
-            path,
-            eye,
-            point,
-            expect: Expect::Solvable,
-        });
+        out.push(Instance::path(path, eye, point, Expect::Solvable));
     }
     out
 }
@@ -722,13 +686,7 @@ fn build_mirror(rng: &Rng) -> Vec<Instance> {
             point
         };
         let path = Path::new(1.0).reflect(plane, rng.range(1.2, 2.5));
-        out.push(Instance {
-            prim: None,
-            path,
-            eye,
-            point,
-            expect: Expect::Solvable,
-        });
+        out.push(Instance::path(path, eye, point, Expect::Solvable));
     }
     out
 }
@@ -999,13 +957,16 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
     };
     let mut worst_miss = -1.0;
     for inst in &instances {
-        if let Some((prim, key)) = inst.prim {
-            primitives::check(&mut r, case, inst, &prim, &key, &opts, &mut worst_miss);
-            continue;
-        }
-        let s = inst.path.solve(inst.eye, inst.point, &opts);
+        let path = match inst.subject {
+            Subject::Primitive(prim, key) => {
+                primitives::check(&mut r, case, inst, &prim, &key, &opts, &mut worst_miss);
+                continue;
+            }
+            Subject::Path(path) => path,
+        };
+        let s = path.solve(inst.eye, inst.point, &opts);
         r.max_iterations = r.max_iterations.max(s.iterations);
-        let p32 = path_to_f32(&inst.path, inst.eye);
+        let p32 = path_to_f32(&path, inst.eye);
         let s32 = p32.solve(
             vitreous_core::f32::Vec3::ZERO,
             (inst.point - inst.eye).as_vec3(),
@@ -1031,7 +992,7 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
                 }
             }
             (Expect::Solvable, Status::Solved) => {
-                let miss = match trace(&inst.path, inst.eye, s.direction, FresnelModel::Exact) {
+                let miss = match trace(&path, inst.eye, s.direction, FresnelModel::Exact) {
                     Ok(t) => t.relative_miss(inst.point, inst.eye),
                     Err(_) => f64::INFINITY,
                 };
@@ -1050,7 +1011,7 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
                     continue;
                 }
                 let d32 = s32.direction.as_dvec3();
-                let miss32 = match trace(&inst.path, inst.eye, d32, FresnelModel::Exact) {
+                let miss32 = match trace(&path, inst.eye, d32, FresnelModel::Exact) {
                     Ok(t) => t.relative_miss(inst.point, inst.eye),
                     Err(_) => f64::INFINITY,
                 };

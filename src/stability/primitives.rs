@@ -223,13 +223,7 @@ fn from_rays(rng: &Rng, prim: Prim, eye: Vec3, dirs: &[Vec3], inside: bool, out:
                         return;
                     }
                 }
-                out.push(Instance {
-                    prim: Some((prim, key)),
-                    path: vitreous_core::f64::Path::new(1.0),
-                    eye,
-                    point,
-                    expect: Expect::Solvable,
-                });
+                out.push(Instance::primitive(prim, key, eye, point, Expect::Solvable));
             };
             if b.escaped {
                 push(b.key, b.origin + rng.log_range(1e-3, 10.0) * size * b.direction);
@@ -303,7 +297,7 @@ pub(super) fn build_cube_ior_2_42(rng: &Rng) -> Vec<Instance> {
 }
 pub(super) fn build_cube_inside(rng: &Rng) -> Vec<Instance> {
     let mut v = cubes(rng, |r| r.range(1.1, 2.5), true);
-    v.retain(|i| i.prim.is_some_and(|(_, k)| k.ends_in_glass()));
+    v.retain(|i| i.key().is_some_and(|k| k.ends_in_glass()));
     v
 }
 
@@ -377,13 +371,13 @@ pub(super) fn build_cube_edges_corners(rng: &Rng) -> Vec<Instance> {
             continue;
         };
         let eye = q + rng.range(1.0, 10.0) * out_dir.normalize();
-        out.push(Instance {
-            prim: Some((Prim::Cuboid(c), key)),
-            path: vitreous_core::f64::Path::new(1.0),
+        out.push(Instance::primitive(
+            Prim::Cuboid(c),
+            key,
             eye,
-            point: p,
-            expect: Expect::Solvable,
-        });
+            p,
+            Expect::Solvable,
+        ));
     }
     out
 }
@@ -396,13 +390,7 @@ pub(super) fn build_cube_no_solution(rng: &Rng) -> Vec<Instance> {
         .map(|_| {
             let eye = Vec3::new(rng.range(-2.0, 2.0), rng.range(3.0, 6.0), rng.range(-2.0, 2.0));
             let point = Vec3::new(rng.range(-2.0, 2.0), rng.range(1.01, 2.9), rng.range(-2.0, 2.0));
-            Instance {
-                prim: Some((Prim::Cuboid(c), key)),
-                path: vitreous_core::f64::Path::new(1.0),
-                eye,
-                point,
-                expect: Expect::NoPath,
-            }
+            Instance::primitive(Prim::Cuboid(c), key, eye, point, Expect::NoPath)
         })
         .collect()
 }
@@ -473,7 +461,7 @@ pub(super) fn build_cylinder_ior_2_42(rng: &Rng) -> Vec<Instance> {
 }
 pub(super) fn build_cylinder_inside(rng: &Rng) -> Vec<Instance> {
     let mut v = cylinders(rng, |r| r.range(1.1, 2.5), true);
-    v.retain(|i| i.prim.is_some_and(|(_, k)| k.ends_in_glass()));
+    v.retain(|i| i.key().is_some_and(|k| k.ends_in_glass()));
     v
 }
 
@@ -499,7 +487,7 @@ pub(super) fn build_cylinder_four_refractions(rng: &Rng) -> Vec<Instance> {
         );
         let mut v = Vec::new();
         from_rays(rng, Prim::Cylinder(c), eye, &dirs, false, &mut v);
-        out.extend(v.into_iter().filter(|i| i.prim.is_some_and(|(_, k)| k == four)));
+        out.extend(v.into_iter().filter(|i| i.key() == Some(four)));
     }
     out
 }
@@ -521,13 +509,13 @@ pub(super) fn build_cylinder_point_on_axis(rng: &Rng) -> Vec<Instance> {
         }
         // Known to exist: the ray in the plane of the eye and the axis, refracted at normal
         // incidence in the cross-section, with its elevation matched to the point's height.
-        out.push(Instance {
-            prim: Some((Prim::Cylinder(c), key)),
-            path: vitreous_core::f64::Path::new(1.0),
+        out.push(Instance::primitive(
+            Prim::Cylinder(c),
+            key,
             eye,
             point,
-            expect: Expect::Solvable,
-        });
+            Expect::Solvable,
+        ));
     }
     out
 }
@@ -578,7 +566,7 @@ pub(super) fn build_sphere_ior_1_0(rng: &Rng) -> Vec<Instance> {
 }
 pub(super) fn build_sphere_inside(rng: &Rng) -> Vec<Instance> {
     let mut v = balls(rng, |r| r.range(1.1, 2.5), true);
-    v.retain(|i| i.prim.is_some_and(|(_, k)| k.ends_in_glass()));
+    v.retain(|i| i.key().is_some_and(|k| k.ends_in_glass()));
     v
 }
 
@@ -606,13 +594,7 @@ pub(super) fn build_sphere_no_solution(rng: &Rng) -> Vec<Instance> {
         .map(|_| {
             let eye = Vec3::new(0.0, 0.0, rng.range(4.0, 10.0));
             let point = Vec3::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(1.2, 3.5));
-            Instance {
-                prim: Some((Prim::Sphere(b), key)),
-                path: vitreous_core::f64::Path::new(1.0),
-                eye,
-                point,
-                expect: Expect::NoPath,
-            }
+            Instance::primitive(Prim::Sphere(b), key, eye, point, Expect::NoPath)
         })
         .collect()
 }
