@@ -227,6 +227,31 @@ impl ClassSet {
         Self { classes, index }
     }
 
+    /// The set of a primitive's full enumeration, in its stable order (`(key, ends inside the
+    /// primitive)`): each class's id is its position from 1, its label from `label`, its bound and
+    /// pruning reason from `judge`.
+    pub fn enumerated(
+        classes: impl IntoIterator<Item = (ClassKey, bool)>,
+        label: impl Fn(&ClassKey) -> String,
+        mut judge: impl FnMut(&ClassKey, bool) -> (f64, Option<Pruned>),
+    ) -> Self {
+        let list = classes
+            .into_iter()
+            .enumerate()
+            .map(|(i, (key, inside))| {
+                let (max_weight, pruned) = judge(&key, inside);
+                ClassInfo {
+                    id: (i + 1) as u16,
+                    key,
+                    label: label(&key),
+                    max_weight,
+                    pruned,
+                }
+            })
+            .collect();
+        Self::new(list)
+    }
+
     /// The id of a key, [`NO_GLASS`] for the empty key, [`OTHER`] when not in the set.
     pub fn id_of(&self, key: &ClassKey) -> u16 {
         if key.is_empty() {

@@ -6,7 +6,7 @@ use super::path::Path;
 use super::plane::Plane;
 use super::snell::refract;
 use super::solution::Solution;
-use crate::classes::{ClassInfo, ClassKey, ClassOptions, ClassSet, Pruned};
+use crate::classes::{ClassKey, ClassOptions, ClassSet, Pruned};
 use crate::{FresnelModel, Interaction, InvalidInput, NoPath, SolveOptions};
 
 /// The face names of a cuboid, by face index `2 axis + (0 for +, 1 for -)`: the local x axis points
@@ -156,20 +156,17 @@ impl Cuboid {
         if self.contains(eye) {
             return Err(NoPath::EyeInsideGlass);
         }
-        let keys = Self::enumerate(opts.max_events);
-        let mut list = Vec::with_capacity(keys.len());
-        for (i, key) in keys.iter().enumerate() {
-            let (max_weight, pruned) = self.bound(eye, key, opts);
-            let pruned = pruned.or(opts.prune(key.ends_in_glass(), max_weight));
-            list.push(ClassInfo {
-                id: (i + 1) as u16,
-                key: *key,
-                label: self.label(key),
-                max_weight,
-                pruned,
-            });
-        }
-        Ok(ClassSet::new(list))
+        let keys = Self::enumerate(opts.max_events)
+            .into_iter()
+            .map(|k| (k, k.ends_in_glass()));
+        Ok(ClassSet::enumerated(
+            keys,
+            |k| self.label(k),
+            |key, inside| {
+                let (max_weight, pruned) = self.bound(eye, key, opts);
+                (max_weight, pruned.or(opts.prune(inside, max_weight)))
+            },
+        ))
     }
 
     /// The ranges, over the face `f` seen from `eye`, of the absolute local components of the eye

@@ -6,7 +6,7 @@ use super::plane::Plane;
 use super::rings::{self, Rings, Step};
 use super::solution::Solution;
 use super::sphere::quadric_hit;
-use crate::classes::{ClassInfo, ClassKey, ClassOptions, ClassSet, Pruned};
+use crate::classes::{ClassKey, ClassOptions, ClassSet, Pruned};
 use crate::{FresnelModel, Interaction, InvalidInput, MAX_EVENTS, NoPath, SolveOptions, Status};
 
 /// The outer wall.
@@ -231,11 +231,10 @@ impl Cylinder {
         } else {
             1.0 - super::fresnel::reflectance(opts.fresnel, 1.0, self.n_medium, self.n_glass)
         };
-        let list = self
-            .enumerate(opts.max_events)
-            .into_iter()
-            .enumerate()
-            .map(|(i, (key, inside))| {
+        Ok(ClassSet::enumerated(
+            self.enumerate(opts.max_events),
+            |k| self.label(k),
+            |key, inside| {
                 let refractions = key.events().filter(|e| e.1 == Interaction::Refract).count();
                 let max_weight = (0..refractions).fold(1.0f64, |w, _| w * t as f64);
                 let first = key.get(0).map_or(OUTER, |e| e.0);
@@ -252,16 +251,9 @@ impl Cylinder {
                 } else {
                     opts.prune(inside, max_weight)
                 };
-                ClassInfo {
-                    id: (i + 1) as u16,
-                    key,
-                    label: self.label(&key),
-                    max_weight,
-                    pruned,
-                }
-            })
-            .collect();
-        Ok(ClassSet::new(list))
+                (max_weight, pruned)
+            },
+        ))
     }
 
     /// `true` when the eye ray `eye + t dir` follows the wall class `key` on the infinite walls, as

@@ -4,7 +4,7 @@ use super::fresnel::event_weight;
 use super::glass::{Glass, SurfaceHit};
 use super::rings::{self, Rings, Step};
 use super::solution::Solution;
-use crate::classes::{ClassInfo, ClassKey, ClassOptions, ClassSet};
+use crate::classes::{ClassKey, ClassOptions, ClassSet};
 use crate::{FresnelModel, Interaction, InvalidInput, MAX_EVENTS, NoPath, SolveOptions, Status};
 
 /// The name of the sphere's only surface.
@@ -74,22 +74,14 @@ impl Sphere {
         if self.contains(eye) {
             return Err(NoPath::EyeInsideGlass);
         }
-        let list = Self::enumerate(opts.max_events)
-            .into_iter()
-            .enumerate()
-            .map(|(i, (key, inside))| {
-                let max_weight = self.bound(&key, opts.fresnel);
-                let pruned = opts.prune(inside, max_weight);
-                ClassInfo {
-                    id: (i + 1) as u16,
-                    key,
-                    label: self.label(&key),
-                    max_weight,
-                    pruned,
-                }
-            })
-            .collect();
-        Ok(ClassSet::new(list))
+        Ok(ClassSet::enumerated(
+            Self::enumerate(opts.max_events),
+            |k| self.label(k),
+            |key, inside| {
+                let max_weight = self.bound(key, opts.fresnel);
+                (max_weight, opts.prune(inside, max_weight))
+            },
+        ))
     }
 
     #[allow(clippy::unnecessary_cast)]
