@@ -1,8 +1,8 @@
 //! The GPU side (wgpu 30): choosing an adapter (a hardware GPU, else lavapipe, else GL on
 //! llvmpipe) and the compute solvers of the virtual vertices.
 //!
-//! This is the first part of the GPU renderer: the device and the parallel-stack solver (the
-//! planar classes of the cuboid and the slab). The render passes come next.
+//! The renderer (`render`) draws each class's virtual meshes and composites them; the box's
+//! classification (`classify`) and the parallel-stack solve (`solve`) run as compute passes.
 pub mod classify;
 pub mod device;
 pub mod render;
@@ -24,10 +24,17 @@ pub const SHADERS: &[(&str, &str)] = &[
         "mesh_solve.wgsl",
         concat!(
             include_str!("../shaders/mesh_solve.wgsl"),
+            include_str!("../shaders/mesh_common.wgsl"),
             include_str!("../shaders/stack_lib.wgsl")
         ),
     ),
-    ("mesh.wgsl", include_str!("../shaders/mesh.wgsl")),
+    (
+        "mesh.wgsl",
+        concat!(
+            include_str!("../shaders/mesh.wgsl"),
+            include_str!("../shaders/mesh_common.wgsl")
+        ),
+    ),
     ("composite.wgsl", include_str!("../shaders/composite.wgsl")),
     ("classify.wgsl", include_str!("../shaders/classify.wgsl")),
 ];

@@ -1,47 +1,6 @@
-// Draws the meshes displaced to one class's virtual vertices. Non-indexed: vertex_index walks the
-// triangles of the index buffer, instance_index is the class slot. A triangle with a vertex that
-// has no path through the class (status != 0) is dropped (placed outside the clip volume).
+// Draws the meshes displaced to one class's virtual vertices, read from the buffer the compute
+// pass (or the CPU) filled. Prepended to `mesh_common.wgsl`.
 
-struct Camera {
-    view_proj: mat4x4<f32>,
-    vertices: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
-}
-
-@group(0) @binding(0) var<uniform> cam: Camera;
-@group(0) @binding(1) var<storage, read> vv: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> uvs: array<vec2<f32>>;
-@group(0) @binding(3) var<storage, read> tris: array<u32>;
-@group(1) @binding(0) var tex: texture_2d<f32>;
-@group(1) @binding(1) var samp: sampler;
-
-struct Out {
-    @builtin(position) pos: vec4<f32>,
-    @location(0) uv: vec2<f32>,
-}
-
-@vertex
-fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) slot: u32) -> Out {
-    let t = vi / 3u;
-    let base = slot * cam.vertices;
-    let i0 = tris[3u * t];
-    let i1 = tris[3u * t + 1u];
-    let i2 = tris[3u * t + 2u];
-    var o: Out;
-    if vv[base + i0].w != 0.0 || vv[base + i1].w != 0.0 || vv[base + i2].w != 0.0 {
-        o.pos = vec4<f32>(2.0, 2.0, 2.0, 1.0);
-        o.uv = vec2<f32>(0.0, 0.0);
-        return o;
-    }
-    let i = tris[vi];
-    o.pos = cam.view_proj * vec4<f32>(vv[base + i].xyz, 1.0);
-    o.uv = uvs[i];
-    return o;
-}
-
-@fragment
-fn fs_main(in: Out) -> @location(0) vec4<f32> {
-    return vec4<f32>(textureSample(tex, samp, in.uv).rgb, 1.0);
+fn vertex_of(i: u32, slot: u32) -> vec4<f32> {
+    return vv[slot * cam.vertices + i];
 }
