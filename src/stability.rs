@@ -35,6 +35,9 @@ pub enum Expect {
 }
 
 /// What an instance solves.
+// A `Path` is a fixed array of events, held inline by design (the core does not allocate); the
+// instances were this large before, holding both.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
 pub enum Subject {
     /// A path of planes, by [`Path::solve`].
