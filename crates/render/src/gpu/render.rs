@@ -313,22 +313,16 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         min_weight: 1e-4,
         fresnel: scene.fresnel,
     };
-    // The dominant class at each output pixel's centre.
-    let (ow, oh) = (opts.width, opts.height);
-    let class_ids: Vec<u32> = {
-        (0..ow * oh)
-            .into_par_iter()
-            .map(|k| {
-                let d = scene
-                    .camera
-                    .ray((k % ow) as f64 + 0.5, (k / ow) as f64 + 0.5, ow, oh);
-                let Some(g) = glass else {
-                    return crate::reference::DIRECT;
-                };
-                let Ok(b) = classify(g.primitive.glass(), eye, d, &limits) else {
-                    return crate::reference::OTHER;
-                };
-                let mut wts = vec![0f64; slots];
+    // The weight of each slot in the eye ray through image point (x, y) of a `width x height`
+    // image: the classifier's branches by class (slot 0 for rays that meet no glass, the last
+    // slot for classes not drawn, and all of it when the classifier refuses the ray).
+    let slot_weights = |x: f64, y: f64, width: u32, height: u32| -> Vec<f64> {
+        let mut wts = vec![0f64; slots];
+        let d = scene.camera.ray(x, y, width, height);
+        match glass.map(|g| classify(g.primitive.glass(), eye, d, &limits)) {
+            None => wts[0] = 1.0,
+            Some(Err(_)) => wts[slots - 1] = 1.0,
+            Some(Ok(b)) => {
                 for br in b.as_slice() {
                     let slot = if br.key.is_empty() {
                         0
@@ -337,14 +331,23 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
                     };
                     wts[slot] += br.weight;
                 }
-                match (0..slots).max_by(|&a, &b| wts[a].total_cmp(&wts[b])).unwrap_or(0) {
-                    0 => crate::reference::DIRECT,
-                    s if s == slots - 1 => crate::reference::OTHER,
-                    s => keys[s - 1].1,
-                }
-            })
-            .collect()
+            }
+        }
+        wts
     };
+    // The dominant class at each output pixel's centre.
+    let (ow, oh) = (opts.width, opts.height);
+    let class_ids: Vec<u32> = (0..ow * oh)
+        .into_par_iter()
+        .map(|k| {
+            let wts = slot_weights((k % ow) as f64 + 0.5, (k / ow) as f64 + 0.5, ow, oh);
+            match (0..slots).max_by(|&a, &b| wts[a].total_cmp(&wts[b])).unwrap_or(0) {
+                0 => crate::reference::DIRECT,
+                s if s == slots - 1 => crate::reference::OTHER,
+                s => keys[s - 1].1,
+            }
+        })
+        .collect();
     // The classes' weights in every (sub)pixel: on the GPU for a box, else on the CPU.
     let cube = match glass.map(|g| g.primitive) {
         Some(Primitive::Cuboid(c)) => Some(c),
@@ -376,45 +379,21 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         }
         (packed, active)
     } else {
-        let per_pixel: Vec<(Vec<f32>, u32)> = (0..w * h)
+        // The light the classifier cut (branches under its weight limit) goes to the background.
+        let per_pixel: Vec<Vec<f32>> = (0..w * h)
             .into_par_iter()
             .map(|k| {
-                let (i, j) = (k % w, k / w);
-                let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
-                let mut wts = vec![0f32; slots];
-                match glass.map(|g| classify(g.primitive.glass(), eye, d, &limits)) {
-                    None => wts[0] = 1.0,
-                    Some(Err(_)) => wts[slots - 1] = 1.0,
-                    Some(Ok(b)) => {
-                        let mut total = 0.0;
-                        for br in b.as_slice() {
-                            let slot = if br.key.is_empty() {
-                                0
-                            } else {
-                                slot_of.get(&br.key).copied().unwrap_or(slots - 1)
-                            };
-                            wts[slot] += br.weight as f32;
-                            total += br.weight as f32;
-                        }
-                        wts[slots - 1] += (1.0 - total).max(0.0);
-                    }
-                }
-                let best = (0..slots).max_by(|&a, &b| wts[a].total_cmp(&wts[b])).unwrap_or(0);
-                let id = if best == 0 {
-                    crate::reference::DIRECT
-                } else if best == slots - 1 {
-                    crate::reference::OTHER
-                } else {
-                    keys[best - 1].1
-                };
-                (wts, id)
+                let mut wts = slot_weights((k % w) as f64 + 0.5, (k / w) as f64 + 0.5, w, h);
+                let total: f64 = wts.iter().sum();
+                wts[slots - 1] += (1.0 - total).max(0.0);
+                wts.into_iter().map(|x| x as f32).collect()
             })
             .collect();
         // Only the classes some pixel's ray takes are drawn: the listing's bound keeps every class
         // that could contribute; the classification says which do.
         let mut active = vec![false; slots];
         for p in &per_pixel {
-            for (s, &wt) in p.0.iter().enumerate() {
+            for (s, &wt) in p.iter().enumerate() {
                 if wt > 0.0 {
                     active[s] = true;
                 }
@@ -423,7 +402,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         // Each pixel keeps its PARTS heaviest classes; the rest of its weight goes to the background.
         let weights: Vec<u32> = per_pixel
             .into_par_iter()
-            .flat_map_iter(|(wts, _)| {
+            .flat_map_iter(|wts| {
                 let mut order: Vec<usize> = (0..slots).filter(|&s| wts[s] > 0.0).collect();
                 order.sort_by(|&a, &b| wts[b].total_cmp(&wts[a]));
                 let mut packed = [u32::MAX; PARTS];
