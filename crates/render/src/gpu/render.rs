@@ -249,6 +249,9 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         .collect();
     vv.extend(rel.iter().map(|p| [p[0], p[1], p[2], 0.0]));
     let mut on_gpu = vec![false; keys.len()];
+    // One pipeline serves the solve at preparation (which tells which triangles each class can
+    // draw) and every frame's.
+    let solver = StackSolver::new(gpu);
     let mut stack: Vec<StackClass> = Vec::new();
     let mut stack_slots: Vec<u32> = Vec::new();
     if let Some(g) = glass {
@@ -264,7 +267,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
                 }
             }
         }
-        let solved = StackSolver::new(gpu).solve(gpu, &stack, &rel, 64)?;
+        let solved = solver.solve(gpu, &stack, &rel, 64)?;
         let sopts = SolveOptions {
             fresnel: scene.fresnel,
             ..SolveOptions::default()
@@ -452,7 +455,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     let pts: Vec<[f32; 4]> = rel.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
     let data: Vec<f32> = stack.iter().flat_map(|c| c.0).collect();
     let compute = (!stack.is_empty()).then(|| StackFrame {
-        solver: StackSolver::new(gpu),
+        solver,
         points: init("points", bytemuck::cast_slice(&pts)),
         data: init("stack classes", bytemuck::cast_slice(&data)),
         slots: init("stack slots", bytemuck::cast_slice(&stack_slots)),
