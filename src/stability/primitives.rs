@@ -168,35 +168,6 @@ fn is_wall_class(key: &ClassKey) -> bool {
     key.events().all(|e| e.0 <= 1)
 }
 
-/// `true` when the cylinder's wall solver models this instance: the ray takes the class on the
-/// infinite walls too, and the point lies in the radial layer the class ends in.
-fn cylinder_models(c: &Cylinder, key: &ClassKey, eye: Vec3, dir: Vec3, point: Vec3) -> bool {
-    if !is_wall_class(key) {
-        return true;
-    }
-    if !c.walls_agree(eye, dir, key) {
-        return false;
-    }
-    let q = point - c.base;
-    let z = q.dot(c.axis);
-    let rho = (q - z * c.axis).length();
-    let layer = key.events().fold(0u8, |l, (ring, i)| match i {
-        Interaction::Refract if l == ring => ring + 1,
-        Interaction::Refract => ring,
-        Interaction::Reflect => l,
-    });
-    let ri = c.inner_radius();
-    let in_layer = match layer {
-        0 => rho > c.radius,
-        1 => rho < c.radius && rho > ri,
-        _ => rho < ri,
-    };
-    // Inside the primitive the finite glass and the infinite walls agree only in the class's
-    // layer (not in a drinking glass's solid bottom, which the walls model as the cup's air).
-    let _ = z;
-    in_layer
-}
-
 /// Instances from the eye rays `dirs`: every branch that leaves the primitive gives one, with the
 /// point a random distance beyond the exit; with `inside`, points inside the glass on the way too.
 fn from_rays(rng: &Rng, prim: Prim, eye: Vec3, dirs: &[Vec3], inside: bool, out: &mut Vec<Instance>) {
@@ -219,7 +190,7 @@ fn from_rays(rng: &Rng, prim: Prim, eye: Vec3, dirs: &[Vec3], inside: bool, out:
             }
             let mut push = |key: ClassKey, point: Vec3| {
                 if let Prim::Cylinder(c) = prim {
-                    if !cylinder_models(&c, &key, eye, dir, point) {
+                    if !c.walls_model(eye, dir, &key, point) {
                         return;
                     }
                 }

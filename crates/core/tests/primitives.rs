@@ -336,27 +336,8 @@ proptest! {
                     solved32(&c, s32, e, k, p, d64)
                 }
             },
-            // The wall solver takes the point in its layer of the infinite walls: not beyond the
-            // open end of a tube or a cup, above the wall.
-            &|p, d, k| {
-                if k.events().all(|e| e.0 <= 1) && !cyl.walls_agree(eye, d, k) {
-                    return false;
-                }
-                let z = (p - cyl.base).dot(cyl.axis);
-                let rho = (p - cyl.base - z * cyl.axis).length();
-                // The radial layer the class ends in: refracting at circle k from layer k goes in.
-                let layer = k.events().fold(0u8, |l, (ring, i)| match i {
-                    vitreous_core::Interaction::Refract if l == ring => ring + 1,
-                    vitreous_core::Interaction::Refract => ring,
-                    _ => l,
-                });
-                let ri = cyl.inner_radius();
-                let in_layer = match layer { 0 => rho > r, 1 => rho < r && rho > ri, _ => rho < ri };
-                // Inside the primitive the finite glass and the infinite walls agree only in the
-                // class's layer (not in a drinking glass's solid bottom).
-                let _ = z;
-                in_layer
-            },
+            // Where the wall solver models the instance (see Cylinder::walls_model).
+            &|p, d, k| cyl.walls_model(eye, d, k, p),
             &mut tally)?;
     }
 

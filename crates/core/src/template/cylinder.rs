@@ -279,6 +279,33 @@ impl Cylinder {
         self.rings(self.n_medium * dz).walk(d, b, &steps[..k]).is_some()
     }
 
+    /// `true` when the wall solver models the point seen along the eye ray `eye + t dir` through
+    /// the class `key` (always for a cap class): the ray takes the class on the infinite walls too
+    /// ([`Cylinder::walls_agree`]), and the point lies in the radial layer the class ends in. Inside
+    /// the primitive the finite glass and the infinite walls agree only there (not in a drinking
+    /// glass's solid bottom, which the walls model as the cup's air, nor beyond an open end).
+    pub fn walls_model(&self, eye: Vec3, dir: Vec3, key: &ClassKey, point: Vec3) -> bool {
+        if key.events().any(|e| e.0 > INNER) {
+            return true;
+        }
+        if !self.walls_agree(eye, dir, key) {
+            return false;
+        }
+        // Refracting at circle k from layer k goes in, else out.
+        let layer = key.events().fold(0u8, |l, (ring, i)| match i {
+            Interaction::Refract if l == ring => ring + 1,
+            Interaction::Refract => ring,
+            Interaction::Reflect => l,
+        });
+        let rho = self.local(point).0.length();
+        let ri = self.inner_radius();
+        match layer {
+            0 => rho > self.radius,
+            1 => rho < self.radius && rho > ri,
+            _ => rho < ri,
+        }
+    }
+
     /// The path of a cap class.
     pub fn cap_path(&self, key: &ClassKey) -> Result<Path, NoPath> {
         planar_path(key, self.n_glass, self.n_medium, |s| self.cap(s))
