@@ -908,23 +908,6 @@ pub fn cases() -> Vec<Case> {
     ]
 }
 
-/// Converts an f64 path to its f32 twin with coordinates relative to `origin`.
-pub fn path_to_f32(path: &Path, origin: Vec3) -> vitreous_core::f32::Path {
-    let mut p = vitreous_core::f32::Path::new(path.n_eye() as f32);
-    for e in path.events() {
-        let plane = vitreous_core::f32::Plane {
-            point: (e.plane.point - origin).as_vec3(),
-            normal: e.plane.normal.as_vec3(),
-        };
-        p.push(vitreous_core::f32::Event {
-            plane,
-            interaction: e.interaction,
-            n_beyond: e.n_beyond as f32,
-        });
-    }
-    p
-}
-
 pub(crate) fn all_finite(s: &Solution) -> bool {
     s.virtual_vertex.is_finite()
         && s.direction.is_finite()
@@ -969,7 +952,7 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
         };
         let s = path.solve(inst.eye, inst.point, &opts);
         r.max_iterations = r.max_iterations.max(s.iterations);
-        let p32 = path_to_f32(&path, inst.eye);
+        let p32 = vitreous_core::twin::path(&path, inst.eye);
         let s32 = p32.solve(
             vitreous_core::f32::Vec3::ZERO,
             (inst.point - inst.eye).as_vec3(),

@@ -67,30 +67,11 @@ impl Prim {
         }
         match self {
             Prim::Cuboid(c) => {
-                let g = s::Cuboid::new(
-                    (c.center - origin).as_vec3(),
-                    c.axes.map(|a| a.as_vec3()),
-                    c.half.map(|h| h as f32),
-                    c.n_glass as f32,
-                    c.n_medium as f32,
-                )
-                .ok()?;
+                let g = vitreous_core::twin::cuboid(c, origin).ok()?;
                 finish(&g, g.solve(e32, p32, key, opts), key, origin, p32, d64)
             }
             Prim::Cylinder(c) => {
-                let g = s::Cylinder::new(
-                    (c.base - origin).as_vec3(),
-                    c.axis.as_vec3(),
-                    c.height as f32,
-                    c.radius as f32,
-                    c.wall.map(|w| s::Wall {
-                        thickness: w.thickness as f32,
-                        bottom: w.bottom as f32,
-                    }),
-                    c.n_glass as f32,
-                    c.n_medium as f32,
-                )
-                .ok()?;
+                let g = vitreous_core::twin::cylinder(c, origin).ok()?;
                 let sol = g.solve(e32, p32, key, opts);
                 if is_wall_class(key) {
                     finish(&s::cylinder::Walls(&g), sol, key, origin, p32, d64)
@@ -99,13 +80,7 @@ impl Prim {
                 }
             }
             Prim::Sphere(b) => {
-                let g = s::Sphere::new(
-                    (b.center - origin).as_vec3(),
-                    b.radius as f32,
-                    b.n_glass as f32,
-                    b.n_medium as f32,
-                )
-                .ok()?;
+                let g = vitreous_core::twin::sphere(b, origin).ok()?;
                 finish(&g, g.solve(e32, p32, key, opts), key, origin, p32, d64)
             }
         }

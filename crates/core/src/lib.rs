@@ -43,6 +43,7 @@ pub use status::{FresnelModel, Interaction, InvalidInput, NoPath, SolveOptions, 
 pub mod f32;
 pub mod f64;
 pub mod quartic;
+pub mod twin;
 
 pub use crate::f64::*;
 

@@ -186,33 +186,6 @@ fn check_ray<G: Glass>(
     Ok(())
 }
 
-fn cube_f32(c: &Cuboid, origin: Vec3) -> vitreous_core::f32::Cuboid {
-    vitreous_core::f32::Cuboid::new(
-        (c.center - origin).as_vec3(),
-        c.axes.map(|a| a.as_vec3()),
-        c.half.map(|h| h as f32),
-        c.n_glass as f32,
-        c.n_medium as f32,
-    )
-    .unwrap()
-}
-
-fn cylinder_f32(c: &Cylinder, origin: Vec3) -> vitreous_core::f32::Cylinder {
-    vitreous_core::f32::Cylinder::new(
-        (c.base - origin).as_vec3(),
-        c.axis.as_vec3(),
-        c.height as f32,
-        c.radius as f32,
-        c.wall.map(|w| vitreous_core::f32::Wall {
-            thickness: w.thickness as f32,
-            bottom: w.bottom as f32,
-        }),
-        c.n_glass as f32,
-        c.n_medium as f32,
-    )
-    .unwrap()
-}
-
 fn unit(a: f64, b: f64) -> Vec3 {
     Vec3::new(a.sin() * b.cos(), a.sin() * b.sin(), a.cos())
 }
@@ -283,7 +256,7 @@ proptest! {
             &|e, p, k| cube.solve(e, p, k, &OPTS),
             &|e, p, k, d64| {
                 let (e32, p32) = rel32(e, p);
-                let c = cube_f32(&cube, e);
+                let c = vitreous_core::twin::cuboid(&cube, e).unwrap();
                 solved32(&c, c.solve(e32, p32, k, &OPTS), e, k, p, d64)
             },
             &|_, _, _| true,
@@ -328,7 +301,7 @@ proptest! {
             &|e, p, k| cyl.solve(e, p, k, &OPTS),
             &|e, p, k, d64| {
                 let (e32, p32) = rel32(e, p);
-                let c = cylinder_f32(&cyl, e);
+                let c = vitreous_core::twin::cylinder(&cyl, e).unwrap();
                 let s32 = c.solve(e32, p32, k, &OPTS);
                 if k.events().all(|e| e.0 <= 1) {
                     solved32(&vitreous_core::f32::cylinder::Walls(&c), s32, e, k, p, d64)
@@ -360,7 +333,7 @@ proptest! {
         check_ray(&ball, None, &[&big, &moved], &set, eye, aim(eye, target), dist * r, r,
             &|e, p, k| ball.solve(e, p, k, &OPTS),
             &|e, p, k, d64| {
-                let b32 = vitreous_core::f32::Sphere::new((ball.center - e).as_vec3(), r as f32, n as f32, 1.0).unwrap();
+                let b32 = vitreous_core::twin::sphere(&ball, e).unwrap();
                 let (e32, p32) = rel32(e, p);
                 solved32(&b32, b32.solve(e32, p32, k, &OPTS), e, k, p, d64)
             },

@@ -100,7 +100,7 @@ fn gpu_stack_solver_matches_the_core() {
                     "{name} {label}: GPU V off by {dev:e} (relative) at point {p:?}"
                 );
                 // And the f32 core, the same arithmetic in the same coordinates.
-                let p32 = f32_path(&cube.path(key).unwrap(), eye);
+                let p32 = vitreous_core::twin::path(&cube.path(key).unwrap(), eye);
                 let s32 = p32.solve(vitreous_core::f32::Vec3::ZERO, (*p - eye).as_vec3(), &opts);
                 if s32.is_solved() {
                     let d32 = (v - eye - s32.virtual_vertex.as_dvec3()).length() / scale;
@@ -126,22 +126,6 @@ fn gpu_stack_solver_matches_the_core() {
         worst32 <= 16.0 * f32::EPSILON as f64,
         "GPU against the f32 core: {worst32:e}"
     );
-}
-
-/// The f32 twin of a path, in coordinates relative to `origin`.
-fn f32_path(path: &vitreous_core::f64::Path, origin: DVec3) -> vitreous_core::f32::Path {
-    let mut p = vitreous_core::f32::Path::new(path.n_eye() as f32);
-    for e in path.events() {
-        p.push(vitreous_core::f32::Event {
-            plane: vitreous_core::f32::Plane {
-                point: (e.plane.point - origin).as_vec3(),
-                normal: e.plane.normal.as_vec3(),
-            },
-            interaction: e.interaction,
-            n_beyond: e.n_beyond as f32,
-        });
-    }
-    p
 }
 
 fn flip_against_reference(gpu: &Gpu, name: &str, w: u32, h: u32, max_edge: f64) -> (f64, f64) {

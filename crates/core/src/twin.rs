@@ -1,0 +1,58 @@
+//! The f32 twin of an f64 path or primitive, in coordinates relative to an origin: as the GPU sees
+//! them, with the eye at the origin, so that f32 keeps its digits for the scene near the eye.
+use crate::InvalidInput;
+use crate::{f32, f64};
+
+/// The twin of a path.
+pub fn path(p: &f64::Path, origin: f64::Vec3) -> f32::Path {
+    let mut out = f32::Path::new(p.n_eye() as f32);
+    for e in p.events() {
+        out.push(f32::Event {
+            plane: f32::Plane {
+                point: (e.plane.point - origin).as_vec3(),
+                normal: e.plane.normal.as_vec3(),
+            },
+            interaction: e.interaction,
+            n_beyond: e.n_beyond as f32,
+        });
+    }
+    out
+}
+
+/// The twin of a box. Errors: what [`f32::Cuboid::new`] refuses (a frame orthonormal in f64 may
+/// round past its check only for degenerate input).
+pub fn cuboid(c: &f64::Cuboid, origin: f64::Vec3) -> Result<f32::Cuboid, InvalidInput> {
+    f32::Cuboid::new(
+        (c.center - origin).as_vec3(),
+        c.axes.map(|a| a.as_vec3()),
+        c.half.map(|h| h as f32),
+        c.n_glass as f32,
+        c.n_medium as f32,
+    )
+}
+
+/// The twin of a cylinder.
+pub fn cylinder(c: &f64::Cylinder, origin: f64::Vec3) -> Result<f32::Cylinder, InvalidInput> {
+    f32::Cylinder::new(
+        (c.base - origin).as_vec3(),
+        c.axis.as_vec3(),
+        c.height as f32,
+        c.radius as f32,
+        c.wall.map(|w| f32::Wall {
+            thickness: w.thickness as f32,
+            bottom: w.bottom as f32,
+        }),
+        c.n_glass as f32,
+        c.n_medium as f32,
+    )
+}
+
+/// The twin of a ball.
+pub fn sphere(s: &f64::Sphere, origin: f64::Vec3) -> Result<f32::Sphere, InvalidInput> {
+    f32::Sphere::new(
+        (s.center - origin).as_vec3(),
+        s.radius as f32,
+        s.n_glass as f32,
+        s.n_medium as f32,
+    )
+}
