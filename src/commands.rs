@@ -235,8 +235,8 @@ pub struct RenderArgs {
     /// Height in pixels.
     #[arg(long, default_value_t = 480)]
     pub height: u32,
-    /// Tessellation: the longest edge, as a fraction of the scene's size.
-    #[arg(long, default_value_t = 1.0 / 128.0)]
+    /// Tessellation's start: the longest edge, as a fraction of the scene's size.
+    #[arg(long, default_value_t = 1.0 / 16.0)]
     pub max_edge: f64,
     /// Also write the path-class map, with a legend, here.
     #[arg(long)]
@@ -250,9 +250,10 @@ pub struct RenderArgs {
     /// Use the adapter whose name contains this.
     #[arg(long)]
     pub adapter: Option<String>,
-    /// Adaptive tessellation (glass boxes): the largest distance, in pixels of the supersampled
-    /// image, between a displaced edge's midpoint and its chord; 0 for uniform tessellation.
-    #[arg(long, default_value_t = 0.0)]
+    /// Adaptive tessellation, the error-against-run-time knob: the largest distance, in output
+    /// pixels, between a displaced edge's midpoint and where the rasteriser puts it; 0 for uniform
+    /// tessellation to `--max-edge`.
+    #[arg(long, default_value_t = 0.5)]
     pub tolerance: f64,
     /// Where the virtual vertices are solved: `compute` (a compute pass) or `vertex` (the vertex
     /// shader).

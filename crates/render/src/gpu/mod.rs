@@ -7,6 +7,7 @@ pub mod classify;
 pub mod device;
 pub mod render;
 pub mod solve;
+pub mod prepare;
 mod tessellate;
 
 pub use device::{Backend, Gpu, GpuError};

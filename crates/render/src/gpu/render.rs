@@ -3,17 +3,14 @@
 //! others on the CPU by the core for now); each class's virtual meshes are rasterised into a layer
 //! and added, weighted per pixel by the class's share of the pixel's eye ray (exact
 //! classification, on the CPU for now), with the background where a class's layer is empty.
-use std::collections::HashMap;
 use std::time::Instant;
 
 use glam::{DMat4, DVec3};
-use rayon::prelude::*;
-use vitreous_core::f64::glass::{ClassifyLimits, classify};
-use vitreous_core::{ClassKey, ClassOptions, SolveOptions};
+use vitreous_core::{ClassKey, SolveOptions};
 use wgpu::util::DeviceExt;
 
+use super::prepare::{self, Meshes};
 use super::solve::{StackClass, StackSolver};
-use super::tessellate::tessellate;
 use super::{Gpu, GpuError, SHADERS};
 use crate::scene::{Primitive, Scene};
 
@@ -28,7 +25,14 @@ pub enum Mode {
 }
 
 /// The classes kept per pixel for compositing.
-const PARTS: usize = 8;
+const PARTS: usize = super::classify::PARTS;
+
+/// The most slots a frame draws: a layer marks its fragments with their slot in a half float.
+const MAX_SLOTS: usize = 2048;
+
+/// Depth bands per layer: a class's virtual objects, and over them those of its inside prefixes
+/// (`mesh_common.wgsl`).
+const BANDS: u32 = 8;
 
 /// How to render.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,15 +41,17 @@ pub struct RenderOptions {
     pub width: u32,
     /// Image height.
     pub height: u32,
-    /// Tessellation: no edge longer than this fraction of the scene's size (default 1/128).
+    /// Tessellation's start: no edge longer than this fraction of the scene's size (default 1/16).
     pub max_edge: f64,
     /// The most triangles after tessellation.
     pub max_triangles: usize,
     /// Where the stack classes' virtual vertices are solved.
     pub mode: Mode,
-    /// Adaptive tessellation for glass boxes: split an edge while, seen through a class some
-    /// pixel takes, its displaced midpoint lies more than this many pixels (of the supersampled
-    /// image) from its chord, starting from edges of `max_edge`. `None`: uniform, `max_edge` only.
+    /// Adaptive tessellation, the main error-against-run-time knob: split an edge while, seen
+    /// through a class some pixel takes, its displaced midpoint lies more than this many output
+    /// pixels from where the rasteriser puts it (the chord's midpoint), or while a class's image
+    /// ends along it and it is longer than this on screen; starting from edges of `max_edge`.
+    /// Default 0.5. `None`: uniform, `max_edge` only.
     pub tolerance: Option<f64>,
     /// Supersampling: `s x s` samples per pixel (rendered at `s` times the size, averaged in
     /// linear light; default 2).
@@ -57,11 +63,11 @@ impl Default for RenderOptions {
         Self {
             width: 640,
             height: 480,
-            max_edge: 1.0 / 128.0,
+            max_edge: 1.0 / 16.0,
             max_triangles: 4_000_000,
             supersample: 2,
             mode: Mode::Compute,
-            tolerance: None,
+            tolerance: Some(0.5),
         }
     }
 }
@@ -105,344 +111,118 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     let ss = opts.supersample.clamp(1, 4);
     let (w, h) = (opts.width * ss, opts.height * ss);
     let eye = scene.camera.eye;
-    // Tessellate every mesh into one vertex array, keeping per-mesh index ranges.
-    let (mut lo, mut hi) = (eye, eye);
-    for m in &scene.meshes {
-        for p in &m.positions {
-            lo = lo.min(*p);
-            hi = hi.max(*p);
-        }
-    }
-    let size = (hi - lo).length().max(1e-9);
-    let mut positions: Vec<DVec3> = Vec::new();
-    let mut uvs: Vec<[f32; 2]> = Vec::new();
-    let mut tris: Vec<u32> = Vec::new();
-    let mut ranges = Vec::new();
-    // The classes some ray takes, on a 128 x 96 grid of the image: what adaptive tessellation
-    // measures the bending of.
-    let probe: Vec<(ClassKey, vitreous_core::f64::Cuboid)> =
-        match (opts.tolerance, scene.glass.first().map(|g| g.primitive)) {
-            (Some(_), Some(Primitive::Cuboid(c))) => {
-                let limits = ClassifyLimits {
-                    max_events: 4,
-                    min_weight: 1.0 / 512.0,
-                    fresnel: scene.fresnel,
-                };
-                let mut taken: Vec<ClassKey> = Vec::new();
-                for j in 0..48 {
-                    for i in 0..64 {
-                        let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, 64, 48);
-                        if let Ok(b) = classify(&c, eye, d, &limits) {
-                            for br in b.as_slice() {
-                                if !br.key.is_empty() && !taken.contains(&br.key) {
-                                    taken.push(br.key);
-                                }
-                            }
-                        }
-                    }
-                }
-                taken.into_iter().map(|k| (k, c)).collect()
-            }
-            _ => Vec::new(),
-        };
-    let cam = scene.camera;
-    let right = cam.forward.cross(cam.up);
-    let t = (0.5 * cam.yfov).tan();
-    let aspect = w as f64 / h as f64;
     let sopts = SolveOptions {
         fresnel: scene.fresnel,
         ..SolveOptions::default()
     };
-    // The extended solve the GPU does (the planes beyond the faces, no check of the finite
-    // faces): the unfolded parallel stack.
-    let paths: Vec<Option<vitreous_core::f64::Path>> = probe
-        .iter()
-        .map(|(key, cube)| {
-            cube.path(key)
-                .ok()
-                .filter(|p| p.unfold(eye).refractions > 0 && p.unfold(eye).is_parallel())
-        })
-        .collect();
-    let virtual_pos = |c: usize, p: DVec3| -> Option<DVec3> {
-        let path = paths[c].as_ref()?;
-        let u = path.unfold(p);
-        let route = vitreous_core::f64::stack::solve_stack(
-            eye,
-            &u.planes[..u.refractions],
-            &u.indices[..u.refractions + 1],
-            u.point,
-            &sopts,
-        )
-        .ok()?;
-        Some(route.virtual_vertex)
-    };
-    let project = |v: DVec3| -> Option<[f64; 2]> {
-        let d = v - eye;
-        let z = d.dot(cam.forward);
-        if !(z > 0.0) {
-            return None;
-        }
-        let x = d.dot(right) / z / (t * aspect);
-        let y = d.dot(cam.up) / z / t;
-        Some([(x + 1.0) * 0.5 * w as f64, (1.0 - y) * 0.5 * h as f64])
-    };
-    for m in &scene.meshes {
-        let (p, u, t) = tessellate(
-            &m.positions,
-            &m.uvs,
-            &m.indices,
-            opts.max_edge * size,
-            opts.max_triangles,
-        );
-        let (p, u, t) = match opts.tolerance {
-            Some(tol) if !probe.is_empty() => super::tessellate::adaptive(
-                &p,
-                &u,
-                &t,
-                probe.len(),
-                &virtual_pos,
-                &project,
-                tol,
-                opts.max_triangles,
-                8,
-            ),
-            _ => (p, u, t),
-        };
-        let base = positions.len() as u32;
-        let first = tris.len() as u32;
-        positions.extend(p);
-        uvs.extend(u.iter().map(|x| [x[0] as f32, x[1] as f32]));
-        tris.extend(t.iter().flatten().map(|i| i + base));
-        ranges.push((first, tris.len() as u32, m.texture));
+    // The classes, and which of them some (sub)pixel's eye ray takes.
+    let class_start = Instant::now();
+    let kept = prepare::kept_classes(scene)?;
+    let (weights, slots) = prepare::classify_pixels(gpu, scene, kept, w, h)?;
+    let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
+    if slots.len() > MAX_SLOTS {
+        return Err(GpuError::Limits(format!(
+            "{} classes to draw, at most {} fit",
+            slots.len() - 2,
+            MAX_SLOTS - 2
+        )));
     }
-    let nv = positions.len();
-    let tessellated = tris.len() / 3;
-    // The classes: slot 0 the direct view, then the kept classes of the first primitive, then a
-    // last slot for light no drawn class carries (the background).
     let solve_start = Instant::now();
-    let glass = scene.glass.first();
-    let mut keys: Vec<(ClassKey, u32, String)> = Vec::new();
-    if let Some(g) = glass {
-        let set = g
-            .primitive
-            .classes(
-                eye,
-                &ClassOptions {
-                    fresnel: scene.fresnel,
-                    // A cup is open: light that ends inside its wall's circle leaves by the top
-                    // and shows the background. (Objects inside the glass, a fish in a tank, need
-                    // the classification to meet objects, which it does not yet.)
-                    inside: matches!(g.primitive, Primitive::Cylinder(c) if c.wall.is_some()),
-                    ..ClassOptions::default()
-                },
-            )
-            .map_err(|e| GpuError::Work(format!("{}: {e}", g.name)))?;
-        for c in set.kept() {
-            keys.push((c.key, c.id as u32, c.label.clone()));
-        }
-    }
-    let slots = keys.len() + 2;
-    let mut vv: Vec<[f32; 4]> = Vec::with_capacity(slots * nv);
+    let meshes = prepare::tessellate_meshes(
+        scene,
+        &slots,
+        &weights,
+        w,
+        h,
+        opts.max_edge,
+        opts.tolerance.map(|t| t * ss as f64),
+        opts.max_triangles,
+        &sopts,
+    );
+    let positions = &meshes.positions;
+    let nv = positions.len();
+    let tessellated = meshes.tris.len() / 3;
+    let n_slots = slots.len();
+    let solid = scene
+        .glass
+        .first()
+        .is_some_and(|g| prepare::is_solid(&g.primitive));
+    let contains = |p: DVec3| {
+        solid
+            && scene
+                .glass
+                .first()
+                .is_some_and(|g| g.primitive.glass().contains(p))
+    };
     let rel: Vec<[f32; 3]> = positions
         .iter()
         .map(|p| (*p - eye).as_vec3().to_array())
         .collect();
-    vv.extend(rel.iter().map(|p| [p[0], p[1], p[2], 0.0]));
-    let mut on_gpu = vec![false; keys.len()];
-    // One pipeline serves the solve at preparation (which tells which triangles each class can
-    // draw) and every frame's.
+    // Slot 0, the direct view: w is 2 for a point inside solid glass (no direct ray sees it;
+    // the vertex shader reads the mark for every slot).
+    let mut vv: Vec<[f32; 4]> = Vec::with_capacity(n_slots * nv);
+    vv.extend(
+        rel.iter()
+            .zip(positions)
+            .map(|(r, p)| [r[0], r[1], r[2], if contains(*p) { 2.0 } else { 0.0 }]),
+    );
+    // The stack classes on the GPU (one dispatch), the others on the CPU.
     let solver = StackSolver::new(gpu);
     let mut stack: Vec<StackClass> = Vec::new();
     let mut stack_slots: Vec<u32> = Vec::new();
-    if let Some(g) = glass {
-        // The stack classes in one dispatch.
-        let mut stack_of = vec![None; keys.len()];
-        if let Primitive::Cuboid(c) = g.primitive {
-            for (k, (key, _, _)) in keys.iter().enumerate() {
-                if let Some(s) = c.path(key).ok().and_then(|p| StackClass::from_path(&p, eye)) {
-                    stack_of[k] = Some(stack.len());
-                    stack.push(s);
-                    stack_slots.push(k as u32 + 1);
-                    on_gpu[k] = true;
-                }
-            }
+    let mut on_gpu = vec![false; n_slots];
+    for (k, &ki) in slots.of_slot.iter().enumerate() {
+        let c = &slots.kept[ki];
+        if let Some(s) = prepare::stack_path(scene, &c.key).and_then(|p| StackClass::from_path(&p, eye)) {
+            stack.push(s);
+            stack_slots.push(k as u32 + 1);
+            on_gpu[k + 1] = true;
         }
-        let solved = solver.solve(gpu, &stack, &rel, 64)?;
-        let sopts = SolveOptions {
-            fresnel: scene.fresnel,
-            ..SolveOptions::default()
-        };
-        for (k, (key, _, _)) in keys.iter().enumerate() {
-            match stack_of[k] {
-                Some(s) => vv.extend_from_slice(&solved[s * nv..(s + 1) * nv]),
-                None => {
-                    // In chunks of neighbouring vertices, each warm-started from the one before.
-                    let cpu: Vec<[f32; 4]> = positions
-                        .par_chunks(64)
-                        .flat_map_iter(|chunk| {
-                            let mut last: Option<vitreous_core::f64::Solution> = None;
-                            chunk
-                                .iter()
-                                .map(|p| {
-                                    let s = match g.primitive {
-                                        Primitive::Cylinder(c) => {
-                                            c.solve_near(eye, *p, key, &sopts, last.as_ref())
-                                        }
-                                        Primitive::Cuboid(c) => c.solve(eye, *p, key, &sopts),
-                                        Primitive::Sphere(b) => b.solve(eye, *p, key, &sopts),
-                                    };
-                                    if s.is_solved() {
-                                        last = Some(s);
-                                    }
-                                    let r = (s.virtual_vertex - eye).as_vec3();
-                                    [r.x, r.y, r.z, if s.is_solved() { 0.0 } else { 1.0 }]
-                                })
-                                .collect::<Vec<_>>()
-                        })
-                        .collect();
-                    vv.extend(cpu);
-                }
-            }
+    }
+    let solved = solver.solve(gpu, &stack, &rel, 64)?;
+    let mut next_stack = 0;
+    for (k, &ki) in slots.of_slot.iter().enumerate() {
+        if on_gpu[k + 1] {
+            vv.extend_from_slice(&solved[next_stack * nv..(next_stack + 1) * nv]);
+            next_stack += 1;
+        } else {
+            vv.extend(prepare::solve_on_cpu(scene, &slots.kept[ki], positions, &sopts));
         }
     }
     // The background slot draws nothing.
     vv.extend(std::iter::repeat_n([0.0, 0.0, 0.0, 1.0], nv));
     let solve_ms = solve_start.elapsed().as_secs_f64() * 1e3;
-    // Exact classification of every pixel's eye ray: the weight of each slot.
-    let class_start = Instant::now();
-    let slot_of: HashMap<ClassKey, usize> = keys.iter().enumerate().map(|(k, c)| (c.0, k + 1)).collect();
-    let limits = ClassifyLimits {
-        max_events: 4,
-        min_weight: 1e-4,
-        fresnel: scene.fresnel,
-    };
-    // The weight of each slot in the eye ray through image point (x, y) of a `width x height`
-    // image: the classifier's branches by class (slot 0 for rays that meet no glass, the last
-    // slot for classes not drawn, and all of it when the classifier refuses the ray).
-    let slot_weights = |x: f64, y: f64, width: u32, height: u32| -> Vec<f64> {
-        let mut wts = vec![0f64; slots];
-        let d = scene.camera.ray(x, y, width, height);
-        match glass.map(|g| classify(g.primitive.glass(), eye, d, &limits)) {
-            None => wts[0] = 1.0,
-            Some(Err(_)) => wts[slots - 1] = 1.0,
-            Some(Ok(b)) => {
-                for br in b.as_slice() {
-                    let slot = if br.key.is_empty() {
-                        0
-                    } else {
-                        slot_of.get(&br.key).copied().unwrap_or(slots - 1)
-                    };
-                    wts[slot] += br.weight;
-                }
-            }
-        }
-        wts
-    };
-    // The dominant class at each output pixel's centre.
-    let (ow, oh) = (opts.width, opts.height);
-    let class_ids: Vec<u32> = (0..ow * oh)
-        .into_par_iter()
-        .map(|k| {
-            let wts = slot_weights((k % ow) as f64 + 0.5, (k / ow) as f64 + 0.5, ow, oh);
-            match (0..slots).max_by(|&a, &b| wts[a].total_cmp(&wts[b])).unwrap_or(0) {
-                0 => crate::reference::DIRECT,
-                s if s == slots - 1 => crate::reference::OTHER,
-                s => keys[s - 1].1,
-            }
-        })
-        .collect();
-    // The classes' weights in every (sub)pixel: on the GPU for a box, else on the CPU.
-    let cube = match glass.map(|g| g.primitive) {
-        Some(Primitive::Cuboid(c)) => Some(c),
-        _ => None,
-    };
-    let table: Vec<(ClassKey, u32)> = keys
-        .iter()
-        .enumerate()
-        .map(|(k, c)| (c.0, k as u32 + 1))
-        .collect();
-    let (weights, active): (Vec<u32>, Vec<bool>) = if let Some(cube) = cube {
-        let buf = super::classify::BoxClassifier::new(gpu).run(
-            gpu,
-            &cube,
-            &scene.camera,
-            w,
-            h,
-            &table,
-            (slots - 1) as u32,
-            scene.fresnel,
-            1e-4,
-        )?;
-        let packed = super::classify::read_u32(gpu, &buf)?;
-        let mut active = vec![false; slots];
-        for &e in &packed {
-            if e != u32::MAX && (e & 0xffff) > 0 {
-                active[((e >> 16) as usize).min(slots - 1)] = true;
-            }
-        }
-        (packed, active)
-    } else {
-        // The light the classifier cut (branches under its weight limit) goes to the background.
-        let per_pixel: Vec<Vec<f32>> = (0..w * h)
-            .into_par_iter()
-            .map(|k| {
-                let mut wts = slot_weights((k % w) as f64 + 0.5, (k / w) as f64 + 0.5, w, h);
-                let total: f64 = wts.iter().sum();
-                wts[slots - 1] += (1.0 - total).max(0.0);
-                wts.into_iter().map(|x| x as f32).collect()
+    // The listing: every kept class, with the triangles it can draw.
+    let tris = &meshes.tris;
+    let drawable = |slot: usize| {
+        let inside = slots.class(slot as u32).is_some_and(|c| c.inside);
+        tris.chunks_exact(3)
+            .filter(|t| {
+                t.iter().all(|&i| {
+                    let marked = vv[i as usize][3] == 2.0;
+                    vv[slot * nv + i as usize][3] == 0.0 && marked == inside
+                })
             })
-            .collect();
-        // Only the classes some pixel's ray takes are drawn: the listing's bound keeps every class
-        // that could contribute; the classification says which do.
-        let mut active = vec![false; slots];
-        for p in &per_pixel {
-            for (s, &wt) in p.iter().enumerate() {
-                if wt > 0.0 {
-                    active[s] = true;
-                }
-            }
-        }
-        // Each pixel keeps its PARTS heaviest classes; the rest of its weight goes to the background.
-        let weights: Vec<u32> = per_pixel
-            .into_par_iter()
-            .flat_map_iter(|wts| {
-                let mut order: Vec<usize> = (0..slots).filter(|&s| wts[s] > 0.0).collect();
-                order.sort_by(|&a, &b| wts[b].total_cmp(&wts[a]));
-                let mut packed = [u32::MAX; PARTS];
-                let mut rest: f32 = order.iter().skip(PARTS - 1).map(|&s| wts[s]).sum();
-                let mut n = 0;
-                for &s in order.iter().take(PARTS - 1) {
-                    if s == slots - 1 {
-                        rest += wts[s];
-                        continue;
-                    }
-                    packed[n] = ((s as u32) << 16) | (wts[s].clamp(0.0, 1.0) * 65535.0).round() as u32;
-                    n += 1;
-                }
-                if rest > 0.0 {
-                    packed[n] =
-                        (((slots - 1) as u32) << 16) | (rest.clamp(0.0, 1.0) * 65535.0).round() as u32;
-                }
-                packed
-            })
-            .collect();
-
-        (weights, active)
+            .count()
     };
-    let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     let mut classes = vec![(
         crate::reference::DIRECT,
         "direct".to_string(),
-        tessellated,
+        drawable(0),
         false,
-        active[0],
+        slots.active[0],
     )];
-    for (k, (_, id, label)) in keys.iter().enumerate() {
-        let drawn = tris
-            .chunks_exact(3)
-            .filter(|t| t.iter().all(|&i| vv[(k + 1) * nv + i as usize][3] == 0.0))
-            .count();
-        classes.push((*id, label.clone(), drawn, on_gpu[k], active[k + 1]));
+    for c in &slots.kept {
+        classes.push(match c.slot {
+            Some(s) => (
+                c.id,
+                c.label.clone(),
+                drawable(s as usize),
+                on_gpu[s as usize],
+                slots.active[s as usize],
+            ),
+            None => (c.id, c.label.clone(), 0, false, false),
+        });
     }
     let dev = &gpu.device;
     let init = |label: &str, contents: &[u8]| {
@@ -461,7 +241,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         slots: init("stack slots", bytemuck::cast_slice(&stack_slots)),
         classes: stack.len() as u32,
     });
-    let mut slot_class = vec![u32::MAX; slots];
+    let mut slot_class = vec![u32::MAX; n_slots];
     for (k, &slot) in stack_slots.iter().enumerate() {
         slot_class[slot as usize] = k as u32;
     }
@@ -479,20 +259,18 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         w,
         h,
         &vv,
-        &uvs,
-        &tris,
-        &ranges,
+        &meshes,
         &weights,
-        nv,
-        size,
         vertex_mode.as_ref().map(|(p, d, sc)| (*p, *d, sc)),
     )?;
-    let box_classify = cube.map(|c| (super::classify::BoxClassifier::new(gpu), c, table.clone()));
+    let box_classify = match scene.glass.first().map(|g| g.primitive) {
+        Some(Primitive::Cuboid(c)) => Some((super::classify::BoxClassifier::new(gpu), c, slots.table())),
+        _ => None,
+    };
     Ok(Renderer {
         mode: opts.mode,
         raster,
-        active,
-        class_ids,
+        slots,
         classes,
         tessellated,
         init_ms: solve_ms + classify_ms,
@@ -501,9 +279,8 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         camera: scene.camera,
         fresnel: scene.fresnel,
         nv: nv as u32,
-        slots: slots as u32,
         ss,
-        out: (ow, oh),
+        out: (opts.width, opts.height),
     })
 }
 
@@ -530,8 +307,7 @@ struct StackFrame {
 pub struct Renderer {
     mode: Mode,
     raster: Raster,
-    active: Vec<bool>,
-    class_ids: Vec<u32>,
+    slots: prepare::Slots,
     classes: Vec<(u32, String, usize, bool, bool)>,
     tessellated: usize,
     init_ms: f64,
@@ -540,7 +316,6 @@ pub struct Renderer {
     camera: crate::scene::Camera,
     fresnel: vitreous_core::FresnelModel,
     nv: u32,
-    slots: u32,
     ss: u32,
     out: (u32, u32),
 }
@@ -600,15 +375,15 @@ impl Renderer {
                 self.raster.w,
                 self.raster.h,
                 table,
-                self.slots - 1,
+                self.slots.background(),
                 self.fresnel,
-                1e-4,
+                prepare::MIN_WEIGHT as f32,
                 &self.raster.wt_b,
             );
             wait()?;
         }
         let t2 = Instant::now();
-        self.raster.draw(gpu, &self.active);
+        self.raster.draw(gpu, &self.slots, &self.slots.active);
         wait()?;
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
@@ -625,22 +400,15 @@ impl Renderer {
     /// frame per class.
     pub fn layers(&self, gpu: &Gpu) -> Result<Vec<(u32, Vec<u8>)>, GpuError> {
         let mut out = Vec::new();
-        let slots = self.active.len();
-        for s in (0..slots).filter(|&s| self.active[s]) {
-            let mut only = vec![false; slots];
+        let active = &self.slots.active;
+        for s in (0..active.len()).filter(|&s| active[s]) {
+            let mut only = vec![false; active.len()];
             only[s] = true;
-            self.raster.draw(gpu, &only);
-            let id = if s == 0 {
-                crate::reference::DIRECT
-            } else if s == slots - 1 {
-                crate::reference::OTHER
-            } else {
-                self.classes[s].0
-            };
-            out.push((id, self.image(gpu)?.rgba));
+            self.raster.draw(gpu, &self.slots, &only);
+            out.push((self.slots.id(s as u32), self.image(gpu)?.rgba));
         }
         // Leave the full frame in place.
-        self.raster.draw(gpu, &self.active);
+        self.raster.draw(gpu, &self.slots, active);
         Ok(out)
     }
 
@@ -652,7 +420,8 @@ impl Renderer {
 
     /// Reads the last frame back: the image (averaged over the supersamples) and what was drawn.
     pub fn image(&self, gpu: &Gpu) -> Result<Frame, GpuError> {
-        let linear = self.raster.read(gpu)?;
+        let linear = self.raster.read(gpu, &self.raster.accum)?;
+        let ids = self.raster.read(gpu, &self.raster.ids)?;
         let (ow, oh) = self.out;
         let (ss, w) = (self.ss, self.raster.w);
         let mut rgba = Vec::with_capacity((ow * oh * 4) as usize);
@@ -678,13 +447,47 @@ impl Renderer {
             width: ow,
             height: oh,
             rgba,
-            class_ids: self.class_ids.clone(),
+            class_ids: self.class_ids(&ids),
             classes: self.classes.clone(),
             tessellated_triangles: self.tessellated,
             solve_ms: self.init_ms,
             classify_ms: 0.0,
             raster_ms: 0.0,
         })
+    }
+
+    /// The class map of the last frame: per output pixel the class its samples show with the most
+    /// weight (each sample's dominant class, or the inside class whose object hides it), from the
+    /// id target the compositing wrote (`slot + 1`, 0 where nothing was composited, and the weight).
+    fn class_ids(&self, ids: &[f32]) -> Vec<u32> {
+        let (ow, oh) = self.out;
+        let (ss, w) = (self.ss, self.raster.w);
+        let mut out = Vec::with_capacity((ow * oh) as usize);
+        let mut votes: Vec<(u32, f32)> = Vec::new();
+        for j in 0..oh {
+            for i in 0..ow {
+                votes.clear();
+                for b in 0..ss {
+                    for a in 0..ss {
+                        let k = ((j * ss + b) * w + i * ss + a) as usize;
+                        let (v, wt) = (ids[3 * k].round() as u32, ids[3 * k + 1]);
+                        match votes.iter_mut().find(|e| e.0 == v) {
+                            Some(e) => e.1 += wt,
+                            None => votes.push((v, wt)),
+                        }
+                    }
+                }
+                let best = votes
+                    .iter()
+                    .fold((0, -1.0), |b, e| if e.1 > b.1 { *e } else { b })
+                    .0;
+                out.push(match best {
+                    0 => crate::reference::OTHER,
+                    v => self.slots.id(v - 1),
+                });
+            }
+        }
+        out
     }
 }
 
@@ -780,6 +583,8 @@ struct Raster {
     accum_v: wgpu::TextureView,
     depth_v: wgpu::TextureView,
     accum: wgpu::Texture,
+    ids: wgpu::Texture,
+    ids_v: wgpu::TextureView,
     bg_color: wgpu::Color,
     vv_b: wgpu::Buffer,
     wt_b: wgpu::Buffer,
@@ -793,14 +598,12 @@ impl Raster {
         w: u32,
         h: u32,
         vv: &[[f32; 4]],
-        uvs: &[[f32; 2]],
-        tris: &[u32],
-        ranges: &[(u32, u32, usize)],
+        meshes: &Meshes,
         weights: &[u32],
-        nv: usize,
-        size: f64,
         vertex_mode: Option<(&wgpu::Buffer, &wgpu::Buffer, &wgpu::Buffer)>,
     ) -> Result<Self, GpuError> {
+        let (uvs, tris, ranges) = (&meshes.uvs, &meshes.tris, &meshes.ranges);
+        let (nv, size) = (meshes.positions.len(), meshes.size);
         let dev = &gpu.device;
         let limits = dev.limits();
         for (what, bytes) in [
@@ -853,15 +656,17 @@ impl Raster {
         };
         let layer = tex2d("layer", hdr, usage_rt);
         let accum = tex2d("accumulated", hdr, usage_rt);
+        let ids = tex2d("class ids", hdr, usage_rt);
         let depth = tex2d(
             "depth",
             wgpu::TextureFormat::Depth32Float,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         );
-        let (layer_v, accum_v, depth_v) = (
+        let (layer_v, accum_v, depth_v, ids_v) = (
             layer.create_view(&Default::default()),
             accum.create_view(&Default::default()),
             depth.create_view(&Default::default()),
+            ids.create_view(&Default::default()),
         );
         // The camera at the origin (coordinates relative to the eye), the tracer's pinhole.
         let cam = &scene.camera;
@@ -900,6 +705,22 @@ impl Raster {
         let vv_b = buf("virtual vertices", bytemuck::cast_slice(vv), storage);
         let uv_b = buf("uvs", bytemuck::cast_slice(uvs), storage);
         let tri_b = buf("triangles", bytemuck::cast_slice(tris), storage);
+        let blend_add = Some(wgpu::ColorTargetState {
+            format: hdr,
+            blend: Some(wgpu::BlendState {
+                color: wgpu::BlendComponent {
+                    src_factor: wgpu::BlendFactor::One,
+                    dst_factor: wgpu::BlendFactor::One,
+                    operation: wgpu::BlendOperation::Add,
+                },
+                alpha: wgpu::BlendComponent {
+                    src_factor: wgpu::BlendFactor::One,
+                    dst_factor: wgpu::BlendFactor::One,
+                    operation: wgpu::BlendOperation::Add,
+                },
+            }),
+            write_mask: wgpu::ColorWrites::ALL,
+        });
         let frame_u = FrameU {
             width: w,
             parts: PARTS as u32,
@@ -946,11 +767,6 @@ impl Raster {
             multiview_mask: None,
             cache: None,
         });
-        let add = wgpu::BlendComponent {
-            src_factor: wgpu::BlendFactor::One,
-            dst_factor: wgpu::BlendFactor::One,
-            operation: wgpu::BlendOperation::Add,
-        };
         let comp_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("composite"),
             layout: None,
@@ -967,14 +783,7 @@ impl Raster {
                 module: &comp_sm,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: hdr,
-                    blend: Some(wgpu::BlendState {
-                        color: add,
-                        alpha: add,
-                    }),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
+                targets: &[blend_add.clone(), blend_add],
             }),
             multiview_mask: None,
             cache: None,
@@ -1089,56 +898,61 @@ impl Raster {
             accum_v,
             depth_v,
             accum,
+            ids,
+            ids_v,
             bg_color,
             vv_b,
             wt_b,
         })
     }
 
-    /// Draws every active class's layer and composites it.
-    fn draw(&self, gpu: &Gpu, active: &[bool]) {
+    /// Draws every active slot's layer and composites it. A slot's layer holds its class's virtual
+    /// objects and, nearer than them, those of its inside prefixes: an object inside the glass hides
+    /// what the rest of the path would show behind it.
+    fn draw(&self, gpu: &Gpu, slots: &prepare::Slots, active: &[bool]) {
         let dev = &gpu.device;
-        let (w, h) = (self.w, self.h);
-        let _ = (w, h);
-        let (mesh_p, comp_p, mesh_bg, comp_bg) = (&self.mesh_p, &self.comp_p, &self.mesh_bg, &self.comp_bg);
-        let (layer_v, accum_v, depth_v, bg_color) =
-            (&self.layer_v, &self.accum_v, &self.depth_v, self.bg_color);
-        let (tex_bgs, ranges) = (&self.tex_bgs, &self.ranges);
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        fn attach(view: &wgpu::TextureView, load: wgpu::LoadOp<wgpu::Color>) -> wgpu::RenderPassColorAttachment<'_> {
+            wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load,
+                    store: wgpu::StoreOp::Store,
+                },
+            }
+        }
+        let clear_to = |view| attach(view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
+        let keep = |view| attach(view, wgpu::LoadOp::Load);
         {
             let _clear = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("clear"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: accum_v,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
+                color_attachments: &[Some(clear_to(&self.accum_v)), Some(clear_to(&self.ids_v))],
                 depth_stencil_attachment: None,
                 timestamp_writes: None,
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
         }
-        let slots = active.len();
-        for slot in (0..slots as u32).filter(|&s| active[s as usize]) {
+        let background = slots.background();
+        let mut layer_clear = self.bg_color;
+        layer_clear.a = 0.0;
+        for slot in (0..active.len() as u32).filter(|&s| active[s as usize]) {
             {
                 let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("class layer"),
                     color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: layer_v,
+                        view: &self.layer_v,
                         depth_slice: None,
                         resolve_target: None,
                         ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(bg_color),
+                            load: wgpu::LoadOp::Clear(layer_clear),
                             store: wgpu::StoreOp::Store,
                         },
                     })],
                     depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view: depth_v,
+                        view: &self.depth_v,
                         depth_ops: Some(wgpu::Operations {
                             load: wgpu::LoadOp::Clear(1.0),
                             store: wgpu::StoreOp::Store,
@@ -1149,42 +963,40 @@ impl Raster {
                     occlusion_query_set: None,
                     multiview_mask: None,
                 });
-                if (slot as usize) < slots - 1 {
-                    pass.set_pipeline(mesh_p);
-                    pass.set_bind_group(0, mesh_bg, &[]);
-                    for &(first, end, texture) in ranges {
-                        pass.set_bind_group(1, &tex_bgs[texture], &[]);
-                        pass.draw(first..end, slot..slot + 1);
+                if slot != background {
+                    pass.set_pipeline(&self.mesh_p);
+                    pass.set_bind_group(0, &self.mesh_bg, &[]);
+                    let over = &slots.overlays[slot as usize];
+                    let draws = over.iter().copied().chain([slot]).enumerate();
+                    for (band, s) in draws.take(BANDS as usize) {
+                        let inside = slots.class(s).is_some_and(|c| c.inside);
+                        let instance = s | (band as u32) << 16 | u32::from(inside) << 24;
+                        for &(first, end, texture) in &self.ranges {
+                            pass.set_bind_group(1, &self.tex_bgs[texture], &[]);
+                            pass.draw(first..end, instance..instance + 1);
+                        }
                     }
                 }
             }
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("composite"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: accum_v,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Load,
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
+                color_attachments: &[Some(keep(&self.accum_v)), Some(keep(&self.ids_v))],
                 depth_stencil_attachment: None,
                 timestamp_writes: None,
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(comp_p);
-            pass.set_bind_group(0, comp_bg, &[]);
+            pass.set_pipeline(&self.comp_p);
+            pass.set_bind_group(0, &self.comp_bg, &[]);
             pass.draw(0..3, slot..slot + 1);
         }
         gpu.queue.submit([enc.finish()]);
     }
 
-    /// Reads the accumulated image back, linear RGB.
-    fn read(&self, gpu: &Gpu) -> Result<Vec<f32>, GpuError> {
+    /// Reads one of the `Rgba16Float` targets back, RGB.
+    fn read(&self, gpu: &Gpu, accum: &wgpu::Texture) -> Result<Vec<f32>, GpuError> {
         let dev = &gpu.device;
-        let (w, h, accum) = (self.w, self.h, &self.accum);
+        let (w, h) = (self.w, self.h);
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
         // Read back the accumulated image: rows padded to 256 bytes.
         let row = (w * 8).div_ceil(256) * 256;

@@ -42,7 +42,8 @@ pub fn tessellate(
 /// edge is split while it is longer than `tolerance` on screen. Edges are judged on their own and
 /// triangles split by how many of their edges are split (1: two triangles, 2: three, 3: four), so
 /// neighbours agree and no crack opens. `virtual_pos(class, p)` is the virtual vertex (`None`: no
-/// path), cached per vertex; `project` maps it to pixels. Stops after `max_levels` rounds or at
+/// path), cached per vertex; `project` maps it to pixels; `visible(class, pixel)` says whether the
+/// class shows anywhere near the pixel (an edge whose ends' images are not is left alone). Stops after `max_levels` rounds or at
 /// `max_triangles`.
 #[allow(clippy::too_many_arguments)]
 pub fn adaptive(
@@ -52,6 +53,7 @@ pub fn adaptive(
     classes: usize,
     virtual_pos: &(dyn Fn(usize, DVec3) -> Option<DVec3> + Sync),
     project: &(dyn Fn(DVec3) -> Option<[f64; 2]> + Sync),
+    visible: &(dyn Fn(usize, [f64; 2]) -> bool + Sync),
     tolerance: f64,
     max_triangles: usize,
     max_levels: usize,
@@ -61,15 +63,10 @@ pub fn adaptive(
     let mut pos = positions.to_vec();
     let mut uv = uvs.to_vec();
     let mut tris = tris.to_vec();
-    let mut vp: Vec<Vec<Option<DVec3>>> = Vec::new();
-    let fill = |from: usize, pos: &[DVec3], vp: &mut Vec<Vec<Option<DVec3>>>| {
-        let new: Vec<Vec<Option<DVec3>>> = pos[from..]
-            .par_iter()
-            .map(|p| (0..classes).map(|c| virtual_pos(c, *p)).collect())
-            .collect();
-        vp.extend(new);
-    };
-    fill(0, &pos, &mut vp);
+    let mut vp: Vec<Vec<Option<DVec3>>> = pos
+        .par_iter()
+        .map(|p| (0..classes).map(|c| virtual_pos(c, *p)).collect())
+        .collect();
     let dist = |a: Option<[f64; 2]>, b: Option<[f64; 2]>| match (a, b) {
         (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt(),
         _ => 0.0,
@@ -82,30 +79,44 @@ pub fn adaptive(
             .collect();
         edges.sort_unstable();
         edges.dedup();
-        let split: Vec<bool> = edges
+        // Per edge: whether to split it, and the midpoint's virtual vertices when it is split
+        // (solved once: the test needs them, and so does the new vertex).
+        let judged: Vec<Option<Vec<Option<DVec3>>>> = edges
             .par_iter()
             .map(|&(a, b)| {
                 let m = 0.5 * (pos[a as usize] + pos[b as usize]);
-                (0..classes).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
-                    (Some(va), Some(vb)) => {
-                        let Some(vm) = virtual_pos(c, m) else { return true };
-                        dist(project(vm), project(0.5 * (va + vb))) > tolerance
-                    }
-                    (None, None) => false,
-                    (Some(v), None) | (None, Some(v)) => match virtual_pos(c, m) {
-                        Some(vm) => dist(project(vm), project(v)) > tolerance,
-                        None => false,
+                let mut vm: Vec<Option<Option<DVec3>>> = vec![None; classes];
+                let mut at = |c: usize| *vm[c].get_or_insert_with(|| virtual_pos(c, m));
+                let seen = |c: usize, v: DVec3| project(v).is_some_and(|q| visible(c, q));
+                let split = (0..classes).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
+                    (Some(va), Some(vb)) if !seen(c, va) && !seen(c, vb) => false,
+                    (Some(v), None) | (None, Some(v)) if !seen(c, v) => false,
+                    (Some(va), Some(vb)) => match at(c) {
+                        Some(v) => dist(project(v), project(0.5 * (va + vb))) > tolerance,
+                        None => true,
                     },
+                    (None, None) => false,
+                    // The class's image ends along the edge: split while the edge is longer than
+                    // the tolerance on screen (its image's half, or the edge itself seen directly).
+                    (Some(v), None) | (None, Some(v)) => match at(c) {
+                        Some(v2) => dist(project(v2), project(v)) > tolerance,
+                        None => dist(project(pos[a as usize]), project(pos[b as usize])) > tolerance,
+                    },
+                });
+                split.then(|| {
+                    (0..classes)
+                        .map(|c| vm[c].unwrap_or_else(|| virtual_pos(c, m)))
+                        .collect()
                 })
             })
             .collect();
-        if !split.iter().any(|&s| s) {
+        if judged.iter().all(Option::is_none) {
             break;
         }
-        let first_new = pos.len();
         let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
         for (k, &(a, b)) in edges.iter().enumerate() {
-            if split[k] {
+            if let Some(v) = judged[k].clone() {
+                vp.push(v);
                 pos.push(0.5 * (pos[a as usize] + pos[b as usize]));
                 let (p, q) = (uv[a as usize], uv[b as usize]);
                 uv.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])]);
@@ -130,7 +141,6 @@ pub fn adaptive(
             }
         }
         tris = next;
-        fill(first_new, &pos, &mut vp);
         if tris.len() >= max_triangles {
             break;
         }

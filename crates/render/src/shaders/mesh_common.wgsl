@@ -1,7 +1,16 @@
 // What `mesh.wgsl` and `mesh_solve.wgsl` share: the camera, the mesh, the texture, and a vertex
-// shader that draws the triangles of the index buffer (vertex_index) for one class slot
-// (instance_index) at the virtual vertices `vertex_of(i, slot)` gives. A triangle with a vertex
-// that has no path through the class (status != 0) is dropped (placed outside the clip volume).
+// shader that draws the triangles of the index buffer (vertex_index) for one class slot at the
+// virtual vertices `vertex_of(i, slot)` gives. A triangle with a vertex that has no path through
+// the class (status != 0) is dropped (placed outside the clip volume), and so is one with a vertex
+// on the wrong side of solid glass: slot 0's w is 2 for a point inside, which only a class that
+// ends inside can show.
+//
+// instance_index = slot | band << 16 | inside << 24: the class slot, the depth band (of BANDS,
+// nearest first: a layer draws the objects inside the glass seen through a class's prefixes over
+// the class's own), and whether the class ends inside the glass. The fragment writes slot + 1 in
+// alpha, which the compositing reads to tell which class a pixel shows.
+
+const BANDS: f32 = 8.0;
 
 struct Camera {
     view_proj: mat4x4<f32>,
@@ -21,17 +30,31 @@ struct Camera {
 struct Out {
     @builtin(position) pos: vec4<f32>,
     @location(0) uv: vec2<f32>,
+    @location(1) @interpolate(flat) slot: u32,
+}
+
+// Whether a vertex is on the side of the glass the class shows.
+fn on_side(i: u32, inside: bool) -> bool {
+    return (vv[i].w == 2.0) == inside;
 }
 
 @vertex
-fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) slot: u32) -> Out {
+fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) instance: u32) -> Out {
+    let slot = instance & 0xffffu;
+    let band = f32((instance >> 16u) & 0xffu);
+    let inside = (instance >> 24u) != 0u;
     let t = vi / 3u;
     let corner = vi % 3u;
-    let a = vertex_of(tris[3u * t], slot);
-    let b = vertex_of(tris[3u * t + 1u], slot);
-    let c = vertex_of(tris[3u * t + 2u], slot);
+    let ia = tris[3u * t];
+    let ib = tris[3u * t + 1u];
+    let ic = tris[3u * t + 2u];
+    let a = vertex_of(ia, slot);
+    let b = vertex_of(ib, slot);
+    let c = vertex_of(ic, slot);
     var o: Out;
-    if a.w != 0.0 || b.w != 0.0 || c.w != 0.0 {
+    o.slot = slot;
+    let sides = on_side(ia, inside) && on_side(ib, inside) && on_side(ic, inside);
+    if a.w != 0.0 || b.w != 0.0 || c.w != 0.0 || !sides {
         o.pos = vec4<f32>(2.0, 2.0, 2.0, 1.0);
         o.uv = vec2<f32>(0.0, 0.0);
         return o;
@@ -39,12 +62,13 @@ fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) slot: u32) -
     var p = a;
     if corner == 1u { p = b; }
     if corner == 2u { p = c; }
-    o.pos = cam.view_proj * vec4<f32>(p.xyz, 1.0);
+    let q = cam.view_proj * vec4<f32>(p.xyz, 1.0);
+    o.pos = vec4<f32>(q.xy, (q.z + band * q.w) / BANDS, q.w);
     o.uv = uvs[tris[vi]];
     return o;
 }
 
 @fragment
 fn fs_main(in: Out) -> @location(0) vec4<f32> {
-    return vec4<f32>(textureSample(tex, samp, in.uv).rgb, 1.0);
+    return vec4<f32>(textureSample(tex, samp, in.uv).rgb, f32(in.slot) + 1.0);
 }

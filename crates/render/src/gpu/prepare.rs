@@ -1,0 +1,513 @@
+//! What a frame needs, worked out once per camera and size on the CPU: the classes the glass can
+//! show, which of them some pixel's eye ray takes (the pixel classification), the tessellated
+//! meshes, and the virtual vertices of the classes the GPU does not solve.
+//!
+//! Only what the scene needs is kept: a class the listing prunes gets no slot; a kept class no
+//! pixel takes gets no slot either (no vertex solve, no layer, no pass), unless its virtual object
+//! can hide a drawn class's (a class that ends inside the glass, where an object is).
+use std::collections::HashMap;
+
+use glam::DVec3;
+use rayon::prelude::*;
+use vitreous_core::f64::glass::{ClassifyLimits, classify};
+use vitreous_core::{ClassKey, ClassOptions, SolveOptions};
+
+use super::classify::{BoxClassifier, PARTS, read_u32};
+use super::solve::StackClass;
+use super::tessellate::{adaptive, tessellate};
+use super::{Gpu, GpuError};
+use crate::scene::{Primitive, Scene};
+
+/// The smallest weight the pixel classification follows a branch to.
+pub const MIN_WEIGHT: f64 = 1e-4;
+
+/// A kept class of the glass.
+#[derive(Clone, Debug)]
+pub struct KeptClass {
+    /// Its key.
+    pub key: ClassKey,
+    /// Its stable id (the reference tracer's).
+    pub id: u32,
+    /// Its label.
+    pub label: String,
+    /// It ends inside the (solid) glass: it shows the objects there, and hides what its
+    /// continuations would show behind them.
+    pub inside: bool,
+    /// Its slot in the frame (`None`: nothing of it can reach a pixel).
+    pub slot: Option<u32>,
+}
+
+/// The frame's slots: 0 the direct view, `1..=classes.len()` the drawn classes, then one for light
+/// no drawn class carries (the background).
+#[derive(Clone, Debug)]
+pub struct Slots {
+    /// Every kept class of the glass, in the listing's order.
+    pub kept: Vec<KeptClass>,
+    /// Per slot `1..`, the index into `kept`.
+    pub of_slot: Vec<usize>,
+    /// Per slot, the slots of its inside prefixes (shortest first): their virtual objects are drawn
+    /// over the slot's own, each nearer than the next.
+    pub overlays: Vec<Vec<u32>>,
+    /// Per slot, whether some pixel's ray takes it.
+    pub active: Vec<bool>,
+}
+
+impl Slots {
+    /// The number of slots, background included.
+    pub fn len(&self) -> usize {
+        self.of_slot.len() + 2
+    }
+
+    /// `true` when there is nothing but the direct view and the background.
+    pub fn is_empty(&self) -> bool {
+        self.of_slot.is_empty()
+    }
+
+    /// The background slot.
+    pub fn background(&self) -> u32 {
+        (self.len() - 1) as u32
+    }
+
+    /// The kept class of a slot `1..`.
+    pub fn class(&self, slot: u32) -> Option<&KeptClass> {
+        (slot as usize).checked_sub(1).and_then(|k| self.of_slot.get(k)).map(|&k| &self.kept[k])
+    }
+
+    /// The reference tracer's id of a slot.
+    pub fn id(&self, slot: u32) -> u32 {
+        if slot == 0 {
+            crate::reference::DIRECT
+        } else {
+            self.class(slot).map_or(crate::reference::OTHER, |c| c.id)
+        }
+    }
+
+    /// The (key, slot) table of the drawn classes, for the GPU classifier.
+    pub fn table(&self) -> Vec<(ClassKey, u32)> {
+        self.kept
+            .iter()
+            .filter_map(|c| c.slot.map(|s| (c.key, s)))
+            .collect()
+    }
+}
+
+/// `true` when the primitive is solid glass: a class with an odd number of refractions ends in
+/// the glass itself (in a cup, it may end in the air of the cavity).
+pub fn is_solid(p: &Primitive) -> bool {
+    !matches!(p, Primitive::Cylinder(c) if c.wall.is_some())
+}
+
+/// The kept classes of the scene's first glass primitive for its eye.
+pub fn kept_classes(scene: &Scene) -> Result<Vec<KeptClass>, GpuError> {
+    let Some(g) = scene.glass.first() else {
+        return Ok(Vec::new());
+    };
+    let solid = is_solid(&g.primitive);
+    let holds_objects = solid
+        && scene
+            .meshes
+            .iter()
+            .flat_map(|m| &m.positions)
+            .any(|p| g.primitive.glass().contains(*p));
+    let set = g
+        .primitive
+        .classes(
+            scene.camera.eye,
+            &ClassOptions {
+                fresnel: scene.fresnel,
+                // A cup is open: light that ends inside its wall's circle leaves by the top and
+                // shows what is in the cup or behind it. Solid glass shows what is inside it.
+                inside: !solid || holds_objects,
+                ..ClassOptions::default()
+            },
+        )
+        .map_err(|e| GpuError::Work(format!("{}: {e}", g.name)))?;
+    Ok(set
+        .kept()
+        .map(|c| KeptClass {
+            key: c.key,
+            id: c.id as u32,
+            label: c.label.clone(),
+            inside: solid && c.key.ends_in_glass(),
+            slot: None,
+        })
+        .collect())
+}
+
+/// Packs a pixel's slot weights into `PARTS` entries `slot << 16 | weight * 65535`: its
+/// `PARTS - 1` heaviest slots, the rest of its weight (and the background's) in the last.
+pub fn pack(wts: &[f64], background: usize) -> [u32; PARTS] {
+    let mut order: Vec<usize> = (0..wts.len()).filter(|&s| wts[s] > 0.0).collect();
+    order.sort_by(|&a, &b| wts[b].total_cmp(&wts[a]));
+    let mut packed = [u32::MAX; PARTS];
+    let mut rest: f64 = order.iter().skip(PARTS - 1).map(|&s| wts[s]).sum();
+    let mut n = 0;
+    let q = |w: f64| (w.clamp(0.0, 1.0) * 65535.0).round() as u32;
+    for &s in order.iter().take(PARTS - 1) {
+        if s == background {
+            rest += wts[s];
+            continue;
+        }
+        packed[n] = ((s as u32) << 16) | q(wts[s]);
+        n += 1;
+    }
+    if rest > 0.0 {
+        packed[n] = ((background as u32) << 16) | q(rest);
+    }
+    packed
+}
+
+/// The classification of every (sub)pixel: the packed weights of the frame's slots, and the
+/// slots. On the GPU for a box; on the CPU for curved glass. A first pass over every kept class
+/// finds the classes some ray takes; they (and the inside classes that can hide them) get the
+/// slots.
+pub fn classify_pixels(
+    gpu: &Gpu,
+    scene: &Scene,
+    mut kept: Vec<KeptClass>,
+    width: u32,
+    height: u32,
+) -> Result<(Vec<u32>, Slots), GpuError> {
+    let all = kept.len() + 2;
+    let glass = scene.glass.first();
+    let eye = scene.camera.eye;
+    // First pass: provisional slot k + 1 for kept class k.
+    let packed: Vec<u32> = match glass.map(|g| g.primitive) {
+        None => (0..width * height)
+            .flat_map(|_| pack(&[1.0], 1))
+            .collect(),
+        Some(Primitive::Cuboid(cube)) => {
+            let table: Vec<(ClassKey, u32)> =
+                kept.iter().enumerate().map(|(k, c)| (c.key, k as u32 + 1)).collect();
+            let buf = BoxClassifier::new(gpu).run(
+                gpu,
+                &cube,
+                &scene.camera,
+                width,
+                height,
+                &table,
+                (all - 1) as u32,
+                scene.fresnel,
+                MIN_WEIGHT as f32,
+            )?;
+            read_u32(gpu, &buf)?
+        }
+        Some(p) => {
+            let slot_of: HashMap<ClassKey, usize> =
+                kept.iter().enumerate().map(|(k, c)| (c.key, k + 1)).collect();
+            let limits = ClassifyLimits {
+                max_events: 4,
+                min_weight: MIN_WEIGHT,
+                fresnel: scene.fresnel,
+            };
+            (0..width * height)
+                .into_par_iter()
+                .flat_map_iter(|k| {
+                    let mut wts = vec![0f64; all];
+                    let d = scene.camera.ray(
+                        (k % width) as f64 + 0.5,
+                        (k / width) as f64 + 0.5,
+                        width,
+                        height,
+                    );
+                    match classify(p.glass(), eye, d, &limits) {
+                        Err(_) => wts[all - 1] = 1.0,
+                        Ok(b) => {
+                            for br in b.as_slice() {
+                                let s = if br.key.is_empty() {
+                                    0
+                                } else {
+                                    slot_of.get(&br.key).copied().unwrap_or(all - 1)
+                                };
+                                wts[s] += br.weight;
+                            }
+                        }
+                    }
+                    // The light the classifier cut goes to the background.
+                    let total: f64 = wts.iter().sum();
+                    wts[all - 1] += (1.0 - total).max(0.0);
+                    pack(&wts, all - 1)
+                })
+                .collect()
+        }
+    };
+    let mut taken = vec![false; all];
+    for &e in &packed {
+        if e != u32::MAX && (e & 0xffff) > 0 {
+            taken[((e >> 16) as usize).min(all - 1)] = true;
+        }
+    }
+    // The slots: every taken class, and the inside prefixes of each.
+    let index: HashMap<ClassKey, usize> = kept.iter().enumerate().map(|(k, c)| (c.key, k)).collect();
+    let mut needed = vec![false; kept.len()];
+    let inside: Vec<bool> = kept.iter().map(|c| c.inside).collect();
+    let prefixes = |key: &ClassKey| -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut k = key.parent();
+        while !k.is_empty() {
+            if let Some(&i) = index.get(&k).filter(|&&i| inside[i]) {
+                out.push(i);
+            }
+            k = k.parent();
+        }
+        out.reverse();
+        out
+    };
+    for k in 0..kept.len() {
+        if taken[k + 1] {
+            needed[k] = true;
+            for p in prefixes(&kept[k].key) {
+                needed[p] = true;
+            }
+        }
+    }
+    let mut of_slot = Vec::new();
+    let prefix_lists: Vec<Vec<usize>> = kept.iter().map(|c| prefixes(&c.key)).collect();
+    for (k, c) in kept.iter_mut().enumerate() {
+        if needed[k] {
+            of_slot.push(k);
+            c.slot = Some(of_slot.len() as u32);
+        }
+    }
+    let bg = (of_slot.len() + 1) as u32;
+    let new_slot = |old: u32| -> u32 {
+        match old as usize {
+            0 => 0,
+            s if s >= all - 1 => bg,
+            s => kept[s - 1].slot.unwrap_or(bg),
+        }
+    };
+    let packed: Vec<u32> = packed
+        .into_par_iter()
+        .map(|e| {
+            if e == u32::MAX {
+                e
+            } else {
+                (new_slot(e >> 16) << 16) | (e & 0xffff)
+            }
+        })
+        .collect();
+    let mut overlays = vec![Vec::new(); of_slot.len() + 2];
+    let mut active = vec![taken[0]; 1];
+    for &k in &of_slot {
+        let s = kept[k].slot.unwrap_or(bg) as usize;
+        overlays[s] = prefix_lists[k]
+            .iter()
+            .filter_map(|&p| kept[p].slot)
+            .collect();
+        active.push(taken[k + 1]);
+    }
+    active.push(taken[all - 1]);
+    Ok((
+        packed,
+        Slots {
+            kept,
+            of_slot,
+            overlays,
+            active,
+        },
+    ))
+}
+
+/// The scene's meshes tessellated into one vertex array.
+pub struct Meshes {
+    /// Positions.
+    pub positions: Vec<DVec3>,
+    /// Texture coordinates.
+    pub uvs: Vec<[f32; 2]>,
+    /// Triangles, three indices each.
+    pub tris: Vec<u32>,
+    /// Per mesh: its first index, its end, its texture.
+    pub ranges: Vec<(u32, u32, usize)>,
+    /// The size of the scene (the diagonal of the meshes' and the eye's bounds).
+    pub size: f64,
+}
+
+/// The extended solve the GPU does for a stack class (the planes beyond the faces, no check of
+/// the finite faces), else the core's solve; `None` without a path, or where the point is on the
+/// wrong side of the glass for the class (inside for a class that ends outside, and back).
+pub fn virtual_vertex(
+    scene: &Scene,
+    class: &KeptClass,
+    path: Option<&vitreous_core::f64::Path>,
+    p: DVec3,
+    opts: &SolveOptions,
+) -> Option<DVec3> {
+    let g = scene.glass.first()?;
+    let eye = scene.camera.eye;
+    if is_solid(&g.primitive) && g.primitive.glass().contains(p) != class.inside {
+        return None;
+    }
+    if let Some(path) = path {
+        let u = path.unfold(p);
+        return vitreous_core::f64::stack::solve_stack(
+            eye,
+            &u.planes[..u.refractions],
+            &u.indices[..u.refractions + 1],
+            u.point,
+            opts,
+        )
+        .ok()
+        .map(|r| r.virtual_vertex);
+    }
+    let s = match g.primitive {
+        Primitive::Cylinder(c) => c.solve(eye, p, &class.key, opts),
+        Primitive::Cuboid(c) => c.solve(eye, p, &class.key, opts),
+        Primitive::Sphere(b) => b.solve(eye, p, &class.key, opts),
+    };
+    s.is_solved().then_some(s.virtual_vertex)
+}
+
+/// The unfolded parallel stack of a box's class, when it is one (the GPU solves those).
+pub fn stack_path(scene: &Scene, key: &ClassKey) -> Option<vitreous_core::f64::Path> {
+    let eye = scene.camera.eye;
+    match scene.glass.first()?.primitive {
+        Primitive::Cuboid(c) => c.path(key).ok().filter(|p| {
+            let u = p.unfold(eye);
+            u.refractions > 0 && u.is_parallel() && StackClass::from_path(p, eye).is_some()
+        }),
+        _ => None,
+    }
+}
+
+/// Tessellates the meshes: uniformly to edges of `max_edge` times the scene's size, then, with a
+/// tolerance, adaptively until every drawn class's displaced edges are within it (pixels of a
+/// `width x height` image).
+#[allow(clippy::too_many_arguments)]
+pub fn tessellate_meshes(
+    scene: &Scene,
+    slots: &Slots,
+    weights: &[u32],
+    width: u32,
+    height: u32,
+    max_edge: f64,
+    tolerance: Option<f64>,
+    max_triangles: usize,
+    opts: &SolveOptions,
+) -> Meshes {
+    let eye = scene.camera.eye;
+    let (mut lo, mut hi) = (eye, eye);
+    for p in scene.meshes.iter().flat_map(|m| &m.positions) {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    let size = (hi - lo).length().max(1e-9);
+    let cam = scene.camera;
+    let right = cam.forward.cross(cam.up);
+    let t = (0.5 * cam.yfov).tan();
+    let aspect = width as f64 / height as f64;
+    let project = |v: DVec3| -> Option<[f64; 2]> {
+        let d = v - eye;
+        let z = d.dot(cam.forward);
+        if !(z > 0.0) {
+            return None;
+        }
+        let x = d.dot(right) / z / (t * aspect);
+        let y = d.dot(cam.up) / z / t;
+        Some([(x + 1.0) * 0.5 * width as f64, (1.0 - y) * 0.5 * height as f64])
+    };
+    let drawn: Vec<&KeptClass> = slots.of_slot.iter().map(|&k| &slots.kept[k]).collect();
+    let paths: Vec<Option<vitreous_core::f64::Path>> =
+        drawn.iter().map(|c| stack_path(scene, &c.key)).collect();
+    let virtual_pos = |c: usize, p: DVec3| virtual_vertex(scene, drawn[c], paths[c].as_ref(), p, opts);
+    // Where each drawn class has weight, on a grid of cells of CELL pixels, grown by a cell: the
+    // adaptive tessellation refines a class's image only where some pixel shows it.
+    const CELL: u32 = 4;
+    let (gw, gh) = (width.div_ceil(CELL), height.div_ceil(CELL));
+    let mut cover = vec![false; drawn.len() * (gw * gh) as usize];
+    for (k, chunk) in weights.chunks_exact(PARTS).enumerate() {
+        let (x, y) = (k as u32 % width / CELL, k as u32 / width / CELL);
+        for &e in chunk {
+            let s = (e >> 16) as usize;
+            if e != u32::MAX && (e & 0xffff) > 0 && (1..=drawn.len()).contains(&s) {
+                for (dx, dy) in [(0, 0), (-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, 1), (-1, 1), (1, -1)] {
+                    let (cx, cy) = (x as i64 + dx, y as i64 + dy);
+                    if cx >= 0 && cy >= 0 && cx < gw as i64 && cy < gh as i64 {
+                        cover[(s - 1) * (gw * gh) as usize + (cy as u32 * gw + cx as u32) as usize] = true;
+                    }
+                }
+            }
+        }
+    }
+    let visible = |c: usize, q: [f64; 2]| -> bool {
+        let (x, y) = (q[0] / CELL as f64, q[1] / CELL as f64);
+        x >= 0.0
+            && y >= 0.0
+            && x < gw as f64
+            && y < gh as f64
+            && cover[c * (gw * gh) as usize + (y as u32 * gw + x as u32) as usize]
+    };
+    let mut out = Meshes {
+        positions: Vec::new(),
+        uvs: Vec::new(),
+        tris: Vec::new(),
+        ranges: Vec::new(),
+        size,
+    };
+    for m in &scene.meshes {
+        let (p, u, t) = tessellate(
+            &m.positions,
+            &m.uvs,
+            &m.indices,
+            max_edge * size,
+            max_triangles,
+        );
+        let (p, u, t) = match tolerance {
+            Some(tol) if !drawn.is_empty() => adaptive(
+                &p,
+                &u,
+                &t,
+                drawn.len(),
+                &virtual_pos,
+                &project,
+                &visible,
+                tol,
+                max_triangles,
+                10,
+            ),
+            _ => (p, u, t),
+        };
+        let base = out.positions.len() as u32;
+        let first = out.tris.len() as u32;
+        out.positions.extend(p);
+        out.uvs.extend(u.iter().map(|x| [x[0] as f32, x[1] as f32]));
+        out.tris.extend(t.iter().flatten().map(|i| i + base));
+        out.ranges.push((first, out.tris.len() as u32, m.texture));
+    }
+    out
+}
+
+/// The virtual vertices of a class the GPU does not solve, by the core (f64), relative to the eye
+/// in `xyz`, `w` 0 where solved and 1 where not: in chunks of neighbouring vertices, a cylinder's
+/// each warm-started from the one before.
+pub fn solve_on_cpu(scene: &Scene, class: &KeptClass, positions: &[DVec3], opts: &SolveOptions) -> Vec<[f32; 4]> {
+    let eye = scene.camera.eye;
+    let Some(g) = scene.glass.first() else {
+        return vec![[0.0, 0.0, 0.0, 1.0]; positions.len()];
+    };
+    let solid = is_solid(&g.primitive);
+    positions
+        .par_chunks(64)
+        .flat_map_iter(|chunk| {
+            let mut last: Option<vitreous_core::f64::Solution> = None;
+            chunk
+                .iter()
+                .map(|p| {
+                    if solid && g.primitive.glass().contains(*p) != class.inside {
+                        return [0.0, 0.0, 0.0, 1.0];
+                    }
+                    let s = match g.primitive {
+                        Primitive::Cylinder(c) => c.solve_near(eye, *p, &class.key, opts, last.as_ref()),
+                        Primitive::Cuboid(c) => c.solve(eye, *p, &class.key, opts),
+                        Primitive::Sphere(b) => b.solve(eye, *p, &class.key, opts),
+                    };
+                    if s.is_solved() {
+                        last = Some(s);
+                    }
+                    let r = (s.virtual_vertex - eye).as_vec3();
+                    [r.x, r.y, r.z, if s.is_solved() { 0.0 } else { 1.0 }]
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
