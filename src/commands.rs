@@ -381,12 +381,13 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "total_ms": total_ms,
             "prepare_ms": prepare_ms,
             "mode": a.mode,
-            "timing_source": "cpu wall time around each stage, waiting for the GPU; medians over --repeat frames after a warm-up",
+            "timing_source": times.first().map_or("none", |t| t.source.name()),
+            "tolerance_px": a.tolerance,
         });
         println!("{out}");
     } else {
         println!(
-            "{} on {}: {}x{}, {} classes kept, {} drawn, {} triangles; medians of {} frames: solve {:.1} ms, classify {:.1} ms, raster {:.1} ms, total {:.1} ms (prepared in {:.0} ms) -> {}",
+            "{} on {}: {}x{}, {} classes kept, {} drawn, {} triangles; medians of {} frames ({}): solve {:.1} ms, classify {:.1} ms, raster {:.1} ms, total {:.1} ms (prepared in {:.0} ms) -> {}",
             scene.name,
             gpu.describe(),
             a.width,
@@ -395,6 +396,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             frame.classes.iter().filter(|c| c.4).count(),
             frame.tessellated_triangles,
             a.repeat,
+            times.first().map_or("none", |t| t.source.name()),
             solve_ms,
             classify_ms,
             raster_ms,

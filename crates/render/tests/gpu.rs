@@ -184,18 +184,17 @@ fn the_error_falls_as_the_tolerance_falls() {
     // Where a class's map is far from projective (the card seen at grazing through the side
     // faces and the bottom); behind flat faces seen through flat faces (the eraser scenes, the
     // tank) the start mesh is already within 0.25 px and the error is the texture filter's.
-    for name in ["cube-graphics"] {
-        let flips: Vec<f64> = [4.0, 2.0, 1.0, 0.5, 0.25]
-            .iter()
-            .map(|&t| flip_against_reference(&gpu, name, 256, 256, t).0)
-            .collect();
-        eprintln!("{name}: mean FLIP at tolerances 4, 2, 1, 0.5, 0.25 px: {flips:.4?}");
-        for pair in flips.windows(2) {
-            // Each step no worse, up to the noise of a re-tessellation.
-            assert!(pair[1] <= pair[0] * 1.02, "{name}: {flips:?}");
-        }
-        assert!(flips[4] < 0.9 * flips[0], "{name}: {flips:?}");
+    let name = "cube-graphics";
+    let flips: Vec<f64> = [4.0, 2.0, 1.0, 0.5, 0.25]
+        .iter()
+        .map(|&t| flip_against_reference(&gpu, name, 256, 256, t).0)
+        .collect();
+    eprintln!("{name}: mean FLIP at tolerances 4, 2, 1, 0.5, 0.25 px: {flips:.4?}");
+    for pair in flips.windows(2) {
+        // Each step no worse, up to the noise of a re-tessellation.
+        assert!(pair[1] <= pair[0] * 1.02, "{name}: {flips:?}");
     }
+    assert!(flips[4] < 0.9 * flips[0], "{name}: {flips:?}");
 }
 
 #[test]
@@ -283,10 +282,7 @@ fn gpu_classification_matches_the_core_classifier() {
 fn compute_and_vertex_modes_give_the_same_image() {
     use vitreous_render::gpu::render::{Mode, RenderOptions, render};
     let Some(gpu) = gpu() else { return };
-    // Where a class's map is far from projective (the card seen at grazing through the side
-    // faces and the bottom); behind flat faces seen through flat faces (the eraser scenes, the
-    // tank) the start mesh is already within 0.25 px and the error is the texture filter's.
-    for name in ["cube-graphics"] {
+    for name in ["cube-graphics", "cube-eraser", "water-tank"] {
         let scene = assets::builtin(name).unwrap();
         let opts = |mode| RenderOptions {
             width: 96,
@@ -401,4 +397,67 @@ fn gl_and_vulkan_give_the_same_image() {
         "Vulkan and GL: FLIP {}, {off} pixels",
         m.flip_mean
     );
+}
+
+#[test]
+fn only_the_classes_some_ray_takes_get_a_slot() {
+    use std::collections::HashSet;
+    use vitreous_core::f64::glass::{ClassifyLimits, classify};
+    use vitreous_render::gpu::prepare;
+    let Some(gpu) = gpu() else { return };
+    let mut total = (0, 0);
+    for name in ["cube-graphics", "water-tank", "paperweight"] {
+        let scene = assets::builtin(name).unwrap();
+        let kept = prepare::kept_classes(&scene).unwrap();
+        let listed = kept.len();
+        let (w, h) = (96u32, 72u32);
+        let (_, slots) = prepare::classify_pixels(&gpu, &scene, kept, w, h).unwrap();
+        // The core's classifier on the same rays: the classes taken with weight, and the inside
+        // classes on their way.
+        let g = scene.glass[0].primitive;
+        let limits = ClassifyLimits {
+            max_events: 4,
+            min_weight: prepare::MIN_WEIGHT,
+            fresnel: scene.fresnel,
+        };
+        let inside: HashSet<_> = slots.kept.iter().filter(|c| c.inside).map(|c| c.key).collect();
+        let listed_keys: HashSet<_> = slots.kept.iter().map(|c| c.key).collect();
+        let mut expected = HashSet::new();
+        for j in 0..h {
+            for i in 0..w {
+                let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
+                for br in classify(g.glass(), scene.camera.eye, d, &limits)
+                    .unwrap()
+                    .as_slice()
+                {
+                    // A weight the packing rounds to zero takes no slot.
+                    if br.key.is_empty() || !listed_keys.contains(&br.key) || br.weight < 0.5 / 65535.0 {
+                        continue;
+                    }
+                    expected.insert(br.key);
+                    let mut k = br.key.parent();
+                    while !k.is_empty() {
+                        if inside.contains(&k) {
+                            expected.insert(k);
+                        }
+                        k = k.parent();
+                    }
+                }
+            }
+        }
+        let got: HashSet<_> = slots
+            .kept
+            .iter()
+            .filter(|c| c.slot.is_some())
+            .map(|c| c.key)
+            .collect();
+        eprintln!("{name}: {listed} classes listed, {} with a slot", got.len());
+        // The GPU classifies in f32: a class at the edge of a pixel's reach may differ.
+        let differ = got.symmetric_difference(&expected).count();
+        assert!(differ <= 1, "{name}: {differ} classes differ");
+        total.0 += listed;
+        total.1 += got.len();
+    }
+    // The boxes' listings keep classes no ray of these views takes (the ball's is tight).
+    assert!(total.1 < total.0, "every listed class got a slot: {total:?}");
 }

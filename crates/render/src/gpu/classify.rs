@@ -89,13 +89,13 @@ impl BoxClassifier {
             mapped_at_creation: false,
         });
         self.run_into(
-            gpu, cube, camera, width, height, slots, background, fresnel, min_weight, &out,
+            gpu, cube, camera, width, height, slots, background, fresnel, min_weight, &out, None,
         );
         Ok(out)
     }
 
     /// [`BoxClassifier::run`] into a buffer of the caller's (at least `width * height * PARTS`
-    /// `u32`s, with `STORAGE` usage).
+    /// `u32`s, with `STORAGE` usage), with the pass's timestamps where given.
     #[allow(clippy::too_many_arguments)]
     pub fn run_into(
         &self,
@@ -109,6 +109,7 @@ impl BoxClassifier {
         fresnel: FresnelModel,
         min_weight: f32,
         out: &wgpu::Buffer,
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let mut table = vec![u32::MAX; CODES];
         for (key, slot) in slots {
@@ -177,7 +178,7 @@ impl BoxClassifier {
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("classify"),
-                timestamp_writes: None,
+                timestamp_writes: timestamps,
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bind, &[]);

@@ -5,10 +5,11 @@
 //! classification (`classify`) and the parallel-stack solve (`solve`) run as compute passes.
 pub mod classify;
 pub mod device;
+pub mod prepare;
 pub mod render;
 pub mod solve;
-pub mod prepare;
 mod tessellate;
+pub mod timer;
 
 pub use device::{Backend, Gpu, GpuError};
 

@@ -50,6 +50,8 @@ pub struct Slots {
     pub overlays: Vec<Vec<u32>>,
     /// Per slot, whether some pixel's ray takes it.
     pub active: Vec<bool>,
+    /// Per slot, the pixels with its weight: `[x0, y0, x1, y1)` (empty where none).
+    pub bounds: Vec<[u32; 4]>,
 }
 
 impl Slots {
@@ -70,7 +72,10 @@ impl Slots {
 
     /// The kept class of a slot `1..`.
     pub fn class(&self, slot: u32) -> Option<&KeptClass> {
-        (slot as usize).checked_sub(1).and_then(|k| self.of_slot.get(k)).map(|&k| &self.kept[k])
+        (slot as usize)
+            .checked_sub(1)
+            .and_then(|k| self.of_slot.get(k))
+            .map(|&k| &self.kept[k])
     }
 
     /// The reference tracer's id of a slot.
@@ -173,12 +178,13 @@ pub fn classify_pixels(
     let eye = scene.camera.eye;
     // First pass: provisional slot k + 1 for kept class k.
     let packed: Vec<u32> = match glass.map(|g| g.primitive) {
-        None => (0..width * height)
-            .flat_map(|_| pack(&[1.0], 1))
-            .collect(),
+        None => (0..width * height).flat_map(|_| pack(&[1.0], 1)).collect(),
         Some(Primitive::Cuboid(cube)) => {
-            let table: Vec<(ClassKey, u32)> =
-                kept.iter().enumerate().map(|(k, c)| (c.key, k as u32 + 1)).collect();
+            let table: Vec<(ClassKey, u32)> = kept
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (c.key, k as u32 + 1))
+                .collect();
             let buf = BoxClassifier::new(gpu).run(
                 gpu,
                 &cube,
@@ -204,12 +210,10 @@ pub fn classify_pixels(
                 .into_par_iter()
                 .flat_map_iter(|k| {
                     let mut wts = vec![0f64; all];
-                    let d = scene.camera.ray(
-                        (k % width) as f64 + 0.5,
-                        (k / width) as f64 + 0.5,
-                        width,
-                        height,
-                    );
+                    let d =
+                        scene
+                            .camera
+                            .ray((k % width) as f64 + 0.5, (k / width) as f64 + 0.5, width, height);
                     match classify(p.glass(), eye, d, &limits) {
                         Err(_) => wts[all - 1] = 1.0,
                         Ok(b) => {
@@ -232,9 +236,16 @@ pub fn classify_pixels(
         }
     };
     let mut taken = vec![false; all];
-    for &e in &packed {
-        if e != u32::MAX && (e & 0xffff) > 0 {
-            taken[((e >> 16) as usize).min(all - 1)] = true;
+    let mut bounds_of = vec![[u32::MAX, u32::MAX, 0, 0]; all];
+    for (k, chunk) in packed.chunks_exact(PARTS).enumerate() {
+        let (x, y) = (k as u32 % width, k as u32 / width);
+        for &e in chunk {
+            if e != u32::MAX && (e & 0xffff) > 0 {
+                let s = ((e >> 16) as usize).min(all - 1);
+                taken[s] = true;
+                let b = &mut bounds_of[s];
+                *b = [b[0].min(x), b[1].min(y), b[2].max(x + 1), b[3].max(y + 1)];
+            }
         }
     }
     // The slots: every taken class, and the inside prefixes of each.
@@ -289,15 +300,15 @@ pub fn classify_pixels(
         .collect();
     let mut overlays = vec![Vec::new(); of_slot.len() + 2];
     let mut active = vec![taken[0]; 1];
+    let mut bounds = vec![bounds_of[0]];
     for &k in &of_slot {
+        bounds.push(bounds_of[k + 1]);
         let s = kept[k].slot.unwrap_or(bg) as usize;
-        overlays[s] = prefix_lists[k]
-            .iter()
-            .filter_map(|&p| kept[p].slot)
-            .collect();
+        overlays[s] = prefix_lists[k].iter().filter_map(|&p| kept[p].slot).collect();
         active.push(taken[k + 1]);
     }
     active.push(taken[all - 1]);
+    bounds.push(bounds_of[all - 1]);
     Ok((
         packed,
         Slots {
@@ -305,6 +316,7 @@ pub fn classify_pixels(
             of_slot,
             overlays,
             active,
+            bounds,
         },
     ))
 }
@@ -420,7 +432,17 @@ pub fn tessellate_meshes(
         for &e in chunk {
             let s = (e >> 16) as usize;
             if e != u32::MAX && (e & 0xffff) > 0 && (1..=drawn.len()).contains(&s) {
-                for (dx, dy) in [(0, 0), (-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, 1), (-1, 1), (1, -1)] {
+                for (dx, dy) in [
+                    (0, 0),
+                    (-1, 0),
+                    (1, 0),
+                    (0, -1),
+                    (0, 1),
+                    (-1, -1),
+                    (1, 1),
+                    (-1, 1),
+                    (1, -1),
+                ] {
                     let (cx, cy) = (x as i64 + dx, y as i64 + dy);
                     if cx >= 0 && cy >= 0 && cx < gw as i64 && cy < gh as i64 {
                         cover[(s - 1) * (gw * gh) as usize + (cy as u32 * gw + cx as u32) as usize] = true;
@@ -445,13 +467,7 @@ pub fn tessellate_meshes(
         size,
     };
     for m in &scene.meshes {
-        let (p, u, t) = tessellate(
-            &m.positions,
-            &m.uvs,
-            &m.indices,
-            max_edge * size,
-            max_triangles,
-        );
+        let (p, u, t) = tessellate(&m.positions, &m.uvs, &m.indices, max_edge * size, max_triangles);
         let (p, u, t) = match tolerance {
             Some(tol) if !drawn.is_empty() => adaptive(
                 &p,
@@ -480,7 +496,12 @@ pub fn tessellate_meshes(
 /// The virtual vertices of a class the GPU does not solve, by the core (f64), relative to the eye
 /// in `xyz`, `w` 0 where solved and 1 where not: in chunks of neighbouring vertices, a cylinder's
 /// each warm-started from the one before.
-pub fn solve_on_cpu(scene: &Scene, class: &KeptClass, positions: &[DVec3], opts: &SolveOptions) -> Vec<[f32; 4]> {
+pub fn solve_on_cpu(
+    scene: &Scene,
+    class: &KeptClass,
+    positions: &[DVec3],
+    opts: &SolveOptions,
+) -> Vec<[f32; 4]> {
     let eye = scene.camera.eye;
     let Some(g) = scene.glass.first() else {
         return vec![[0.0, 0.0, 0.0, 1.0]; positions.len()];

@@ -281,6 +281,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         nv: nv as u32,
         ss,
         out: (opts.width, opts.height),
+        timer: super::timer::Timer::new(gpu),
     })
 }
 
@@ -318,9 +319,31 @@ pub struct Renderer {
     nv: u32,
     ss: u32,
     out: (u32, u32),
+    timer: Option<super::timer::Timer>,
 }
 
-/// The wall time of one frame's stages, milliseconds (each stage waits for the GPU).
+/// Where a frame's times come from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TimingSource {
+    /// GPU timestamp queries at the beginning and end of each stage's passes.
+    GpuTimestamps,
+    /// CPU wall time around each stage's submitted work, waiting for the GPU after each.
+    #[default]
+    CpuWallTime,
+}
+
+impl TimingSource {
+    /// `gpu-timestamps` or `cpu-wall-time`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TimingSource::GpuTimestamps => "gpu-timestamps",
+            TimingSource::CpuWallTime => "cpu-wall-time",
+        }
+    }
+}
+
+/// The time of one frame's stages, milliseconds: GPU timestamps where the device has them, else
+/// the wall time of each stage (each waits for the GPU).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Timing {
     /// The virtual vertices of the stack classes (compute pass).
@@ -331,6 +354,8 @@ pub struct Timing {
     pub raster_ms: f64,
     /// All of it.
     pub total_ms: f64,
+    /// Where the times come from.
+    pub source: TimingSource,
 }
 
 impl Renderer {
@@ -362,6 +387,7 @@ impl Renderer {
                 &c.data,
                 &self.raster.vv_b,
                 &c.slots,
+                self.timer.as_ref().map(|t| t.compute(0)),
             );
             gpu.queue.submit([enc.finish()]);
             wait()?;
@@ -379,19 +405,37 @@ impl Renderer {
                 self.fresnel,
                 prepare::MIN_WEIGHT as f32,
                 &self.raster.wt_b,
+                self.timer.as_ref().map(|t| t.compute(1)),
             );
             wait()?;
         }
         let t2 = Instant::now();
-        self.raster.draw(gpu, &self.slots, &self.slots.active);
+        self.raster
+            .draw(gpu, &self.slots, &self.slots.active, self.timer.as_ref());
         wait()?;
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+        if let Some(timer) = &self.timer {
+            let ran = [
+                self.compute.is_some() && self.mode == Mode::Compute,
+                self.box_classify.is_some(),
+                true,
+            ];
+            let [solve_ms, classify_ms, raster_ms] = timer.read(gpu, ran)?;
+            return Ok(Timing {
+                solve_ms,
+                classify_ms,
+                raster_ms,
+                total_ms: solve_ms + classify_ms + raster_ms,
+                source: TimingSource::GpuTimestamps,
+            });
+        }
         Ok(Timing {
             solve_ms: ms(t0, t1),
             classify_ms: ms(t1, t2),
             raster_ms: ms(t2, t3),
             total_ms: ms(t0, t3),
+            source: TimingSource::CpuWallTime,
         })
     }
 
@@ -404,11 +448,11 @@ impl Renderer {
         for s in (0..active.len()).filter(|&s| active[s]) {
             let mut only = vec![false; active.len()];
             only[s] = true;
-            self.raster.draw(gpu, &self.slots, &only);
+            self.raster.draw(gpu, &self.slots, &only, None);
             out.push((self.slots.id(s as u32), self.image(gpu)?.rgba));
         }
         // Leave the full frame in place.
-        self.raster.draw(gpu, &self.slots, active);
+        self.raster.draw(gpu, &self.slots, active, None);
         Ok(out)
     }
 
@@ -909,10 +953,13 @@ impl Raster {
     /// Draws every active slot's layer and composites it. A slot's layer holds its class's virtual
     /// objects and, nearer than them, those of its inside prefixes: an object inside the glass hides
     /// what the rest of the path would show behind it.
-    fn draw(&self, gpu: &Gpu, slots: &prepare::Slots, active: &[bool]) {
+    fn draw(&self, gpu: &Gpu, slots: &prepare::Slots, active: &[bool], timer: Option<&super::timer::Timer>) {
         let dev = &gpu.device;
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        fn attach(view: &wgpu::TextureView, load: wgpu::LoadOp<wgpu::Color>) -> wgpu::RenderPassColorAttachment<'_> {
+        fn attach(
+            view: &wgpu::TextureView,
+            load: wgpu::LoadOp<wgpu::Color>,
+        ) -> wgpu::RenderPassColorAttachment<'_> {
             wgpu::RenderPassColorAttachment {
                 view,
                 depth_slice: None,
@@ -925,12 +972,13 @@ impl Raster {
         }
         let clear_to = |view| attach(view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
         let keep = |view| attach(view, wgpu::LoadOp::Load);
+        let last = (0..active.len() as u32).rfind(|&s| active[s as usize]);
         {
             let _clear = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("clear"),
                 color_attachments: &[Some(clear_to(&self.accum_v)), Some(clear_to(&self.ids_v))],
                 depth_stencil_attachment: None,
-                timestamp_writes: None,
+                timestamp_writes: timer.and_then(|t| t.render(2, true, last.is_none())),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
@@ -963,6 +1011,13 @@ impl Raster {
                     occlusion_query_set: None,
                     multiview_mask: None,
                 });
+                let [x0, y0, x1, y1] = slots.bounds[slot as usize];
+                let scissor = |pass: &mut wgpu::RenderPass<'_>| {
+                    if x1 > x0 && y1 > y0 {
+                        pass.set_scissor_rect(x0, y0, (x1 - x0).min(self.w - x0), (y1 - y0).min(self.h - y0));
+                    }
+                };
+                scissor(&mut pass);
                 if slot != background {
                     pass.set_pipeline(&self.mesh_p);
                     pass.set_bind_group(0, &self.mesh_bg, &[]);
@@ -982,10 +1037,14 @@ impl Raster {
                 label: Some("composite"),
                 color_attachments: &[Some(keep(&self.accum_v)), Some(keep(&self.ids_v))],
                 depth_stencil_attachment: None,
-                timestamp_writes: None,
+                timestamp_writes: timer.and_then(|t| t.render(2, false, Some(slot) == last)),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
+            let [x0, y0, x1, y1] = slots.bounds[slot as usize];
+            if x1 > x0 && y1 > y0 {
+                pass.set_scissor_rect(x0, y0, (x1 - x0).min(self.w - x0), (y1 - y0).min(self.h - y0));
+            }
             pass.set_pipeline(&self.comp_p);
             pass.set_bind_group(0, &self.comp_bg, &[]);
             pass.draw(0..3, slot..slot + 1);

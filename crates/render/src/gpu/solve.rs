@@ -84,6 +84,7 @@ impl StackSolver {
         class_data: &wgpu::Buffer,
         out: &wgpu::Buffer,
         class_slots: &wgpu::Buffer,
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let params = Params {
             vertices,
@@ -112,7 +113,7 @@ impl StackSolver {
         });
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("stack solver"),
-            timestamp_writes: None,
+            timestamp_writes: timestamps,
         });
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &bind, &[]);

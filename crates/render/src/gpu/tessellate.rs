@@ -192,6 +192,7 @@ mod tests {
             1,
             &bend,
             &project,
+            &|_, _| true,
             0.25,
             1 << 20,
             10,
