@@ -374,6 +374,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
                 "id": id, "label": label, "triangles": tris, "solved_on_gpu": on_gpu, "drawn": drawn,
             })).collect::<Vec<_>>(),
             "tessellated_triangles": frame.tessellated_triangles,
+            "shader_variants": frame.shaders,
             "repeat": a.repeat,
             "solve_ms": solve_ms,
             "classify_ms": classify_ms,

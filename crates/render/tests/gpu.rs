@@ -200,34 +200,41 @@ fn the_error_falls_as_the_tolerance_falls() {
 #[test]
 fn gpu_classification_matches_the_core_classifier() {
     use vitreous_core::f64::glass::{ClassifyLimits, classify};
-    use vitreous_render::gpu::classify::{BoxClassifier, PARTS, read_u32};
+    use vitreous_render::gpu::classify::{GlassClassifier, PARTS, read_u32};
     let Some(gpu) = gpu() else { return };
-    let classifier = BoxClassifier::new(&gpu);
-    for name in ["cube-graphics", "cube-eraser", "water-tank"] {
-        let scene = assets::builtin(name).unwrap();
-        let Primitive::Cuboid(cube) = scene.glass[0].primitive else {
-            continue;
-        };
-        let set = cube.classes(scene.camera.eye, &ClassOptions::default()).unwrap();
+    for (name, fresnel) in [
+        ("cube-graphics", None),
+        ("cube-eraser", Some(vitreous_core::FresnelModel::Schlick)),
+        ("water-tank", None),
+        ("cylinder-eraser", None),
+        ("cylinder-eraser", Some(vitreous_core::FresnelModel::Off)),
+        ("paperweight", None),
+    ] {
+        let mut scene = assets::builtin(name).unwrap();
+        if let Some(f) = fresnel {
+            scene.fresnel = f;
+        }
+        let prim = scene.glass[0].primitive;
+        let classifier = GlassClassifier::new(&gpu, &[prim], scene.fresnel);
+        let set = prim
+            .classes(
+                scene.camera.eye,
+                &ClassOptions {
+                    inside: true,
+                    ..ClassOptions::default()
+                },
+            )
+            .unwrap();
         let slots: Vec<_> = set
             .kept()
             .enumerate()
             .map(|(k, c)| (c.key, k as u32 + 1))
             .collect();
+        let table: Vec<_> = slots.iter().map(|(k, s)| (0, *k, *s)).collect();
         let background = slots.len() as u32 + 1;
         let (w, h) = (96u32, 72u32);
         let buf = classifier
-            .run(
-                &gpu,
-                &cube,
-                &scene.camera,
-                w,
-                h,
-                &slots,
-                background,
-                scene.fresnel,
-                1e-4,
-            )
+            .run(&gpu, &[prim], &scene.camera, w, h, &table, background, 1e-4)
             .unwrap();
         let parts = read_u32(&gpu, &buf).unwrap();
         let limits = ClassifyLimits {
@@ -239,7 +246,7 @@ fn gpu_classification_matches_the_core_classifier() {
         for j in 0..h {
             for i in 0..w {
                 let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
-                let b = classify(&cube, scene.camera.eye, d, &limits).unwrap();
+                let b = classify(prim.glass(), scene.camera.eye, d, &limits).unwrap();
                 let mut cpu = vec![0f64; background as usize + 1];
                 let mut total = 0.0;
                 for br in b.as_slice() {
@@ -252,6 +259,15 @@ fn gpu_classification_matches_the_core_classifier() {
                     total += br.weight;
                 }
                 cpu[background as usize] += (1.0 - total).max(0.0);
+                // The pixel keeps its seven heaviest classes, the rest goes to the background:
+                // pack the core's weights the same way.
+                let mut cpu_packed = vec![0f64; background as usize + 1];
+                for e in vitreous_render::gpu::prepare::pack(&cpu, background as usize) {
+                    if e != u32::MAX {
+                        cpu_packed[(e >> 16) as usize] += (e & 0xffff) as f64 / 65535.0;
+                    }
+                }
+                let cpu = cpu_packed;
                 let mut gpu_w = vec![0f64; background as usize + 1];
                 for k in 0..PARTS {
                     let e = parts[((j * w + i) as usize) * PARTS + k];
@@ -259,7 +275,6 @@ fn gpu_classification_matches_the_core_classifier() {
                         gpu_w[(e >> 16) as usize] += (e & 0xffff) as f64 / 65535.0;
                     }
                 }
-                // The eight heaviest are kept: compare those, the rest is the background's.
                 let worst = cpu
                     .iter()
                     .zip(&gpu_w)
@@ -271,7 +286,8 @@ fn gpu_classification_matches_the_core_classifier() {
             }
         }
         eprintln!(
-            "{name}: GPU and core classification differ on {differ} of {} pixels",
+            "{name} ({}): GPU and core classification differ on {differ} of {} pixels",
+            classifier.variant(),
             w * h
         );
         assert!(differ * 200 <= (w * h) as usize, "{name}: {differ} pixels differ");
@@ -411,7 +427,9 @@ fn only_the_classes_some_ray_takes_get_a_slot() {
         let kept = prepare::kept_classes(&scene).unwrap();
         let listed = kept.len();
         let (w, h) = (96u32, 72u32);
-        let (_, slots) = prepare::classify_pixels(&gpu, &scene, kept, w, h).unwrap();
+        let prims: Vec<_> = scene.glass.iter().map(|g| g.primitive).collect();
+        let classifier = vitreous_render::gpu::classify::GlassClassifier::new(&gpu, &prims, scene.fresnel);
+        let (_, slots) = prepare::classify_pixels(&gpu, Some(&classifier), &scene, kept, w, h).unwrap();
         // The core's classifier on the same rays: the classes taken with weight, and the inside
         // classes on their way.
         let g = scene.glass[0].primitive;

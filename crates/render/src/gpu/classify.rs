@@ -1,11 +1,12 @@
-//! The exact per-pixel classification of a glass box on the GPU (`classify.wgsl`).
+//! The exact per-pixel classification of the scene's glass on the GPU (`classify.wgsl`): boxes,
+//! cylinders and balls, several at once (a path that meets a second primitive is left out).
+use bytemuck::Zeroable;
 use glam::DVec3;
-use vitreous_core::f64::Cuboid;
 use vitreous_core::{ClassKey, FresnelModel, Interaction};
 use wgpu::util::DeviceExt;
 
 use super::{Gpu, GpuError};
-use crate::scene::Camera;
+use crate::scene::{Camera, Primitive};
 
 /// Entries per pixel in the packed class weights.
 pub const PARTS: usize = 8;
@@ -31,51 +32,130 @@ pub fn code(key: &ClassKey) -> Option<usize> {
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Params {
-    center: [f32; 4],
-    half: [f32; 4],
-    axis0: [f32; 4],
-    axis1: [f32; 4],
-    axis2: [f32; 4],
     forward: [f32; 4],
     right: [f32; 4],
     up: [f32; 4],
     width: u32,
     height: u32,
     max_events: u32,
-    fresnel: u32,
-    n_glass: f32,
-    n_medium: f32,
+    _pad0: u32,
     min_weight: f32,
     background: u32,
+    prims: u32,
+    _pad: u32,
 }
 
-/// The classifier's pipeline.
-pub struct BoxClassifier {
+/// One primitive as `classify.wgsl` reads it (relative to the eye).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct PrimU {
+    center: [f32; 4],
+    size: [f32; 4],
+    axis0: [f32; 4],
+    axis1: [f32; 4],
+    axis2: [f32; 4],
+    shape: [u32; 4],
+    index: [f32; 4],
+}
+
+fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
+    let v4 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+    match p {
+        Primitive::Cuboid(c) => PrimU {
+            center: v4(c.center - eye),
+            size: [c.half[0] as f32, c.half[1] as f32, c.half[2] as f32, 0.0],
+            axis0: v4(c.axes[0]),
+            axis1: v4(c.axes[1]),
+            axis2: v4(c.axes[2]),
+            shape: [0, 0, 0, 0],
+            index: [c.n_glass as f32, c.n_medium as f32, 0.0, 0.0],
+        },
+        Primitive::Cylinder(c) => PrimU {
+            center: v4(c.base - eye),
+            size: [
+                c.radius as f32,
+                c.height as f32,
+                c.inner_radius() as f32,
+                c.wall.map_or(0.0, |w| w.bottom) as f32,
+            ],
+            axis0: v4(c.axis),
+            axis1: [0.0; 4],
+            axis2: [0.0; 4],
+            shape: [1, u32::from(c.wall.is_some()), 0, 0],
+            index: [c.n_glass as f32, c.n_medium as f32, 0.0, 0.0],
+        },
+        Primitive::Sphere(b) => PrimU {
+            center: v4(b.center - eye),
+            size: [b.radius as f32, 0.0, 0.0, 0.0],
+            axis0: [0.0; 4],
+            axis1: [0.0; 4],
+            axis2: [0.0; 4],
+            shape: [2, 0, 0, 0],
+            index: [b.n_glass as f32, b.n_medium as f32, 0.0, 0.0],
+        },
+    }
+}
+
+/// The classifier's pipeline, a variant for the kinds of primitive and the Fresnel model.
+pub struct GlassClassifier {
     pipeline: wgpu::ComputePipeline,
+    variant: String,
 }
 
-impl BoxClassifier {
-    /// Builds the pipeline.
-    pub fn new(gpu: &Gpu) -> Self {
+impl GlassClassifier {
+    /// Builds the variant for these primitives and this Fresnel model (the code for kinds the
+    /// scene lacks, and the reflectance with Fresnel off, are compiled out).
+    pub fn new(gpu: &Gpu, prims: &[Primitive], fresnel: FresnelModel) -> Self {
+        let has = |k: usize| {
+            prims.iter().any(|p| match p {
+                Primitive::Cuboid(_) => k == 0,
+                Primitive::Cylinder(_) => k == 1,
+                Primitive::Sphere(_) => k == 2,
+            })
+        };
+        let model = match fresnel {
+            FresnelModel::Exact => 0,
+            FresnelModel::Schlick => 1,
+            FresnelModel::Off => 2,
+        };
+        let f = |b: bool| if b { 1.0 } else { 0.0 };
+        let constants = [
+            ("HAS_BOX", f(has(0))),
+            ("HAS_CYLINDER", f(has(1))),
+            ("HAS_BALL", f(has(2))),
+            ("FRESNEL", model as f64),
+        ];
+        let kinds: Vec<&str> = ["box", "cylinder", "ball"]
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| has(*k))
+            .map(|(_, n)| n)
+            .collect();
         Self {
-            pipeline: gpu.compute_pipeline("classify.wgsl"),
+            pipeline: gpu.compute_variant("classify.wgsl", &constants),
+            variant: format!("classify.wgsl [{}; fresnel {fresnel:?}]", kinds.join(", ")),
         }
     }
 
-    /// Classifies the `width x height` pixels of `camera` through `cube` into a storage buffer of
-    /// `PARTS` packed entries per pixel. `slot_of(key)` gives a drawn class's slot;
-    /// `background` is the slot of light no drawn class carries. Coordinates relative to the eye.
+    /// The variant, in words.
+    pub fn variant(&self) -> &str {
+        &self.variant
+    }
+
+    /// Classifies the `width x height` pixels of `camera` through the primitives into a storage
+    /// buffer of `PARTS` packed entries per pixel. `slots` gives each drawn class's slot, by
+    /// primitive and key; `background` is the slot of light no drawn class carries (and of paths
+    /// that go on to a second primitive).
     #[allow(clippy::too_many_arguments)]
     pub fn run(
         &self,
         gpu: &Gpu,
-        cube: &Cuboid,
+        prims: &[Primitive],
         camera: &Camera,
         width: u32,
         height: u32,
-        slots: &[(ClassKey, u32)],
+        slots: &[(usize, ClassKey, u32)],
         background: u32,
-        fresnel: FresnelModel,
         min_weight: f32,
     ) -> Result<wgpu::Buffer, GpuError> {
         let size = (width as u64) * (height as u64) * PARTS as u64 * 4;
@@ -89,32 +169,31 @@ impl BoxClassifier {
             mapped_at_creation: false,
         });
         self.run_into(
-            gpu, cube, camera, width, height, slots, background, fresnel, min_weight, &out, None,
+            gpu, prims, camera, width, height, slots, background, min_weight, &out, None,
         );
         Ok(out)
     }
 
-    /// [`BoxClassifier::run`] into a buffer of the caller's (at least `width * height * PARTS`
+    /// [`GlassClassifier::run`] into a buffer of the caller's (at least `width * height * PARTS`
     /// `u32`s, with `STORAGE` usage), with the pass's timestamps where given.
     #[allow(clippy::too_many_arguments)]
     pub fn run_into(
         &self,
         gpu: &Gpu,
-        cube: &Cuboid,
+        prims: &[Primitive],
         camera: &Camera,
         width: u32,
         height: u32,
-        slots: &[(ClassKey, u32)],
+        slots: &[(usize, ClassKey, u32)],
         background: u32,
-        fresnel: FresnelModel,
         min_weight: f32,
         out: &wgpu::Buffer,
         timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        let mut table = vec![u32::MAX; CODES];
-        for (key, slot) in slots {
+        let mut table = vec![u32::MAX; CODES * prims.len().max(1)];
+        for (p, key, slot) in slots {
             if let Some(c) = code(key) {
-                table[c] = *slot;
+                table[p * CODES + c] = *slot;
             }
         }
         let eye = camera.eye;
@@ -122,27 +201,22 @@ impl BoxClassifier {
         let t = (0.5 * camera.yfov).tan();
         let right = camera.forward.cross(camera.up) * t * (width as f64 / height as f64);
         let params = Params {
-            center: v4(cube.center - eye),
-            half: [cube.half[0] as f32, cube.half[1] as f32, cube.half[2] as f32, 0.0],
-            axis0: v4(cube.axes[0]),
-            axis1: v4(cube.axes[1]),
-            axis2: v4(cube.axes[2]),
             forward: v4(camera.forward),
             right: v4(right),
             up: v4(camera.up * t),
             width,
             height,
             max_events: MAX_EVENTS as u32,
-            fresnel: match fresnel {
-                FresnelModel::Exact => 0,
-                FresnelModel::Schlick => 1,
-                FresnelModel::Off => 2,
-            },
-            n_glass: cube.n_glass as f32,
-            n_medium: cube.n_medium as f32,
+            _pad0: 0,
             min_weight,
             background,
+            prims: prims.len() as u32,
+            _pad: 0,
         };
+        let mut data: Vec<PrimU> = prims.iter().map(|p| prim_u(p, eye)).collect();
+        if data.is_empty() {
+            data.push(PrimU::zeroed());
+        }
         let dev = &gpu.device;
         let ub = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("classify params"),
@@ -154,23 +228,23 @@ impl BoxClassifier {
             contents: bytemuck::cast_slice(&table),
             usage: wgpu::BufferUsages::STORAGE,
         });
+        let pb = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("primitives"),
+            contents: bytemuck::cast_slice(&data),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let entries: Vec<wgpu::BindGroupEntry> = [&ub, &tb, out, &pb]
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
         let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("classify"),
             layout: &self.pipeline.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: ub.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: tb.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: out.as_entire_binding(),
-                },
-            ],
+            entries: &entries,
         });
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("classify"),

@@ -146,6 +146,12 @@ impl Gpu {
 
     /// A compute pipeline of one of [`super::SHADERS`], entry point `main`, layout from the shader.
     pub fn compute_pipeline(&self, shader: &str) -> wgpu::ComputePipeline {
+        self.compute_variant(shader, &[])
+    }
+
+    /// [`Gpu::compute_pipeline`] with values for the shader's override constants: a variant
+    /// compiled for what a scene has.
+    pub fn compute_variant(&self, shader: &str, constants: &[(&str, f64)]) -> wgpu::ComputePipeline {
         let src = super::SHADERS
             .iter()
             .find(|s| s.0 == shader)
@@ -161,7 +167,10 @@ impl Gpu {
                 layout: None,
                 module: &module,
                 entry_point: Some("main"),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants,
+                    ..Default::default()
+                },
                 cache: None,
             })
     }

@@ -9,10 +9,9 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 use rayon::prelude::*;
-use vitreous_core::f64::glass::{ClassifyLimits, classify};
 use vitreous_core::{ClassKey, ClassOptions, SolveOptions};
 
-use super::classify::{BoxClassifier, PARTS, read_u32};
+use super::classify::{GlassClassifier, PARTS, read_u32};
 use super::solve::StackClass;
 use super::tessellate::{adaptive, tessellate};
 use super::{Gpu, GpuError};
@@ -24,6 +23,8 @@ pub const MIN_WEIGHT: f64 = 1e-4;
 /// A kept class of the glass.
 #[derive(Clone, Debug)]
 pub struct KeptClass {
+    /// Its primitive (an index into the scene's glass).
+    pub prim: usize,
     /// Its key.
     pub key: ClassKey,
     /// Its stable id (the reference tracer's).
@@ -87,11 +88,11 @@ impl Slots {
         }
     }
 
-    /// The (key, slot) table of the drawn classes, for the GPU classifier.
-    pub fn table(&self) -> Vec<(ClassKey, u32)> {
+    /// The (primitive, key, slot) table of the drawn classes, for the GPU classifier.
+    pub fn table(&self) -> Vec<(usize, ClassKey, u32)> {
         self.kept
             .iter()
-            .filter_map(|c| c.slot.map(|s| (c.key, s)))
+            .filter_map(|c| c.slot.map(|s| (c.prim, c.key, s)))
             .collect()
     }
 }
@@ -102,41 +103,59 @@ pub fn is_solid(p: &Primitive) -> bool {
     !matches!(p, Primitive::Cylinder(c) if c.wall.is_some())
 }
 
-/// The kept classes of the scene's first glass primitive for its eye.
+/// The solid primitive a point is strictly inside of, if any.
+pub fn solid_containing(scene: &Scene, p: DVec3) -> Option<usize> {
+    scene
+        .glass
+        .iter()
+        .position(|g| is_solid(&g.primitive) && g.primitive.glass().contains(p))
+}
+
+/// The kept classes of every glass primitive for the scene's eye. With several primitives a
+/// class's id is the reference tracer's `(primitive + 1) << 16 | id` and its label is prefixed
+/// with the primitive's name.
 pub fn kept_classes(scene: &Scene) -> Result<Vec<KeptClass>, GpuError> {
-    let Some(g) = scene.glass.first() else {
-        return Ok(Vec::new());
-    };
-    let solid = is_solid(&g.primitive);
-    let holds_objects = solid
-        && scene
-            .meshes
-            .iter()
-            .flat_map(|m| &m.positions)
-            .any(|p| g.primitive.glass().contains(*p));
-    let set = g
-        .primitive
-        .classes(
-            scene.camera.eye,
-            &ClassOptions {
-                fresnel: scene.fresnel,
-                // A cup is open: light that ends inside its wall's circle leaves by the top and
-                // shows what is in the cup or behind it. Solid glass shows what is inside it.
-                inside: !solid || holds_objects,
-                ..ClassOptions::default()
-            },
-        )
-        .map_err(|e| GpuError::Work(format!("{}: {e}", g.name)))?;
-    Ok(set
-        .kept()
-        .map(|c| KeptClass {
+    let several = scene.glass.len() > 1;
+    let mut out = Vec::new();
+    for (pi, g) in scene.glass.iter().enumerate() {
+        let solid = is_solid(&g.primitive);
+        let holds_objects = solid
+            && scene
+                .meshes
+                .iter()
+                .flat_map(|m| &m.positions)
+                .any(|p| g.primitive.glass().contains(*p));
+        let set = g
+            .primitive
+            .classes(
+                scene.camera.eye,
+                &ClassOptions {
+                    fresnel: scene.fresnel,
+                    // A cup is open: light that ends inside its wall's circle leaves by the top
+                    // and shows what is in the cup or behind it. Solid glass shows what is inside it.
+                    inside: !solid || holds_objects,
+                    ..ClassOptions::default()
+                },
+            )
+            .map_err(|e| GpuError::Work(format!("{}: {e}", g.name)))?;
+        out.extend(set.kept().map(|c| KeptClass {
+            prim: pi,
             key: c.key,
-            id: c.id as u32,
-            label: c.label.clone(),
+            id: if several {
+                ((pi as u32 + 1) << 16) | c.id as u32
+            } else {
+                c.id as u32
+            },
+            label: if several {
+                format!("{}:{}", g.name, c.label)
+            } else {
+                c.label.clone()
+            },
             inside: solid && c.key.ends_in_glass(),
             slot: None,
-        })
-        .collect())
+        }));
+    }
+    Ok(out)
 }
 
 /// Packs a pixel's slot weights into `PARTS` entries `slot << 16 | weight * 65535`: its
@@ -162,78 +181,40 @@ pub fn pack(wts: &[f64], background: usize) -> [u32; PARTS] {
     packed
 }
 
-/// The classification of every (sub)pixel: the packed weights of the frame's slots, and the
-/// slots. On the GPU for a box; on the CPU for curved glass. A first pass over every kept class
+/// The classification of every (sub)pixel on the GPU: the packed weights of the frame's slots, and
+/// the slots. A first pass over every kept class
 /// finds the classes some ray takes; they (and the inside classes that can hide them) get the
 /// slots.
 pub fn classify_pixels(
     gpu: &Gpu,
+    classifier: Option<&GlassClassifier>,
     scene: &Scene,
     mut kept: Vec<KeptClass>,
     width: u32,
     height: u32,
 ) -> Result<(Vec<u32>, Slots), GpuError> {
     let all = kept.len() + 2;
-    let glass = scene.glass.first();
-    let eye = scene.camera.eye;
     // First pass: provisional slot k + 1 for kept class k.
-    let packed: Vec<u32> = match glass.map(|g| g.primitive) {
-        None => (0..width * height).flat_map(|_| pack(&[1.0], 1)).collect(),
-        Some(Primitive::Cuboid(cube)) => {
-            let table: Vec<(ClassKey, u32)> = kept
-                .iter()
-                .enumerate()
-                .map(|(k, c)| (c.key, k as u32 + 1))
-                .collect();
-            let buf = BoxClassifier::new(gpu).run(
-                gpu,
-                &cube,
-                &scene.camera,
-                width,
-                height,
-                &table,
-                (all - 1) as u32,
-                scene.fresnel,
-                MIN_WEIGHT as f32,
-            )?;
-            read_u32(gpu, &buf)?
-        }
-        Some(p) => {
-            let slot_of: HashMap<ClassKey, usize> =
-                kept.iter().enumerate().map(|(k, c)| (c.key, k + 1)).collect();
-            let limits = ClassifyLimits {
-                max_events: 4,
-                min_weight: MIN_WEIGHT,
-                fresnel: scene.fresnel,
-            };
-            (0..width * height)
-                .into_par_iter()
-                .flat_map_iter(|k| {
-                    let mut wts = vec![0f64; all];
-                    let d =
-                        scene
-                            .camera
-                            .ray((k % width) as f64 + 0.5, (k / width) as f64 + 0.5, width, height);
-                    match classify(p.glass(), eye, d, &limits) {
-                        Err(_) => wts[all - 1] = 1.0,
-                        Ok(b) => {
-                            for br in b.as_slice() {
-                                let s = if br.key.is_empty() {
-                                    0
-                                } else {
-                                    slot_of.get(&br.key).copied().unwrap_or(all - 1)
-                                };
-                                wts[s] += br.weight;
-                            }
-                        }
-                    }
-                    // The light the classifier cut goes to the background.
-                    let total: f64 = wts.iter().sum();
-                    wts[all - 1] += (1.0 - total).max(0.0);
-                    pack(&wts, all - 1)
-                })
-                .collect()
-        }
+    let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
+    let packed: Vec<u32> = if let Some(classifier) = classifier.filter(|_| !prims.is_empty()) {
+        let table: Vec<(usize, ClassKey, u32)> = kept
+            .iter()
+            .enumerate()
+            .map(|(k, c)| (c.prim, c.key, k as u32 + 1))
+            .collect();
+        let buf = classifier.run(
+            gpu,
+            &prims,
+            &scene.camera,
+            width,
+            height,
+            &table,
+            (all - 1) as u32,
+            MIN_WEIGHT as f32,
+        )?;
+        read_u32(gpu, &buf)?
+    } else {
+        (0..width * height).flat_map(|_| pack(&[1.0], 1)).collect()
     };
     let mut taken = vec![false; all];
     let mut bounds_of = vec![[u32::MAX, u32::MAX, 0, 0]; all];
@@ -249,14 +230,18 @@ pub fn classify_pixels(
         }
     }
     // The slots: every taken class, and the inside prefixes of each.
-    let index: HashMap<ClassKey, usize> = kept.iter().enumerate().map(|(k, c)| (c.key, k)).collect();
+    let index: HashMap<(usize, ClassKey), usize> = kept
+        .iter()
+        .enumerate()
+        .map(|(k, c)| ((c.prim, c.key), k))
+        .collect();
     let mut needed = vec![false; kept.len()];
     let inside: Vec<bool> = kept.iter().map(|c| c.inside).collect();
-    let prefixes = |key: &ClassKey| -> Vec<usize> {
+    let prefixes = |prim: usize, key: &ClassKey| -> Vec<usize> {
         let mut out = Vec::new();
         let mut k = key.parent();
         while !k.is_empty() {
-            if let Some(&i) = index.get(&k).filter(|&&i| inside[i]) {
+            if let Some(&i) = index.get(&(prim, k)).filter(|&&i| inside[i]) {
                 out.push(i);
             }
             k = k.parent();
@@ -267,13 +252,13 @@ pub fn classify_pixels(
     for k in 0..kept.len() {
         if taken[k + 1] {
             needed[k] = true;
-            for p in prefixes(&kept[k].key) {
+            for p in prefixes(kept[k].prim, &kept[k].key) {
                 needed[p] = true;
             }
         }
     }
     let mut of_slot = Vec::new();
-    let prefix_lists: Vec<Vec<usize>> = kept.iter().map(|c| prefixes(&c.key)).collect();
+    let prefix_lists: Vec<Vec<usize>> = kept.iter().map(|c| prefixes(c.prim, &c.key)).collect();
     for (k, c) in kept.iter_mut().enumerate() {
         if needed[k] {
             of_slot.push(k);
@@ -345,9 +330,9 @@ pub fn virtual_vertex(
     p: DVec3,
     opts: &SolveOptions,
 ) -> Option<DVec3> {
-    let g = scene.glass.first()?;
+    let g = scene.glass.get(class.prim)?;
     let eye = scene.camera.eye;
-    if is_solid(&g.primitive) && g.primitive.glass().contains(p) != class.inside {
+    if !on_side(scene, class, p) {
         return None;
     }
     if let Some(path) = path {
@@ -370,10 +355,20 @@ pub fn virtual_vertex(
     s.is_solved().then_some(s.virtual_vertex)
 }
 
+/// Whether a point is where a class can show it: inside its (solid) primitive for a class that
+/// ends inside, else outside every solid primitive.
+pub fn on_side(scene: &Scene, class: &KeptClass, p: DVec3) -> bool {
+    match solid_containing(scene, p) {
+        Some(q) => class.inside && q == class.prim,
+        None => !class.inside,
+    }
+}
+
 /// The unfolded parallel stack of a box's class, when it is one (the GPU solves those).
-pub fn stack_path(scene: &Scene, key: &ClassKey) -> Option<vitreous_core::f64::Path> {
+pub fn stack_path(scene: &Scene, class: &KeptClass) -> Option<vitreous_core::f64::Path> {
     let eye = scene.camera.eye;
-    match scene.glass.first()?.primitive {
+    let key = &class.key;
+    match scene.glass.get(class.prim)?.primitive {
         Primitive::Cuboid(c) => c.path(key).ok().filter(|p| {
             let u = p.unfold(eye);
             u.refractions > 0 && u.is_parallel() && StackClass::from_path(p, eye).is_some()
@@ -419,8 +414,7 @@ pub fn tessellate_meshes(
         Some([(x + 1.0) * 0.5 * width as f64, (1.0 - y) * 0.5 * height as f64])
     };
     let drawn: Vec<&KeptClass> = slots.of_slot.iter().map(|&k| &slots.kept[k]).collect();
-    let paths: Vec<Option<vitreous_core::f64::Path>> =
-        drawn.iter().map(|c| stack_path(scene, &c.key)).collect();
+    let paths: Vec<Option<vitreous_core::f64::Path>> = drawn.iter().map(|c| stack_path(scene, c)).collect();
     let virtual_pos = |c: usize, p: DVec3| virtual_vertex(scene, drawn[c], paths[c].as_ref(), p, opts);
     // Where each drawn class has weight, on a grid of cells of CELL pixels, grown by a cell: the
     // adaptive tessellation refines a class's image only where some pixel shows it.
@@ -503,10 +497,9 @@ pub fn solve_on_cpu(
     opts: &SolveOptions,
 ) -> Vec<[f32; 4]> {
     let eye = scene.camera.eye;
-    let Some(g) = scene.glass.first() else {
+    let Some(g) = scene.glass.get(class.prim) else {
         return vec![[0.0, 0.0, 0.0, 1.0]; positions.len()];
     };
-    let solid = is_solid(&g.primitive);
     positions
         .par_chunks(64)
         .flat_map_iter(|chunk| {
@@ -514,7 +507,7 @@ pub fn solve_on_cpu(
             chunk
                 .iter()
                 .map(|p| {
-                    if solid && g.primitive.glass().contains(*p) != class.inside {
+                    if !on_side(scene, class, *p) {
                         return [0.0, 0.0, 0.0, 1.0];
                     }
                     let s = match g.primitive {

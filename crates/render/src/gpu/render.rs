@@ -5,7 +5,8 @@
 //! classification, on the CPU for now), with the background where a class's layer is empty.
 use std::time::Instant;
 
-use glam::{DMat4, DVec3};
+use glam::DMat4;
+use rayon::prelude::*;
 use vitreous_core::{ClassKey, SolveOptions};
 use wgpu::util::DeviceExt;
 
@@ -88,6 +89,8 @@ pub struct Frame {
     pub classes: Vec<(u32, String, usize, bool, bool)>,
     /// Triangles after tessellation.
     pub tessellated_triangles: usize,
+    /// The shaders (and variants) the frame runs.
+    pub shaders: Vec<String>,
     /// Milliseconds: solving the virtual vertices (GPU and CPU), classifying, rasterising.
     pub solve_ms: f64,
     /// Classifying the pixels.
@@ -118,7 +121,10 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     // The classes, and which of them some (sub)pixel's eye ray takes.
     let class_start = Instant::now();
     let kept = prepare::kept_classes(scene)?;
-    let (weights, slots) = prepare::classify_pixels(gpu, scene, kept, w, h)?;
+    let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
+    let classifier =
+        (!prims.is_empty()).then(|| super::classify::GlassClassifier::new(gpu, &prims, scene.fresnel));
+    let (weights, slots) = prepare::classify_pixels(gpu, classifier.as_ref(), scene, kept, w, h)?;
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     if slots.len() > MAX_SLOTS {
         return Err(GpuError::Limits(format!(
@@ -143,29 +149,18 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     let nv = positions.len();
     let tessellated = meshes.tris.len() / 3;
     let n_slots = slots.len();
-    let solid = scene
-        .glass
-        .first()
-        .is_some_and(|g| prepare::is_solid(&g.primitive));
-    let contains = |p: DVec3| {
-        solid
-            && scene
-                .glass
-                .first()
-                .is_some_and(|g| g.primitive.glass().contains(p))
-    };
     let rel: Vec<[f32; 3]> = positions
         .iter()
         .map(|p| (*p - eye).as_vec3().to_array())
         .collect();
-    // Slot 0, the direct view: w is 2 for a point inside solid glass (no direct ray sees it;
-    // the vertex shader reads the mark for every slot).
+    // Slot 0, the direct view: w is 2 + p for a point inside solid primitive p (no direct ray
+    // sees it; the vertex shader reads the mark for every slot).
+    let mark: Vec<f32> = positions
+        .par_iter()
+        .map(|p| prepare::solid_containing(scene, *p).map_or(0.0, |q| 2.0 + q as f32))
+        .collect();
     let mut vv: Vec<[f32; 4]> = Vec::with_capacity(n_slots * nv);
-    vv.extend(
-        rel.iter()
-            .zip(positions)
-            .map(|(r, p)| [r[0], r[1], r[2], if contains(*p) { 2.0 } else { 0.0 }]),
-    );
+    vv.extend(rel.iter().zip(&mark).map(|(r, m)| [r[0], r[1], r[2], *m]));
     // The stack classes on the GPU (one dispatch), the others on the CPU.
     let solver = StackSolver::new(gpu);
     let mut stack: Vec<StackClass> = Vec::new();
@@ -173,7 +168,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     let mut on_gpu = vec![false; n_slots];
     for (k, &ki) in slots.of_slot.iter().enumerate() {
         let c = &slots.kept[ki];
-        if let Some(s) = prepare::stack_path(scene, &c.key).and_then(|p| StackClass::from_path(&p, eye)) {
+        if let Some(s) = prepare::stack_path(scene, c).and_then(|p| StackClass::from_path(&p, eye)) {
             stack.push(s);
             stack_slots.push(k as u32 + 1);
             on_gpu[k + 1] = true;
@@ -195,12 +190,15 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     // The listing: every kept class, with the triangles it can draw.
     let tris = &meshes.tris;
     let drawable = |slot: usize| {
-        let inside = slots.class(slot as u32).is_some_and(|c| c.inside);
+        let inside = slots
+            .class(slot as u32)
+            .filter(|c| c.inside)
+            .map(|c| 2.0 + c.prim as f32);
         tris.chunks_exact(3)
             .filter(|t| {
                 t.iter().all(|&i| {
-                    let marked = vv[i as usize][3] == 2.0;
-                    vv[slot * nv + i as usize][3] == 0.0 && marked == inside
+                    let m = mark[i as usize];
+                    vv[slot * nv + i as usize][3] == 0.0 && inside.map_or(m == 0.0, |q| m == q)
                 })
             })
             .count()
@@ -263,10 +261,23 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         &weights,
         vertex_mode.as_ref().map(|(p, d, sc)| (*p, *d, sc)),
     )?;
-    let box_classify = match scene.glass.first().map(|g| g.primitive) {
-        Some(Primitive::Cuboid(c)) => Some((super::classify::BoxClassifier::new(gpu), c, slots.table())),
-        _ => None,
-    };
+    let mut shaders: Vec<String> = Vec::new();
+    if let Some(c) = &classifier {
+        shaders.push(c.variant().to_string());
+    }
+    if compute.is_some() && opts.mode == Mode::Compute {
+        shaders.push("stack.wgsl".into());
+    }
+    shaders.push(
+        if vertex_mode.is_some() {
+            "mesh_solve.wgsl"
+        } else {
+            "mesh.wgsl"
+        }
+        .into(),
+    );
+    shaders.push("composite.wgsl".into());
+    let glass_classify = classifier.map(|c| (c, prims, slots.table()));
     Ok(Renderer {
         mode: opts.mode,
         raster,
@@ -275,9 +286,9 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         tessellated,
         init_ms: solve_ms + classify_ms,
         compute,
-        box_classify,
+        glass_classify,
         camera: scene.camera,
-        fresnel: scene.fresnel,
+        shaders,
         nv: nv as u32,
         ss,
         out: (opts.width, opts.height),
@@ -285,11 +296,11 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     })
 }
 
-/// The per-frame classification of a box: the pipeline, the box, the drawn classes' slots.
-type BoxClassify = (
-    super::classify::BoxClassifier,
-    vitreous_core::f64::Cuboid,
-    Vec<(ClassKey, u32)>,
+/// The per-frame classification: the pipeline, the primitives, the drawn classes' slots.
+type GlassClassify = (
+    super::classify::GlassClassifier,
+    Vec<Primitive>,
+    Vec<(usize, ClassKey, u32)>,
 );
 
 /// The per-frame solve of the stack classes.
@@ -313,9 +324,9 @@ pub struct Renderer {
     tessellated: usize,
     init_ms: f64,
     compute: Option<StackFrame>,
-    box_classify: Option<BoxClassify>,
+    glass_classify: Option<GlassClassify>,
     camera: crate::scene::Camera,
-    fresnel: vitreous_core::FresnelModel,
+    shaders: Vec<String>,
     nv: u32,
     ss: u32,
     out: (u32, u32),
@@ -393,16 +404,15 @@ impl Renderer {
             wait()?;
         }
         let t1 = Instant::now();
-        if let Some((classifier, cube, table)) = &self.box_classify {
+        if let Some((classifier, prims, table)) = &self.glass_classify {
             classifier.run_into(
                 gpu,
-                cube,
+                prims,
                 &self.camera,
                 self.raster.w,
                 self.raster.h,
                 table,
                 self.slots.background(),
-                self.fresnel,
                 prepare::MIN_WEIGHT as f32,
                 &self.raster.wt_b,
                 self.timer.as_ref().map(|t| t.compute(1)),
@@ -418,7 +428,7 @@ impl Renderer {
         if let Some(timer) = &self.timer {
             let ran = [
                 self.compute.is_some() && self.mode == Mode::Compute,
-                self.box_classify.is_some(),
+                self.glass_classify.is_some(),
                 true,
             ];
             let [solve_ms, classify_ms, raster_ms] = timer.read(gpu, ran)?;
@@ -494,6 +504,7 @@ impl Renderer {
             class_ids: self.class_ids(&ids),
             classes: self.classes.clone(),
             tessellated_triangles: self.tessellated,
+            shaders: self.shaders.clone(),
             solve_ms: self.init_ms,
             classify_ms: 0.0,
             raster_ms: 0.0,
@@ -1024,8 +1035,11 @@ impl Raster {
                     let over = &slots.overlays[slot as usize];
                     let draws = over.iter().copied().chain([slot]).enumerate();
                     for (band, s) in draws.take(BANDS as usize) {
-                        let inside = slots.class(s).is_some_and(|c| c.inside);
-                        let instance = s | (band as u32) << 16 | u32::from(inside) << 24;
+                        let inside = slots
+                            .class(s)
+                            .filter(|c| c.inside)
+                            .map_or(0, |c| c.prim as u32 + 1);
+                        let instance = s | (band as u32) << 16 | inside << 24;
                         for &(first, end, texture) in &self.ranges {
                             pass.set_bind_group(1, &self.tex_bgs[texture], &[]);
                             pass.draw(first..end, instance..instance + 1);

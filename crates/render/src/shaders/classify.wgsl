@@ -1,18 +1,21 @@
-// Exact classification of every pixel's eye ray through a glass box (vitreous-core's
-// `glass::classify` for a `Cuboid`, in f32): the ray splits at every face into the reflected branch
-// (Fresnel R, or 1 on total internal reflection) and the refracted one (1 - R), down to
-// `max_events` events or `min_weight`. Each branch's class is its event sequence, coded as
-// sum_i digit_i 13^i with digit = 2 face + (1 if reflect) + 1, and looked up in `slots`; a branch
-// whose class is not drawn goes to the background slot. Each pixel writes its `PARTS` heaviest
-// slots packed as `slot << 16 | weight * 65535` (0xffffffff: none), as `composite.wgsl` reads them.
+// Exact classification of every pixel's eye ray through the scene's glass primitives (boxes,
+// cylinders solid or hollow, balls: vitreous-core's `glass::classify`, in f32): the ray splits at
+// every surface into the reflected branch (Fresnel R, or 1 on total internal reflection) and the
+// refracted one (1 - R), down to `max_events` events or `min_weight`. Each branch's class is its
+// primitive and its event sequence, coded as sum_i digit_i 13^i with digit = 2 surface + (1 if
+// reflect) + 1, and looked up in `slots` at prim * 13^4 + code; a branch whose class is not drawn,
+// or whose path goes on to a second primitive, goes to the background slot. Each pixel writes its
+// `PARTS` heaviest slots packed as `slot << 16 | weight * 65535` (0xffffffff: none), as
+// `composite.wgsl` reads them.
+
+// The variant: which kinds of primitive the scene has, and the Fresnel model (0 exact,
+// 1 Schlick, 2 off: every event weighs 1 and no reflectance is computed).
+override HAS_BOX: bool = true;
+override HAS_CYLINDER: bool = true;
+override HAS_BALL: bool = true;
+override FRESNEL: u32 = 0u;
 
 struct Params {
-    // The box, relative to the eye: centre and half extents (w unused), and its axes.
-    center: vec4<f32>,
-    half: vec4<f32>,
-    axis0: vec4<f32>,
-    axis1: vec4<f32>,
-    axis2: vec4<f32>,
     // The camera: forward, and right and up scaled by tan(fov / 2) (and the aspect for right).
     forward: vec4<f32>,
     right: vec4<f32>,
@@ -20,25 +23,44 @@ struct Params {
     width: u32,
     height: u32,
     max_events: u32,
-    // 0 exact, 1 Schlick, 2 off.
-    fresnel: u32,
-    n_glass: f32,
-    n_medium: f32,
+    _pad0: u32,
     min_weight: f32,
     background: u32,
+    prims: u32,
+    _pad: u32,
+}
+
+// One primitive, relative to the eye.
+struct Prim {
+    // Box: its centre; cylinder: the centre of its base; ball: its centre.
+    center: vec4<f32>,
+    // Box: half extents; cylinder: radius, height, inner radius, floor height; ball: radius.
+    size: vec4<f32>,
+    // Box: its axes; cylinder: axis0 is its axis.
+    axis0: vec4<f32>,
+    axis1: vec4<f32>,
+    axis2: vec4<f32>,
+    // Kind (0 box, 1 cylinder, 2 ball), whether a cylinder is hollow.
+    shape: vec4<u32>,
+    // The glass's index, the medium's.
+    index: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> slots: array<u32>;
 @group(0) @binding(2) var<storage, read_write> parts: array<u32>;
+@group(0) @binding(3) var<storage, read> prims: array<Prim>;
 
 const PARTS: u32 = 8u;
 const NONE: u32 = 0xffffffffu;
+const NO_SURFACE: u32 = 255u;
+const CODES: u32 = 28561u;
+const EPS: f32 = 1.1920929e-7;
 
-fn axis(i: u32) -> vec3<f32> {
-    if i == 0u { return params.axis0.xyz; }
-    if i == 1u { return params.axis1.xyz; }
-    return params.axis2.xyz;
+fn axis(p: Prim, i: u32) -> vec3<f32> {
+    if i == 0u { return p.axis0.xyz; }
+    if i == 1u { return p.axis1.xyz; }
+    return p.axis2.xyz;
 }
 
 fn comp(v: vec3<f32>, i: u32) -> f32 {
@@ -53,15 +75,21 @@ struct Hit {
     normal: vec3<f32>,
 }
 
-// The first face met by o + t d, t > 0, leaving face `from` (6: none).
-fn first_hit(o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
-    let q = o - params.center.xyz;
-    let lo = vec3<f32>(dot(q, params.axis0.xyz), dot(q, params.axis1.xyz), dot(q, params.axis2.xyz));
-    let ld = vec3<f32>(dot(d, params.axis0.xyz), dot(d, params.axis1.xyz), dot(d, params.axis2.xyz));
-    let half = params.half.xyz;
-    var best: Hit;
-    best.t = 3.4e38;
-    best.face = 6u;
+fn no_hit() -> Hit {
+    var h: Hit;
+    h.t = 3.4e38;
+    h.face = NO_SURFACE;
+    h.normal = vec3<f32>(0.0);
+    return h;
+}
+
+// The first face of a box met by o + t d, t > 0, leaving face `from_face`.
+fn box_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
+    let q = o - p.center.xyz;
+    let lo = vec3<f32>(dot(q, p.axis0.xyz), dot(q, p.axis1.xyz), dot(q, p.axis2.xyz));
+    let ld = vec3<f32>(dot(d, p.axis0.xyz), dot(d, p.axis1.xyz), dot(d, p.axis2.xyz));
+    let half = p.size.xyz;
+    var best = no_hit();
     for (var f = 0u; f < 6u; f++) {
         if f == from_face {
             continue;
@@ -79,17 +107,142 @@ fn first_hit(o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
         }
         var inside = true;
         for (var j = 0u; j < 3u; j++) {
-            if j != a && abs(comp(lo, j) + t * comp(ld, j)) > comp(half, j) * (1.0 + 64.0 * 1.1920929e-7) {
+            if j != a && abs(comp(lo, j) + t * comp(ld, j)) > comp(half, j) * (1.0 + 64.0 * EPS) {
                 inside = false;
             }
         }
         if inside {
             best.t = t;
             best.face = f;
-            best.normal = sign * axis(a);
+            best.normal = sign * axis(p, a);
         }
     }
     return best;
+}
+
+// The positive root of a t^2 + 2 h t + c = 0 nearest zero (-1: none); on the surface, the root
+// nearest zero is the start and the other is taken (vitreous-core's `quadric_hit`).
+fn quadric_hit(a: f32, h: f32, c: f32, on_surface: bool) -> f32 {
+    if !(a > 0.0) {
+        return -1.0;
+    }
+    let disc = h * h - a * c;
+    if !(disc >= 0.0) {
+        return -1.0;
+    }
+    let sq = sqrt(disc);
+    var qq = -h + sq;
+    if h >= 0.0 { qq = -(h + sq); }
+    var t1 = 0.0;
+    var t2 = 0.0;
+    if qq != 0.0 {
+        t1 = qq / a;
+        t2 = c / qq;
+    }
+    if t1 > t2 {
+        let s = t1;
+        t1 = t2;
+        t2 = s;
+    }
+    if on_surface {
+        var far = t2;
+        if abs(t1) > abs(t2) { far = t1; }
+        return select(-1.0, far, far > 0.0);
+    }
+    if t1 > 0.0 { return t1; }
+    if t2 > 0.0 { return t2; }
+    return -1.0;
+}
+
+// A cylinder's surfaces: 0 outer wall, 1 inner wall, 2 top, 3 bottom, 4 the cup's floor.
+fn cylinder_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
+    let ax = p.axis0.xyz;
+    let q = o - p.center.xyz;
+    let oz = dot(q, ax);
+    let oh = q - oz * ax;
+    let dz = dot(d, ax);
+    let dh = d - dz * ax;
+    let radius = p.size.x;
+    let height = p.size.y;
+    let ri = p.size.z;
+    let bottom = p.size.w;
+    let hollow = p.shape.y != 0u;
+    let tol = 64.0 * EPS * (radius + height);
+    var best = no_hit();
+    for (var s = 0u; s < 2u; s++) {
+        if s == 1u && !hollow {
+            break;
+        }
+        var r = radius;
+        var z_lo = 0.0;
+        var sign = 1.0;
+        if s == 1u {
+            r = ri;
+            z_lo = bottom;
+            sign = -1.0;
+        }
+        let t = quadric_hit(dot(dh, dh), dot(oh, dh), dot(oh, oh) - r * r, from_face == s);
+        if !(t > 0.0) || t >= best.t {
+            continue;
+        }
+        let z = oz + t * dz;
+        if z >= z_lo - tol && z <= height + tol {
+            best.t = t;
+            best.face = s;
+            best.normal = sign * normalize(oh + t * dh);
+        }
+    }
+    let tube = hollow && bottom == 0.0;
+    for (var s = 2u; s < 5u; s++) {
+        if s == from_face || dz == 0.0 || (s == 4u && !(bottom > 0.0)) {
+            continue;
+        }
+        var zf = height;
+        var sign = 1.0;
+        var r_lo = ri;
+        var r_hi = radius;
+        if s == 3u {
+            zf = 0.0;
+            sign = -1.0;
+            r_lo = select(0.0, ri, tube);
+        }
+        if s == 4u {
+            zf = bottom;
+            r_lo = 0.0;
+            r_hi = ri;
+        }
+        let t = (zf - oz) / dz;
+        if !(t > 0.0) || t >= best.t {
+            continue;
+        }
+        let r = length(oh + t * dh);
+        if r >= r_lo - tol && r <= r_hi + tol {
+            best.t = t;
+            best.face = s;
+            best.normal = sign * ax;
+        }
+    }
+    return best;
+}
+
+fn ball_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
+    let q = o - p.center.xyz;
+    let r = p.size.x;
+    let t = quadric_hit(dot(d, d), dot(q, d), dot(q, q) - r * r, from_face == 0u);
+    var h = no_hit();
+    if t > 0.0 {
+        h.t = t;
+        h.face = 0u;
+        h.normal = normalize(q + t * d);
+    }
+    return h;
+}
+
+fn first_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
+    if HAS_BOX && p.shape.x == 0u { return box_hit(p, o, d, from_face); }
+    if HAS_CYLINDER && p.shape.x == 1u { return cylinder_hit(p, o, d, from_face); }
+    if HAS_BALL && p.shape.x == 2u { return ball_hit(p, o, d, from_face); }
+    return no_hit();
 }
 
 fn reflectance(cos_i: f32, n1: f32, n2: f32) -> f32 {
@@ -100,7 +253,7 @@ fn reflectance(cos_i: f32, n1: f32, n2: f32) -> f32 {
         return 1.0;
     }
     let ct = sqrt(1.0 - sin2_t);
-    if params.fresnel == 1u {
+    if FRESNEL == 1u {
         var c = ci;
         if n1 > n2 { c = ct; }
         let f0 = ((n1 - n2) / (n1 + n2)) * ((n1 - n2) / (n1 + n2));
@@ -120,6 +273,8 @@ struct Branch {
     len: u32,
     from_face: u32,
     in_glass: u32,
+    // The primitive the path has met (NONE: none yet).
+    prim: u32,
 }
 
 var<private> acc_slot: array<u32, 16>;
@@ -150,11 +305,11 @@ fn add(slot: u32, w: f32) {
     acc_w[15] += w;
 }
 
-fn slot_of(code: u32, len: u32) -> u32 {
+fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
     if len == 0u {
         return 0u;
     }
-    let s = slots[code];
+    let s = slots[prim * CODES + code];
     if s == NONE {
         return params.background;
     }
@@ -172,7 +327,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let d0 = normalize(params.forward.xyz + x * params.right.xyz + y * params.up.xyz);
     var stack: array<Branch, 12>;
     var top = 1u;
-    stack[0] = Branch(vec3<f32>(0.0), d0, 1.0, 0u, 0u, 6u, 0u);
+    stack[0] = Branch(vec3<f32>(0.0), d0, 1.0, 0u, 0u, NO_SURFACE, 0u, NONE);
     var pow13 = array<u32, 5>(1u, 13u, 169u, 2197u, 28561u);
     loop {
         if top == 0u {
@@ -180,22 +335,42 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         top -= 1u;
         let b = stack[top];
-        let h = first_hit(b.o, b.d, b.from_face);
-        if h.face == 6u {
-            // Left the box for good (or missed it).
-            add(slot_of(b.code, b.len), b.w);
+        // The nearest surface: of the primitive the ray is in, else of any.
+        var h = no_hit();
+        var hp = NONE;
+        for (var k = 0u; k < params.prims; k++) {
+            if b.in_glass == 1u && k != b.prim {
+                continue;
+            }
+            var from_face = NO_SURFACE;
+            if k == b.prim { from_face = b.from_face; }
+            let hk = first_hit(prims[k], b.o, b.d, from_face);
+            if hk.face != NO_SURFACE && hk.t < h.t {
+                h = hk;
+                hp = k;
+            }
+        }
+        if hp == NONE {
+            // Left the glass for good (or missed it).
+            add(slot_of(b.prim, b.code, b.len), b.w);
+            continue;
+        }
+        if b.len > 0u && hp != b.prim {
+            // On to a second primitive: a path of two, which no class draws.
+            add(params.background, b.w);
             continue;
         }
         if b.len >= params.max_events {
-            add(slot_of(b.code, b.len), b.w);
+            add(slot_of(b.prim, b.code, b.len), b.w);
             continue;
         }
         let o = b.o + h.t * b.d;
-        var n1 = params.n_medium;
-        var n2 = params.n_glass;
+        let pr = prims[hp];
+        var n1 = pr.index.y;
+        var n2 = pr.index.x;
         if b.in_glass == 1u {
-            n1 = params.n_glass;
-            n2 = params.n_medium;
+            n1 = pr.index.x;
+            n2 = pr.index.y;
         }
         let cos_i = abs(dot(b.d, h.normal));
         // Refraction (vector Snell) unless total internal reflection.
@@ -208,7 +383,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let eta = n1 / n2;
         let sin2_t = eta * eta * max(1.0 - ci * ci, 0.0);
         var r = 1.0;
-        if params.fresnel == 2u {
+        if FRESNEL == 2u {
             r = 1.0;
         } else {
             r = reflectance(cos_i, n1, n2);
@@ -216,7 +391,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let tir = sin2_t > 1.0;
         var w_r = b.w * r;
         var w_t = b.w * (1.0 - r);
-        if params.fresnel == 2u {
+        if FRESNEL == 2u {
             w_r = b.w;
             w_t = b.w;
         }
@@ -228,7 +403,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if !tir {
             let t_dir = normalize(eta * b.d + (eta * ci - sqrt(1.0 - sin2_t)) * m);
             if w_t >= params.min_weight && w_t > 0.0 && top < 12u {
-                stack[top] = Branch(o, t_dir, w_t, refr_code, b.len + 1u, h.face, 1u - b.in_glass);
+                stack[top] = Branch(o, t_dir, w_t, refr_code, b.len + 1u, h.face, 1u - b.in_glass, hp);
                 top += 1u;
             } else if w_t > 0.0 {
                 add(params.background, w_t);
@@ -236,7 +411,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         let r_dir = normalize(b.d - 2.0 * dot(b.d, h.normal) * h.normal);
         if w_r >= params.min_weight && w_r > 0.0 && top < 12u {
-            stack[top] = Branch(o, r_dir, w_r, refl_code, b.len + 1u, h.face, b.in_glass);
+            stack[top] = Branch(o, r_dir, w_r, refl_code, b.len + 1u, h.face, b.in_glass, hp);
             top += 1u;
         } else if w_r > 0.0 {
             add(params.background, w_r);

@@ -2,12 +2,12 @@
 // shader that draws the triangles of the index buffer (vertex_index) for one class slot at the
 // virtual vertices `vertex_of(i, slot)` gives. A triangle with a vertex that has no path through
 // the class (status != 0) is dropped (placed outside the clip volume), and so is one with a vertex
-// on the wrong side of solid glass: slot 0's w is 2 for a point inside, which only a class that
-// ends inside can show.
+// on the wrong side of solid glass: slot 0's w is 2 + p for a point inside solid primitive p,
+// which only a class of p that ends inside can show.
 //
 // instance_index = slot | band << 16 | inside << 24: the class slot, the depth band (of BANDS,
 // nearest first: a layer draws the objects inside the glass seen through a class's prefixes over
-// the class's own), and whether the class ends inside the glass. The fragment writes slot + 1 in
+// the class's own), and p + 1 for a class of primitive p that ends inside its glass (else 0). The fragment writes slot + 1 in
 // alpha, which the compositing reads to tell which class a pixel shows.
 
 const BANDS: f32 = 8.0;
@@ -33,16 +33,21 @@ struct Out {
     @location(1) @interpolate(flat) slot: u32,
 }
 
-// Whether a vertex is on the side of the glass the class shows.
-fn on_side(i: u32, inside: bool) -> bool {
-    return (vv[i].w == 2.0) == inside;
+// Whether a vertex is on the side of the glass the class shows: slot 0's w is 2 + p inside
+// solid primitive p; `inside` is p + 1 for a class of p that ends inside, else 0.
+fn on_side(i: u32, inside: u32) -> bool {
+    let m = vv[i].w;
+    if m >= 2.0 {
+        return inside == u32(m) - 1u;
+    }
+    return inside == 0u;
 }
 
 @vertex
 fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) instance: u32) -> Out {
     let slot = instance & 0xffffu;
     let band = f32((instance >> 16u) & 0xffu);
-    let inside = (instance >> 24u) != 0u;
+    let inside = instance >> 24u;
     let t = vi / 3u;
     let corner = vi % 3u;
     let ia = tris[3u * t];
