@@ -375,6 +375,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             })).collect::<Vec<_>>(),
             "tessellated_triangles": frame.tessellated_triangles,
             "shader_variants": frame.shaders,
+            "left_out": frame.left_out,
             "repeat": a.repeat,
             "solve_ms": solve_ms,
             "classify_ms": classify_ms,

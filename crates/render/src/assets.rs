@@ -38,6 +38,10 @@ pub const SCENES: &[(&str, &str)] = &[
         "paperweight",
         "a lettered block inside a glass ball (n = 1.5) on a checkered floor",
     ),
+    (
+        "display-case",
+        "two pieces of glass at once: a cube (n = 1.5) and a ball (n = 1.77) before the eraser, on a floor",
+    ),
 ];
 
 /// The default scene.
@@ -53,6 +57,7 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
         "plate" => plate(),
         "water-tank" => water_tank(),
         "paperweight" => paperweight(),
+        "display-case" => display_case(),
         _ => return Err(SceneError::UnknownScene(name.to_string())),
     })
 }
@@ -362,6 +367,32 @@ fn paperweight() -> Scene {
         vec![tex, ftex],
         vec![glass],
     )
+}
+
+fn display_case() -> Scene {
+    let (mut e, tex) = eraser(DVec3::new(0.0, 0.35, -2.0));
+    e.texture = 0;
+    let floor = floor("floor", 0.0, 5.0, 1, 5.0);
+    let ftex = checker(8, 16, [235, 235, 235, 255], [70, 110, 70, 255]);
+    let glass = vec![
+        Glass {
+            name: "cube".into(),
+            primitive: cube(DVec3::new(-1.1, 0.6, 0.0), 0.6, 1.5, 1.0),
+        },
+        Glass {
+            name: "ball".into(),
+            primitive: Primitive::Sphere(
+                Sphere::new(DVec3::new(1.0, 0.7, 0.2), 0.7, 1.77, 1.0).expect("valid ball"),
+            ),
+        },
+    ];
+    let cam = Camera::look_at(
+        DVec3::new(0.6, 2.4, 5.0),
+        DVec3::new(0.0, 0.4, -0.5),
+        DVec3::Y,
+        45f64.to_radians(),
+    );
+    scene("display-case", cam, vec![e, floor], vec![tex, ftex], glass)
 }
 
 #[cfg(test)]

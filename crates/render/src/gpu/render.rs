@@ -91,6 +91,8 @@ pub struct Frame {
     pub tessellated_triangles: usize,
     /// The shaders (and variants) the frame runs.
     pub shaders: Vec<String>,
+    /// What the renderer leaves out of this scene, in words (its light shows the background).
+    pub left_out: Vec<String>,
     /// Milliseconds: solving the virtual vertices (GPU and CPU), classifying, rasterising.
     pub solve_ms: f64,
     /// Classifying the pixels.
@@ -289,11 +291,24 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         glass_classify,
         camera: scene.camera,
         shaders,
+        left_out: left_out(scene),
         nv: nv as u32,
         ss,
         out: (opts.width, opts.height),
         timer: super::timer::Timer::new(gpu),
     })
+}
+
+/// What the renderer leaves out of a scene.
+fn left_out(scene: &Scene) -> Vec<String> {
+    let mut out = vec![format!(
+        "paths of more than {} events at a primitive's surfaces",
+        vitreous_core::ClassOptions::default().max_events
+    )];
+    if scene.glass.len() > 1 {
+        out.push("paths that meet two primitives (one piece of glass seen in or through another)".into());
+    }
+    out
 }
 
 /// The per-frame classification: the pipeline, the primitives, the drawn classes' slots.
@@ -327,6 +342,7 @@ pub struct Renderer {
     glass_classify: Option<GlassClassify>,
     camera: crate::scene::Camera,
     shaders: Vec<String>,
+    left_out: Vec<String>,
     nv: u32,
     ss: u32,
     out: (u32, u32),
@@ -505,6 +521,7 @@ impl Renderer {
             classes: self.classes.clone(),
             tessellated_triangles: self.tessellated,
             shaders: self.shaders.clone(),
+            left_out: self.left_out.clone(),
             solve_ms: self.init_ms,
             classify_ms: 0.0,
             raster_ms: 0.0,

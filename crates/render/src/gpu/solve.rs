@@ -14,7 +14,7 @@ pub struct StackClass(pub [f32; CLASS_FLOATS]);
 
 impl StackClass {
     /// The class of a path from `eye`, if its unfolded planes are parallel (else the non-parallel
-    /// chain solver applies, on the CPU for now) and at most 15 refract.
+    /// chain solver applies, on the CPU for now), at most 15 refract, and all of it is finite in f32.
     pub fn from_path(path: &vitreous_core::f64::Path, eye: DVec3) -> Option<Self> {
         let f = |m: DVec3| path.unfold(m + eye).point - eye;
         let u0 = path.unfold(eye);
@@ -43,7 +43,10 @@ impl StackClass {
         for j in 0..=k {
             d[32 + j] = u0.indices[j] as f32;
         }
-        Some(Self(d))
+        // Non-finite geometry, indices that are not positive, or values beyond f32's range have no
+        // class to solve.
+        let indices_valid = u0.indices[..=k].iter().all(|n| *n > 0.0);
+        (indices_valid && d.iter().all(|x| x.is_finite())).then_some(Self(d))
     }
 }
 
