@@ -262,6 +262,11 @@ pub struct RenderArgs {
     /// Samples per pixel per axis (rendered larger and averaged in linear light).
     #[arg(long, default_value_t = 2)]
     pub supersample: u32,
+    /// Where each class's Fresnel weight comes from: `pixel` (the exact classification of each
+    /// sample's eye ray) or `vertex` (the solver's path at each vertex, interpolated; the
+    /// classification only masks).
+    #[arg(long, default_value = "pixel")]
+    pub fresnel_weights: String,
     /// Frames to time after a warm-up (medians are reported).
     #[arg(long, default_value_t = 20)]
     pub repeat: u32,
@@ -300,6 +305,15 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "compute" => vitreous::render::gpu::render::Mode::Compute,
             "vertex" => vitreous::render::gpu::render::Mode::Vertex,
             other => return Err(Failure(format!("--mode {other}: must be compute or vertex"))),
+        },
+        vertex_fresnel: match a.fresnel_weights.as_str() {
+            "pixel" => false,
+            "vertex" => true,
+            other => {
+                return Err(Failure(format!(
+                    "--fresnel-weights {other}: must be pixel or vertex"
+                )));
+            }
         },
         ..RenderOptions::default()
     };
@@ -383,6 +397,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "total_ms": total_ms,
             "prepare_ms": prepare_ms,
             "mode": a.mode,
+            "fresnel_weights": a.fresnel_weights,
             "timing_source": times.first().map_or("none", |t| t.source.name()),
             "tolerance_px": a.tolerance,
         });

@@ -129,6 +129,10 @@ fn gpu_stack_solver_matches_the_core() {
 }
 
 fn flip_against_reference(gpu: &Gpu, name: &str, w: u32, h: u32, tolerance: f64) -> (f64, f64) {
+    flip_with(gpu, name, w, h, tolerance, false)
+}
+
+fn flip_with(gpu: &Gpu, name: &str, w: u32, h: u32, tolerance: f64, vertex_fresnel: bool) -> (f64, f64) {
     use vitreous_render::gpu::render::{RenderOptions, render};
     use vitreous_render::reference::{TraceOptions, Tracer};
     let scene = assets::builtin(name).unwrap();
@@ -139,6 +143,7 @@ fn flip_against_reference(gpu: &Gpu, name: &str, w: u32, h: u32, tolerance: f64)
             width: w,
             height: h,
             tolerance: Some(tolerance),
+            vertex_fresnel,
             ..RenderOptions::default()
         },
     )
@@ -478,4 +483,26 @@ fn only_the_classes_some_ray_takes_get_a_slot() {
     }
     // The boxes' listings keep classes no ray of these views takes (the ball's is tight).
     assert!(total.1 < total.0, "every listed class got a slot: {total:?}");
+}
+
+#[test]
+fn fresnel_weights_per_vertex_against_per_pixel() {
+    let Some(gpu) = gpu() else { return };
+    for name in ["cube-graphics", "cube-eraser", "water-tank", "plate"] {
+        let (pixel, _) = flip_with(&gpu, name, 192, 192, 0.5, false);
+        let (vertex, agree) = flip_with(&gpu, name, 192, 192, 0.5, true);
+        eprintln!(
+            "{name}: mean FLIP against the tracer with Fresnel weights per pixel {pixel:.4}, per vertex {vertex:.4} (classes agree on {:.2}%)",
+            100.0 * agree
+        );
+        // Per pixel is exact for every sample's ray; per vertex interpolates the solver's weight,
+        // which near a class's edges (where the extended solve is not physical) is a stand-in.
+        assert!(
+            pixel <= vertex * 1.02,
+            "{name}: per pixel {pixel}, per vertex {vertex}"
+        );
+        if name != "plate" {
+            assert!(vertex <= 0.05, "{name}: per vertex {vertex}");
+        }
+    }
 }

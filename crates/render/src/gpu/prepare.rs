@@ -525,3 +525,74 @@ pub fn solve_on_cpu(
         })
         .collect()
 }
+
+/// The Fresnel weight of a class's path at each vertex, by the core (f64): for a box's class the
+/// eye ray of the extended solve (the planes beyond the faces, as the GPU solves it) traced through
+/// the class's planes, else the primitive's solve; 0 where there is no path or the point is on the
+/// wrong side of the glass. Where the extended solve's ray cannot be traced through the real
+/// planes (it meets a mirror plane behind itself: the extension beyond the faces is not physical),
+/// the median of the class's traced weights stands in. The renderer's per-vertex weighting
+/// interpolates these.
+pub fn vertex_weights(
+    scene: &Scene,
+    class: &KeptClass,
+    positions: &[DVec3],
+    opts: &SolveOptions,
+) -> Vec<f32> {
+    let mut w = traced_weights(scene, class, positions, opts);
+    let mut known: Vec<f32> = w.iter().filter_map(|x| *x).filter(|x| *x > 0.0).collect();
+    known.sort_by(f32::total_cmp);
+    let stand_in = known.get(known.len() / 2).copied().unwrap_or(0.0);
+    w.iter_mut().map(|x| x.unwrap_or(stand_in)).collect()
+}
+
+/// [`vertex_weights`] before the stand-in: `None` where the extended ray does not trace.
+fn traced_weights(
+    scene: &Scene,
+    class: &KeptClass,
+    positions: &[DVec3],
+    opts: &SolveOptions,
+) -> Vec<Option<f32>> {
+    let eye = scene.camera.eye;
+    let Some(g) = scene.glass.get(class.prim) else {
+        return vec![Some(0.0); positions.len()];
+    };
+    let path = match g.primitive {
+        Primitive::Cuboid(c) => c.path(&class.key).ok(),
+        _ => None,
+    };
+    let stack = stack_path(scene, class);
+    positions
+        .par_chunks(64)
+        .flat_map_iter(|chunk| {
+            let mut last: Option<vitreous_core::f64::Solution> = None;
+            chunk
+                .iter()
+                .map(|p| {
+                    if !on_side(scene, class, *p) {
+                        return Some(0.0);
+                    }
+                    if let Some(path) = &path {
+                        let Some(v) = virtual_vertex(scene, class, stack.as_ref(), *p, opts) else {
+                            return Some(0.0);
+                        };
+                        return vitreous_core::f64::trace(path, eye, (v - eye).normalize(), opts.fresnel)
+                            .ok()
+                            .map(|t| t.weight as f32);
+                    }
+                    let s = match g.primitive {
+                        Primitive::Cylinder(c) => c.solve_near(eye, *p, &class.key, opts, last.as_ref()),
+                        Primitive::Cuboid(c) => c.solve(eye, *p, &class.key, opts),
+                        Primitive::Sphere(b) => b.solve(eye, *p, &class.key, opts),
+                    };
+                    if s.is_solved() {
+                        last = Some(s);
+                        Some(s.weight as f32)
+                    } else {
+                        Some(0.0)
+                    }
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}

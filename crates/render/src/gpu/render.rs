@@ -57,6 +57,10 @@ pub struct RenderOptions {
     /// Supersampling: `s x s` samples per pixel (rendered at `s` times the size, averaged in
     /// linear light; default 2).
     pub supersample: u32,
+    /// Where a class's Fresnel weight comes from: `false` (default) per pixel, from the exact
+    /// classification of the sample's eye ray; `true` per vertex, from the solver's path at each
+    /// vertex, interpolated across the triangles (the classification then only masks).
+    pub vertex_fresnel: bool,
 }
 
 impl Default for RenderOptions {
@@ -69,6 +73,7 @@ impl Default for RenderOptions {
             supersample: 2,
             mode: Mode::Compute,
             tolerance: Some(0.5),
+            vertex_fresnel: false,
         }
     }
 }
@@ -188,6 +193,17 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     }
     // The background slot draws nothing.
     vv.extend(std::iter::repeat_n([0.0, 0.0, 0.0, 1.0], nv));
+    // Per-vertex Fresnel weights, where asked for: 1 for the direct view.
+    let vw: Vec<f32> = if opts.vertex_fresnel {
+        let mut vw = vec![1.0; nv];
+        for &ki in &slots.of_slot {
+            vw.extend(prepare::vertex_weights(scene, &slots.kept[ki], positions, &sopts));
+        }
+        vw.extend(std::iter::repeat_n(0.0, nv));
+        vw
+    } else {
+        vec![0.0]
+    };
     let solve_ms = solve_start.elapsed().as_secs_f64() * 1e3;
     // The listing: every kept class, with the triangles it can draw.
     let tris = &meshes.tris;
@@ -259,6 +275,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         w,
         h,
         &vv,
+        &vw,
         &meshes,
         &weights,
         vertex_mode.as_ref().map(|(p, d, sc)| (*p, *d, sc)),
@@ -670,6 +687,7 @@ impl Raster {
         w: u32,
         h: u32,
         vv: &[[f32; 4]],
+        vw: &[f32],
         meshes: &Meshes,
         weights: &[u32],
         vertex_mode: Option<(&wgpu::Buffer, &wgpu::Buffer, &wgpu::Buffer)>,
@@ -775,6 +793,7 @@ impl Raster {
         let storage = wgpu::BufferUsages::STORAGE;
         let cam_b = buf("camera", bytemuck::bytes_of(&cam_u), wgpu::BufferUsages::UNIFORM);
         let vv_b = buf("virtual vertices", bytemuck::cast_slice(vv), storage);
+        let vw_b = buf("vertex weights", bytemuck::cast_slice(vw), storage);
         let uv_b = buf("uvs", bytemuck::cast_slice(uvs), storage);
         let tri_b = buf("triangles", bytemuck::cast_slice(tris), storage);
         let blend_add = Some(wgpu::ColorTargetState {
@@ -808,13 +827,19 @@ impl Raster {
             mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
+        // The variant: per-vertex Fresnel weights or per-pixel ones.
+        let vertex_fresnel = [("VERTEX_FRESNEL", if vw.len() > 1 { 1.0 } else { 0.0 })];
+        let variant = || wgpu::PipelineCompilationOptions {
+            constants: &vertex_fresnel,
+            ..Default::default()
+        };
         let mesh_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("virtual meshes"),
             layout: None,
             vertex: wgpu::VertexState {
                 module: &mesh_sm,
                 entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
+                compilation_options: variant(),
                 buffers: &[],
             },
             primitive: wgpu::PrimitiveState::default(),
@@ -854,7 +879,7 @@ impl Raster {
             fragment: Some(wgpu::FragmentState {
                 module: &comp_sm,
                 entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
+                compilation_options: variant(),
                 targets: &[blend_add.clone(), blend_add],
             }),
             multiview_mask: None,
@@ -876,6 +901,10 @@ impl Raster {
             wgpu::BindGroupEntry {
                 binding: 3,
                 resource: tri_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 7,
+                resource: vw_b.as_entire_binding(),
             },
         ];
         if let Some((points, data, slot_class)) = vertex_mode {
@@ -1056,7 +1085,8 @@ impl Raster {
                             .class(s)
                             .filter(|c| c.inside)
                             .map_or(0, |c| c.prim as u32 + 1);
-                        let instance = s | (band as u32) << 16 | inside << 24;
+                        let own = u32::from(s == slot);
+                        let instance = s | (band as u32) << 16 | own << 20 | inside << 24;
                         for &(first, end, texture) in &self.ranges {
                             pass.set_bind_group(1, &self.tex_bgs[texture], &[]);
                             pass.draw(first..end, instance..instance + 1);

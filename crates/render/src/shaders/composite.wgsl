@@ -6,6 +6,10 @@
 // class itself, or an inside prefix whose object hides it; 0 there: the class, showing the
 // background).
 
+// With VERTEX_FRESNEL a layer's own class carries its weight per vertex (`mesh_common.wgsl`): its
+// fragments are masked by the pixel's classification, not weighted by it.
+override VERTEX_FRESNEL: bool = false;
+
 struct Frame {
     width: u32,
     parts: u32,
@@ -58,6 +62,9 @@ fn fs_main(in: Out) -> Targets {
         }
     }
     let c = textureLoad(layer, p, 0);
+    if VERTEX_FRESNEL && c.a == f32(in.slot) + 1.0 {
+        w = select(0.0, 1.0, w > 0.0);
+    }
     var t: Targets;
     t.color = vec4<f32>(w * c.rgb, 0.0);
     t.id = vec4<f32>(0.0);

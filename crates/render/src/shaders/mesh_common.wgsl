@@ -5,10 +5,16 @@
 // on the wrong side of solid glass: slot 0's w is 2 + p for a point inside solid primitive p,
 // which only a class of p that ends inside can show.
 //
-// instance_index = slot | band << 16 | inside << 24: the class slot, the depth band (of BANDS,
-// nearest first: a layer draws the objects inside the glass seen through a class's prefixes over
-// the class's own), and p + 1 for a class of primitive p that ends inside its glass (else 0). The fragment writes slot + 1 in
-// alpha, which the compositing reads to tell which class a pixel shows.
+// instance_index = slot | band << 16 | own << 20 | inside << 24: the class slot, the depth band
+// (of BANDS, nearest first: a layer draws the objects inside the glass seen through a class's
+// prefixes over the class's own), whether this is the layer's own class (not an overlay), and
+// p + 1 for a class of primitive p that ends inside its glass (else 0).
+//
+// With VERTEX_FRESNEL the layer's own class is weighted per vertex (`vw`, the solver's Fresnel
+// weight of the path at each vertex, interpolated), and the compositing only masks it. The
+// fragment writes slot + 1 in alpha, which the compositing reads to tell which class a pixel shows.
+
+override VERTEX_FRESNEL: bool = false;
 
 const BANDS: f32 = 8.0;
 
@@ -24,6 +30,7 @@ struct Camera {
 @group(0) @binding(1) var<storage, read> vv: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> uvs: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> tris: array<u32>;
+@group(0) @binding(7) var<storage, read> vw: array<f32>;
 @group(1) @binding(0) var tex: texture_2d<f32>;
 @group(1) @binding(1) var samp: sampler;
 
@@ -31,6 +38,7 @@ struct Out {
     @builtin(position) pos: vec4<f32>,
     @location(0) uv: vec2<f32>,
     @location(1) @interpolate(flat) slot: u32,
+    @location(2) weight: f32,
 }
 
 // Whether a vertex is on the side of the glass the class shows: slot 0's w is 2 + p inside
@@ -46,7 +54,8 @@ fn on_side(i: u32, inside: u32) -> bool {
 @vertex
 fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) instance: u32) -> Out {
     let slot = instance & 0xffffu;
-    let band = f32((instance >> 16u) & 0xffu);
+    let band = f32((instance >> 16u) & 0xfu);
+    let own = ((instance >> 20u) & 1u) != 0u;
     let inside = instance >> 24u;
     let t = vi / 3u;
     let corner = vi % 3u;
@@ -58,6 +67,7 @@ fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) instance: u3
     let c = vertex_of(ic, slot);
     var o: Out;
     o.slot = slot;
+    o.weight = 1.0;
     let sides = on_side(ia, inside) && on_side(ib, inside) && on_side(ic, inside);
     if a.w != 0.0 || b.w != 0.0 || c.w != 0.0 || !sides {
         o.pos = vec4<f32>(2.0, 2.0, 2.0, 1.0);
@@ -70,10 +80,13 @@ fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) instance: u3
     let q = cam.view_proj * vec4<f32>(p.xyz, 1.0);
     o.pos = vec4<f32>(q.xy, (q.z + band * q.w) / BANDS, q.w);
     o.uv = uvs[tris[vi]];
+    if VERTEX_FRESNEL && own {
+        o.weight = vw[slot * cam.vertices + tris[vi]];
+    }
     return o;
 }
 
 @fragment
 fn fs_main(in: Out) -> @location(0) vec4<f32> {
-    return vec4<f32>(textureSample(tex, samp, in.uv).rgb, f32(in.slot) + 1.0);
+    return vec4<f32>(in.weight * textureSample(tex, samp, in.uv).rgb, f32(in.slot) + 1.0);
 }
