@@ -506,3 +506,40 @@ fn fresnel_weights_per_vertex_against_per_pixel() {
         }
     }
 }
+
+#[test]
+fn wgpu_errors_are_returned_not_raised() {
+    use vitreous_render::gpu::GpuError;
+    use vitreous_render::gpu::render::{RenderOptions, render};
+    let Some(gpu) = gpu() else { return };
+    // A buffer wgpu must refuse (mapped for reading and bound as storage).
+    let r = gpu.checked("a buffer of forbidden usage", || {
+        let _ = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("forbidden"),
+            size: 16,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        Ok(())
+    });
+    match r {
+        Err(GpuError::Refused { what, message }) => {
+            eprintln!("refused {what}: {message}");
+            assert!(what.contains("forbidden usage"));
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    // The device goes on working.
+    let scene = assets::builtin("cube-eraser").unwrap();
+    let frame = render(
+        &gpu,
+        &scene,
+        &RenderOptions {
+            width: 32,
+            height: 24,
+            ..RenderOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(frame.rgba.len(), 32 * 24 * 4);
+}

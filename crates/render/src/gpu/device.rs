@@ -34,6 +34,17 @@ pub enum GpuError {
     /// The work does not fit the adapter's limits.
     #[error("too large for this adapter: {0}")]
     Limits(String),
+    /// wgpu refused the work (a validation error: a bug of ours, or limits it checks itself).
+    #[error("the GPU refused {what}: {message}")]
+    Refused {
+        /// What was being done.
+        what: String,
+        /// wgpu's message.
+        message: String,
+    },
+    /// The device ran out of memory.
+    #[error("the GPU ran out of memory during {0}")]
+    OutOfMemory(String),
 }
 
 /// A device and its queue, with what was chosen.
@@ -173,6 +184,26 @@ impl Gpu {
                 },
                 cache: None,
             })
+    }
+
+    /// Runs `work` with wgpu's validation and out-of-memory errors captured (by error scopes on
+    /// this thread) and returned as [`GpuError`]s instead of wgpu's default handler's panic.
+    pub fn checked<T>(&self, what: &str, work: impl FnOnce() -> Result<T, GpuError>) -> Result<T, GpuError> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let out = work();
+        let refused = pollster::block_on(validation.pop());
+        let memory = pollster::block_on(oom.pop());
+        if let Some(e) = refused {
+            return Err(GpuError::Refused {
+                what: what.to_string(),
+                message: e.to_string(),
+            });
+        }
+        if memory.is_some() {
+            return Err(GpuError::OutOfMemory(what.to_string()));
+        }
+        out
     }
 
     /// `"name (backend, type)"`.

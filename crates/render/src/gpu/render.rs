@@ -405,11 +405,15 @@ pub struct Timing {
 impl Renderer {
     /// Prepares a scene (see [`render`]).
     pub fn new(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Self, GpuError> {
-        prepare(gpu, scene, opts)
+        gpu.checked("the preparation", || prepare(gpu, scene, opts))
     }
 
     /// Runs one frame on the GPU and waits for it.
     pub fn frame(&self, gpu: &Gpu) -> Result<Timing, GpuError> {
+        gpu.checked("a frame", || self.frame_unchecked(gpu))
+    }
+
+    fn frame_unchecked(&self, gpu: &Gpu) -> Result<Timing, GpuError> {
         let wait = || -> Result<(), GpuError> {
             gpu.device
                 .poll(wgpu::PollType::wait_indefinitely())
@@ -486,13 +490,17 @@ impl Renderer {
     /// the background's (light no drawn class carries) as [`crate::reference::OTHER`]. Runs a
     /// frame per class.
     pub fn layers(&self, gpu: &Gpu) -> Result<Vec<(u32, Vec<u8>)>, GpuError> {
+        gpu.checked("the layers", || self.layers_unchecked(gpu))
+    }
+
+    fn layers_unchecked(&self, gpu: &Gpu) -> Result<Vec<(u32, Vec<u8>)>, GpuError> {
         let mut out = Vec::new();
         let active = &self.slots.active;
         for s in (0..active.len()).filter(|&s| active[s]) {
             let mut only = vec![false; active.len()];
             only[s] = true;
             self.raster.draw(gpu, &self.slots, &only, None);
-            out.push((self.slots.id(s as u32), self.image(gpu)?.rgba));
+            out.push((self.slots.id(s as u32), self.image_unchecked(gpu)?.rgba));
         }
         // Leave the full frame in place.
         self.raster.draw(gpu, &self.slots, active, None);
@@ -507,6 +515,10 @@ impl Renderer {
 
     /// Reads the last frame back: the image (averaged over the supersamples) and what was drawn.
     pub fn image(&self, gpu: &Gpu) -> Result<Frame, GpuError> {
+        gpu.checked("the read-back", || self.image_unchecked(gpu))
+    }
+
+    fn image_unchecked(&self, gpu: &Gpu) -> Result<Frame, GpuError> {
         let linear = self.raster.read(gpu, &self.raster.accum)?;
         let ids = self.raster.read(gpu, &self.raster.ids)?;
         let (ow, oh) = self.out;
