@@ -77,7 +77,10 @@ fn build(
     };
     let mut camera = None;
     let mut texture_of_image: Vec<Option<usize>> = vec![None; images.len()];
+    // Depth first in the document's order (popped from the end: pushed in reverse), so that the
+    // glass keeps its order (class ids of several primitives depend on it), and so do the meshes.
     let mut stack: Vec<(gltf::Node, DMat4)> = gscene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+    stack.reverse();
     while let Some((node, parent)) = stack.pop() {
         let nname = node_name(&node);
         let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
@@ -85,7 +88,8 @@ fn build(
         if !world.is_finite() {
             return Err(SceneError::node(&nname, "transform", "NaN or infinite"));
         }
-        for child in node.children() {
+        let children: Vec<gltf::Node> = node.children().collect();
+        for child in children.into_iter().rev() {
             stack.push((child, world));
         }
         if let Some(v) = extras(node.extras()).and_then(|v| v.get("vitreous").cloned()) {

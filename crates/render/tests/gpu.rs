@@ -174,11 +174,7 @@ fn gpu_images_match_the_reference_tracer_on_every_asset_scene() {
             "{name}: mean FLIP {flip:.4} against the tracer at 4x4 spp, classes agree on {:.2}%",
             100.0 * agree
         );
-        // The plate's side faces show light that is totally reflected between its faces some ten
-        // times before it leaves: paths of more events than the classes' four. The renderer
-        // shows the background there; its bar is the one it meets, not the goal (0.05).
-        let bar = if *name == "plate" { 0.055 } else { 0.05 };
-        assert!(flip <= bar, "{name}: mean FLIP {flip}");
+        assert!(flip <= 0.05, "{name}: mean FLIP {flip}");
         assert!(agree >= 0.99, "{name}: classes agree on {agree}");
     }
 }
@@ -412,9 +408,14 @@ fn gl_and_vulkan_give_the_same_image() {
         gl.describe(),
         m.flip_mean
     );
-    // The two rasterisers may round a few edge pixels differently.
+    // The two rasterisers may round a few edge pixels differently; and wgpu's GL backend cannot
+    // blend f32 targets, so GL sums the layers in half floats where Vulkan (with
+    // FLOAT32_BLENDABLE) sums them in f32: a rounding of about a level, over the whole image.
+    let same_sum = vk.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE)
+        == gl.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE);
+    let bar = if same_sum { 0.002 } else { 0.01 };
     assert!(
-        m.flip_mean <= 0.002 && off * 100 <= 96 * 72,
+        m.flip_mean <= bar && off * 100 <= 96 * 72,
         "Vulkan and GL: FLIP {}, {off} pixels",
         m.flip_mean
     );
@@ -438,8 +439,10 @@ fn only_the_classes_some_ray_takes_get_a_slot() {
         // The core's classifier on the same rays: the classes taken with weight, and the inside
         // classes on their way.
         let g = scene.glass[0].primitive;
+        // As deep as the deepest class kept (classes beyond the listing, found by a grid of rays).
+        let depth = slots.kept.iter().map(|c| c.key.len()).max().unwrap_or(4).max(4);
         let limits = ClassifyLimits {
-            max_events: 4,
+            max_events: depth,
             min_weight: prepare::MIN_WEIGHT,
             fresnel: scene.fresnel,
         };

@@ -10,14 +10,16 @@ use crate::scene::{Camera, Primitive};
 
 /// Entries per pixel in the packed class weights.
 pub const PARTS: usize = 8;
-/// The most events the GPU classifier enumerates.
+/// The most events of the classes in the direct code table.
 pub const MAX_EVENTS: usize = 4;
+/// The most events the GPU classifier follows (classes of 5 to 8 events are looked up in a list).
+pub const DEEP_EVENTS: usize = 8;
 /// The size of the class-code table (13^4).
 pub const CODES: usize = 28_561;
 
 /// The code of a class key as the shader computes it: `sum_i (2 face + reflect + 1) 13^i`.
 pub fn code(key: &ClassKey) -> Option<usize> {
-    if key.len() > MAX_EVENTS {
+    if key.len() > DEEP_EVENTS {
         return None;
     }
     let mut c = 0usize;
@@ -42,7 +44,7 @@ struct Params {
     min_weight: f32,
     background: u32,
     prims: u32,
-    _pad: u32,
+    deep: u32,
 }
 
 /// One primitive as `classify.wgsl` reads it (relative to the eye).
@@ -191,10 +193,19 @@ impl GlassClassifier {
         timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let mut table = vec![u32::MAX; CODES * prims.len().max(1)];
+        let mut deep: Vec<[u32; 4]> = Vec::new();
         for (p, key, slot) in slots {
-            if let Some(c) = code(key) {
-                table[p * CODES + c] = *slot;
+            match code(key) {
+                Some(c) if key.len() <= MAX_EVENTS => table[p * CODES + c] = *slot,
+                Some(c) => deep.push([*p as u32, c as u32, *slot, 0]),
+                None => {}
             }
+        }
+        // Branches are followed as deep as the deepest drawn class.
+        let depth = if deep.is_empty() { MAX_EVENTS } else { DEEP_EVENTS };
+        let n_deep = deep.len() as u32;
+        if deep.is_empty() {
+            deep.push([u32::MAX; 4]);
         }
         let eye = camera.eye;
         let v4 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
@@ -206,12 +217,12 @@ impl GlassClassifier {
             up: v4(camera.up * t),
             width,
             height,
-            max_events: MAX_EVENTS as u32,
+            max_events: depth as u32,
             _pad0: 0,
             min_weight,
             background,
             prims: prims.len() as u32,
-            _pad: 0,
+            deep: n_deep,
         };
         let mut data: Vec<PrimU> = prims.iter().map(|p| prim_u(p, eye)).collect();
         if data.is_empty() {
@@ -233,7 +244,12 @@ impl GlassClassifier {
             contents: bytemuck::cast_slice(&data),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let entries: Vec<wgpu::BindGroupEntry> = [&ub, &tb, out, &pb]
+        let db = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("deep classes"),
+            contents: bytemuck::cast_slice(&deep),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let entries: Vec<wgpu::BindGroupEntry> = [&ub, &tb, out, &pb, &db]
             .iter()
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry {

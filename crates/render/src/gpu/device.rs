@@ -118,8 +118,9 @@ impl Gpu {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("vitreous"),
             required_limits: adapter.limits(),
-            // Timestamps time the frames where the adapter has them.
-            required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
+            // Timestamps time the frames, and f32 blending sums the layers, where the adapter has them.
+            required_features: adapter.features()
+                & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::FLOAT32_BLENDABLE),
             ..Default::default()
         }))
         .map_err(|e| GpuError::Device {

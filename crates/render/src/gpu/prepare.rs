@@ -155,7 +155,92 @@ pub fn kept_classes(scene: &Scene) -> Result<Vec<KeptClass>, GpuError> {
             slot: None,
         }));
     }
+    let deep = deep_classes(scene);
+    out.extend(deep);
     Ok(out)
+}
+
+/// The most classes beyond the listing's depth a scene may add.
+pub const MAX_DEEP: usize = 32;
+
+/// The light a deep class must carry to be drawn: the sum of its weights over the grid's rays
+/// (2: as much as two rays of the 160 x 120 grid carry in full, 1/9600 of the image).
+pub const DEEP_LIGHT: f64 = 2.0;
+
+/// The classes of a box deeper than the listing (5 to 8 events) that carry light to the eye: a
+/// plate's side faces show light totally reflected between its faces several times. Found by the
+/// exact classification of a 160 x 120 grid of eye rays; kept, the brightest first, where they
+/// carry [`DEEP_LIGHT`], leave the glass and are a parallel stack (which the GPU solves). Their id
+/// is the reference tracer's for paths beyond its listing, [`crate::reference::OTHER`].
+pub fn deep_classes(scene: &Scene) -> Vec<KeptClass> {
+    use vitreous_core::f64::glass::{ClassifyLimits, classify};
+    let listing = ClassOptions::default().max_events;
+    let limits = ClassifyLimits {
+        max_events: super::classify::DEEP_EVENTS,
+        min_weight: MIN_WEIGHT,
+        fresnel: scene.fresnel,
+    };
+    let (gw, gh) = (160u32, 120u32);
+    let mut out: Vec<KeptClass> = Vec::new();
+    for (pi, g) in scene.glass.iter().enumerate() {
+        let Primitive::Cuboid(cube) = g.primitive else {
+            continue;
+        };
+        let found: Vec<Vec<(ClassKey, f64)>> = (0..gh)
+            .into_par_iter()
+            .map(|j| {
+                let mut keys: Vec<(ClassKey, f64)> = Vec::new();
+                for i in 0..gw {
+                    let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, gw, gh);
+                    let Ok(b) = classify(&cube, scene.camera.eye, d, &limits) else {
+                        continue;
+                    };
+                    for br in b
+                        .as_slice()
+                        .iter()
+                        .filter(|br| br.key.len() > listing && br.escaped)
+                    {
+                        match keys.iter_mut().find(|k| k.0 == br.key) {
+                            Some(k) => k.1 += br.weight,
+                            None => keys.push((br.key, br.weight)),
+                        }
+                    }
+                }
+                keys
+            })
+            .collect();
+        let mut keys: Vec<(ClassKey, f64)> = Vec::new();
+        for (k, w) in found.into_iter().flatten() {
+            match keys.iter_mut().find(|e| e.0 == k) {
+                Some(e) => e.1 += w,
+                None => keys.push((k, w)),
+            }
+        }
+        keys.retain(|k| k.1 >= DEEP_LIGHT);
+        // The brightest first; ties by key, so that the choice does not depend on the threads.
+        keys.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        for (key, _) in keys {
+            if out.len() >= MAX_DEEP {
+                break;
+            }
+            let class = KeptClass {
+                prim: pi,
+                key,
+                id: crate::reference::OTHER,
+                label: if scene.glass.len() > 1 {
+                    format!("{}:{}", g.name, g.primitive.label(&key))
+                } else {
+                    g.primitive.label(&key)
+                },
+                inside: false,
+                slot: None,
+            };
+            if stack_path(scene, &class).is_some() {
+                out.push(class);
+            }
+        }
+    }
+    out
 }
 
 /// Packs a pixel's slot weights into `PARTS` entries `slot << 16 | weight * 65535`: its

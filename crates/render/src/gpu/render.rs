@@ -757,7 +757,14 @@ impl Raster {
             })
         };
         let layer = tex2d("layer", hdr, usage_rt);
-        let accum = tex2d("accumulated", hdr, usage_rt);
+        // The sum of the layers in f32 where the device blends it (a half float's rounding, added
+        // over dozens of layers, shows), else in half floats.
+        let sum_format = if dev.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
+            wgpu::TextureFormat::Rgba32Float
+        } else {
+            hdr
+        };
+        let accum = tex2d("accumulated", sum_format, usage_rt);
         let ids = tex2d("class ids", hdr, usage_rt);
         let depth = tex2d(
             "depth",
@@ -808,22 +815,24 @@ impl Raster {
         let vw_b = buf("vertex weights", bytemuck::cast_slice(vw), storage);
         let uv_b = buf("uvs", bytemuck::cast_slice(uvs), storage);
         let tri_b = buf("triangles", bytemuck::cast_slice(tris), storage);
-        let blend_add = Some(wgpu::ColorTargetState {
-            format: hdr,
-            blend: Some(wgpu::BlendState {
-                color: wgpu::BlendComponent {
-                    src_factor: wgpu::BlendFactor::One,
-                    dst_factor: wgpu::BlendFactor::One,
-                    operation: wgpu::BlendOperation::Add,
-                },
-                alpha: wgpu::BlendComponent {
-                    src_factor: wgpu::BlendFactor::One,
-                    dst_factor: wgpu::BlendFactor::One,
-                    operation: wgpu::BlendOperation::Add,
-                },
-            }),
-            write_mask: wgpu::ColorWrites::ALL,
-        });
+        let blend_add = |format| {
+            Some(wgpu::ColorTargetState {
+                format,
+                blend: Some(wgpu::BlendState {
+                    color: wgpu::BlendComponent {
+                        src_factor: wgpu::BlendFactor::One,
+                        dst_factor: wgpu::BlendFactor::One,
+                        operation: wgpu::BlendOperation::Add,
+                    },
+                    alpha: wgpu::BlendComponent {
+                        src_factor: wgpu::BlendFactor::One,
+                        dst_factor: wgpu::BlendFactor::One,
+                        operation: wgpu::BlendOperation::Add,
+                    },
+                }),
+                write_mask: wgpu::ColorWrites::ALL,
+            })
+        };
         let frame_u = FrameU {
             width: w,
             parts: PARTS as u32,
@@ -892,7 +901,7 @@ impl Raster {
                 module: &comp_sm,
                 entry_point: Some("fs_main"),
                 compilation_options: variant(),
-                targets: &[blend_add.clone(), blend_add],
+                targets: &[blend_add(sum_format), blend_add(hdr)],
             }),
             multiview_mask: None,
             cache: None,
@@ -1131,7 +1140,12 @@ impl Raster {
         let (w, h) = (self.w, self.h);
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
         // Read back the accumulated image: rows padded to 256 bytes.
-        let row = (w * 8).div_ceil(256) * 256;
+        let texel = if accum.format() == wgpu::TextureFormat::Rgba32Float {
+            16
+        } else {
+            8
+        };
+        let row = (w * texel).div_ceil(256) * 256;
         let read = dev.create_buffer(&wgpu::BufferDescriptor {
             label: Some("read-back"),
             size: (row * h) as u64,
@@ -1163,10 +1177,14 @@ impl Raster {
         let data = gpu.read_mapped(&read)?;
         let mut linear = Vec::with_capacity((w * h * 3) as usize);
         for j in 0..h as usize {
-            let r = &data[j * row as usize..j * row as usize + (w * 8) as usize];
-            for px in r.chunks_exact(8) {
+            let r = &data[j * row as usize..j * row as usize + (w * texel) as usize];
+            for px in r.chunks_exact(texel as usize) {
                 for c in 0..3 {
-                    linear.push(f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]])));
+                    linear.push(if texel == 16 {
+                        f32::from_le_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])
+                    } else {
+                        f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]]))
+                    });
                 }
             }
         }

@@ -3,7 +3,8 @@
 // every surface into the reflected branch (Fresnel R, or 1 on total internal reflection) and the
 // refracted one (1 - R), down to `max_events` events or `min_weight`. Each branch's class is its
 // primitive and its event sequence, coded as sum_i digit_i 13^i with digit = 2 surface + (1 if
-// reflect) + 1, and looked up in `slots` at prim * 13^4 + code; a branch whose class is not drawn,
+// reflect) + 1, and looked up in `slots` at prim * 13^4 + code for up to 4 events, in the short
+// list `deep` (prim, code, slot) for up to 8; a branch whose class is not drawn,
 // or whose path goes on to a second primitive, goes to the background slot. Each pixel writes its
 // `PARTS` heaviest slots packed as `slot << 16 | weight * 65535` (0xffffffff: none), as
 // `composite.wgsl` reads them.
@@ -27,7 +28,7 @@ struct Params {
     min_weight: f32,
     background: u32,
     prims: u32,
-    _pad: u32,
+    deep: u32,
 }
 
 // One primitive, relative to the eye.
@@ -50,6 +51,8 @@ struct Prim {
 @group(0) @binding(1) var<storage, read> slots: array<u32>;
 @group(0) @binding(2) var<storage, read_write> parts: array<u32>;
 @group(0) @binding(3) var<storage, read> prims: array<Prim>;
+// The drawn classes of 5 to 8 events: (prim, code, slot, 0); `params.deep` of them.
+@group(0) @binding(4) var<storage, read> deep: array<vec4<u32>>;
 
 const PARTS: u32 = 8u;
 const NONE: u32 = 0xffffffffu;
@@ -309,7 +312,16 @@ fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
     if len == 0u {
         return 0u;
     }
-    let s = slots[prim * CODES + code];
+    var s = NONE;
+    if len <= 4u {
+        s = slots[prim * CODES + code];
+    } else {
+        for (var k = 0u; k < params.deep; k++) {
+            if deep[k].x == prim && deep[k].y == code {
+                s = deep[k].z;
+            }
+        }
+    }
     if s == NONE {
         return params.background;
     }
@@ -325,10 +337,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let x = (2.0 * (f32(gid.x) + 0.5) / f32(params.width) - 1.0);
     let y = (1.0 - 2.0 * (f32(gid.y) + 0.5) / f32(params.height));
     let d0 = normalize(params.forward.xyz + x * params.right.xyz + y * params.up.xyz);
-    var stack: array<Branch, 12>;
+    var stack: array<Branch, 18>;
     var top = 1u;
     stack[0] = Branch(vec3<f32>(0.0), d0, 1.0, 0u, 0u, NO_SURFACE, 0u, NONE);
-    var pow13 = array<u32, 5>(1u, 13u, 169u, 2197u, 28561u);
+    var pow13 = array<u32, 9>(1u, 13u, 169u, 2197u, 28561u, 371293u, 4826809u, 62748517u, 815730721u);
     loop {
         if top == 0u {
             break;
@@ -402,7 +414,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let refr_code = b.code + (2u * h.face + 1u) * pow13[b.len];
         if !tir {
             let t_dir = normalize(eta * b.d + (eta * ci - sqrt(1.0 - sin2_t)) * m);
-            if w_t >= params.min_weight && w_t > 0.0 && top < 12u {
+            if w_t >= params.min_weight && w_t > 0.0 && top < 18u {
                 stack[top] = Branch(o, t_dir, w_t, refr_code, b.len + 1u, h.face, 1u - b.in_glass, hp);
                 top += 1u;
             } else if w_t > 0.0 {
@@ -410,7 +422,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
         let r_dir = normalize(b.d - 2.0 * dot(b.d, h.normal) * h.normal);
-        if w_r >= params.min_weight && w_r > 0.0 && top < 12u {
+        if w_r >= params.min_weight && w_r > 0.0 && top < 18u {
             stack[top] = Branch(o, r_dir, w_r, refl_code, b.len + 1u, h.face, b.in_glass, hp);
             top += 1u;
         } else if w_r > 0.0 {
