@@ -546,3 +546,142 @@ fn wgpu_errors_are_returned_not_raised() {
     .unwrap();
     assert_eq!(frame.rgba.len(), 32 * 24 * 4);
 }
+
+#[test]
+fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
+    use vitreous_core::f64::Vec3;
+    use vitreous_render::gpu::classify::{prim_u, read_u32};
+    use vitreous_render::gpu::prepare;
+    use vitreous_render::gpu::solve::{ShootClass, ShootSolver};
+    use wgpu::util::DeviceExt;
+    let Some(gpu) = gpu() else { return };
+    let opts = SolveOptions::default();
+    let (mut compared, mut total, mut worst) = (0, 0, 0.0f64);
+    for name in ["cylinder-eraser", "paperweight", "water-tank", "display-case"] {
+        let scene = assets::builtin(name).unwrap();
+        let eye = scene.camera.eye;
+        let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
+        // The classes the shooting solver takes: those some pixel's ray takes (they get a slot)
+        // that are not parallel stacks.
+        let classifier = vitreous_render::gpu::classify::GlassClassifier::new(&gpu, &prims, scene.fresnel);
+        let listed = prepare::kept_classes(&scene).unwrap();
+        let (_, slots) = prepare::classify_pixels(&gpu, Some(&classifier), &scene, listed, 128, 96).unwrap();
+        let kept: Vec<_> = slots
+            .kept
+            .into_iter()
+            .filter(|c| c.slot.is_some() && prepare::stack_path(&scene, c).is_none() && c.key.len() <= 8)
+            .collect();
+        // Points spread over the meshes' triangles.
+        let mut points: Vec<Vec3> = Vec::new();
+        for m in &scene.meshes {
+            for t in &m.indices {
+                let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                for (u, v) in [(0.2, 0.2), (0.6, 0.2), (0.2, 0.6), (0.33, 0.33), (0.1, 0.8)] {
+                    points.push(a + u * (b - a) + v * (c - a));
+                }
+            }
+        }
+        let nv = points.len();
+        // The core's answers, and starts moved off them by up to 7e-5 rad (a camera that moved a
+        // little since the last frame).
+        let mut answers = Vec::new();
+        let mut starts: Vec<[f32; 4]> = Vec::new();
+        for (k, c) in kept.iter().enumerate() {
+            for (i, p) in points.iter().enumerate() {
+                let s = match prims[c.prim] {
+                    Primitive::Cuboid(b) => b.solve(eye, *p, &c.key, &opts),
+                    Primitive::Cylinder(b) => b.solve(eye, *p, &c.key, &opts),
+                    Primitive::Sphere(b) => b.solve(eye, *p, &c.key, &opts),
+                };
+                let ok = s.is_solved() && s.images <= 1 && prepare::on_side(&scene, c, *p);
+                answers.push(ok.then_some(s.virtual_vertex));
+                let jitter =
+                    Vec3::new(((i * 7 + k) % 5) as f64 - 2.0, ((i * 3) % 5) as f64 - 2.0, 1.0) * 2e-5;
+                let d = (s.direction + jitter).normalize() * (s.virtual_vertex - eye).length();
+                starts.push([d.x as f32, d.y as f32, d.z as f32, if ok { 0.0 } else { 1.0 }]);
+            }
+        }
+        let classes: Vec<u32> = kept
+            .iter()
+            .enumerate()
+            .flat_map(|(k, c)| ShootClass::new(k as u32, c.prim, &c.key).unwrap().0)
+            .collect();
+        let dev = &gpu.device;
+        let init = |label: &str, contents: &[u8], usage| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let storage = wgpu::BufferUsages::STORAGE;
+        let pts: Vec<[f32; 4]> = points
+            .iter()
+            .map(|p| {
+                let r = (*p - eye).as_vec3();
+                [r.x, r.y, r.z, 0.0]
+            })
+            .collect();
+        let prim_data: Vec<_> = prims.iter().map(|p| prim_u(p, eye)).collect();
+        let pb = init("points", bytemuck::cast_slice(&pts), storage);
+        let cb = init("classes", bytemuck::cast_slice(&classes), storage);
+        let ob = init(
+            "out",
+            bytemuck::cast_slice(&starts),
+            storage | wgpu::BufferUsages::COPY_SRC,
+        );
+        let prb = init("prims", bytemuck::cast_slice(&prim_data), storage);
+        let solver = ShootSolver::new(&gpu, &prims);
+        let mut enc = dev.create_command_encoder(&Default::default());
+        solver.encode(
+            &gpu,
+            &mut enc,
+            nv as u32,
+            kept.len() as u32,
+            8,
+            &pb,
+            &cb,
+            &ob,
+            &prb,
+            None,
+        );
+        gpu.queue.submit([enc.finish()]);
+        let out: Vec<f32> = read_u32(&gpu, &ob)
+            .unwrap()
+            .into_iter()
+            .map(f32::from_bits)
+            .collect();
+        let (mut n, mut moved, mut off_path, mut unconverged) = (0, 0, 0, 0);
+        let valid = answers.iter().flatten().count();
+        for (j, a) in answers.iter().enumerate() {
+            let Some(v) = a else { continue };
+            let g = Vec3::new(out[4 * j] as f64, out[4 * j + 1] as f64, out[4 * j + 2] as f64);
+            let s = Vec3::new(starts[j][0] as f64, starts[j][1] as f64, starts[j][2] as f64);
+            let scale = (*v - eye).length();
+            let dev = (g + eye - *v).length() / scale;
+            if (s + eye - *v).length() / scale > 1e-4 {
+                moved += 1;
+            }
+            let status = out[4 * j + 3];
+            off_path += usize::from(status == -5.0);
+            unconverged += usize::from(status == -7.0);
+            // Converged where the miss fell under the f32 bound; where it did not, the start stays.
+            if status == 0.0 {
+                assert!(dev <= 1e-5, "{name}: {} from the core", dev);
+                worst = worst.max(dev);
+                n += 1;
+            }
+        }
+        eprintln!(
+            "{name}: {n} of {valid} virtual vertices solved from moved starts ({moved} off by > 1e-4; {off_path} starts off the path in f32, {unconverged} not converged: the start stays), worst relative deviation from f64 {worst:.2e}"
+        );
+        compared += n;
+        total += valid;
+    }
+    // Most starts are solved, not kept (a mirror's virtual image behind its plane, and a convex
+    // mirror's reflection whose f32 miss cannot fall under the bound, keep theirs).
+    assert!(
+        compared > 200 && compared * 10 >= total * 7,
+        "{compared} of {total} solved"
+    );
+}

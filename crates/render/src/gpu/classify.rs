@@ -47,10 +47,10 @@ struct Params {
     deep: u32,
 }
 
-/// One primitive as `classify.wgsl` reads it (relative to the eye).
+/// One primitive as `glass_lib.wgsl` reads it (relative to the eye).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct PrimU {
+pub struct PrimU {
     center: [f32; 4],
     size: [f32; 4],
     axis0: [f32; 4],
@@ -60,7 +60,8 @@ struct PrimU {
     index: [f32; 4],
 }
 
-fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
+/// A primitive for the shaders, relative to the eye.
+pub fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
     let v4 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
     match p {
         Primitive::Cuboid(c) => PrimU {
@@ -98,6 +99,25 @@ fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
     }
 }
 
+/// Which kinds of primitive there are: box, cylinder, ball.
+pub fn kinds(prims: &[Primitive]) -> [bool; 3] {
+    let mut k = [false; 3];
+    for p in prims {
+        k[match p {
+            Primitive::Cuboid(_) => 0,
+            Primitive::Cylinder(_) => 1,
+            Primitive::Sphere(_) => 2,
+        }] = true;
+    }
+    k
+}
+
+/// The override constants of `glass_lib.wgsl` for these primitives.
+pub fn kind_constants(prims: &[Primitive]) -> [(&'static str, f64); 3] {
+    let [b, c, s] = kinds(prims).map(|x| if x { 1.0 } else { 0.0 });
+    [("HAS_BOX", b), ("HAS_CYLINDER", c), ("HAS_BALL", s)]
+}
+
 /// The classifier's pipeline, a variant for the kinds of primitive and the Fresnel model.
 pub struct GlassClassifier {
     pipeline: wgpu::ComputePipeline,
@@ -108,25 +128,14 @@ impl GlassClassifier {
     /// Builds the variant for these primitives and this Fresnel model (the code for kinds the
     /// scene lacks, and the reflectance with Fresnel off, are compiled out).
     pub fn new(gpu: &Gpu, prims: &[Primitive], fresnel: FresnelModel) -> Self {
-        let has = |k: usize| {
-            prims.iter().any(|p| match p {
-                Primitive::Cuboid(_) => k == 0,
-                Primitive::Cylinder(_) => k == 1,
-                Primitive::Sphere(_) => k == 2,
-            })
-        };
+        let has = |k: usize| kinds(prims)[k];
         let model = match fresnel {
             FresnelModel::Exact => 0,
             FresnelModel::Schlick => 1,
             FresnelModel::Off => 2,
         };
-        let f = |b: bool| if b { 1.0 } else { 0.0 };
-        let constants = [
-            ("HAS_BOX", f(has(0))),
-            ("HAS_CYLINDER", f(has(1))),
-            ("HAS_BALL", f(has(2))),
-            ("FRESNEL", model as f64),
-        ];
+        let [b, c, s] = kind_constants(prims);
+        let constants = [b, c, s, ("FRESNEL", model as f64)];
         let kinds: Vec<&str> = ["box", "cylinder", "ball"]
             .into_iter()
             .enumerate()

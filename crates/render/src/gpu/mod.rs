@@ -38,5 +38,18 @@ pub const SHADERS: &[(&str, &str)] = &[
         ),
     ),
     ("composite.wgsl", include_str!("../shaders/composite.wgsl")),
-    ("classify.wgsl", include_str!("../shaders/classify.wgsl")),
+    (
+        "classify.wgsl",
+        concat!(
+            include_str!("../shaders/classify.wgsl"),
+            include_str!("../shaders/glass_lib.wgsl")
+        ),
+    ),
+    (
+        "shoot.wgsl",
+        concat!(
+            include_str!("../shaders/shoot.wgsl"),
+            include_str!("../shaders/glass_lib.wgsl")
+        ),
+    ),
 ];

@@ -250,6 +250,27 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     };
     let pts: Vec<[f32; 4]> = rel.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
     let data: Vec<f32> = stack.iter().flat_map(|c| c.0).collect();
+    // The other classes (curved glass, a box's non-parallel chains) are refined on the GPU each
+    // frame by shooting, from the core's answers.
+    let shoot_classes: Vec<super::solve::ShootClass> = (1..n_slots - 1)
+        .filter(|&s| !on_gpu[s])
+        .filter_map(|s| {
+            let c = slots.class(s as u32)?;
+            super::solve::ShootClass::new(s as u32, c.prim, &c.key)
+        })
+        .collect();
+    let points_b = init("points", bytemuck::cast_slice(&pts));
+    let shoot = (!shoot_classes.is_empty()).then(|| {
+        let data: Vec<u32> = shoot_classes.iter().flat_map(|c| c.0).collect();
+        let prim_data: Vec<super::classify::PrimU> =
+            prims.iter().map(|p| super::classify::prim_u(p, eye)).collect();
+        ShootFrame {
+            solver: super::solve::ShootSolver::new(gpu, &prims),
+            data: init("shoot classes", bytemuck::cast_slice(&data)),
+            prims: init("primitives", bytemuck::cast_slice(&prim_data)),
+            classes: shoot_classes.len() as u32,
+        }
+    });
     let compute = (!stack.is_empty()).then(|| StackFrame {
         solver,
         points: init("points", bytemuck::cast_slice(&pts)),
@@ -287,6 +308,15 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     if compute.is_some() && opts.mode == Mode::Compute {
         shaders.push("stack.wgsl".into());
     }
+    if shoot.is_some() && opts.mode == Mode::Compute {
+        let k = super::classify::kinds(&prims);
+        let names: Vec<&str> = ["box", "cylinder", "ball"]
+            .into_iter()
+            .zip(k)
+            .filter_map(|(n, has)| has.then_some(n))
+            .collect();
+        shaders.push(format!("shoot.wgsl [{}]", names.join(", ")));
+    }
     shaders.push(
         if vertex_mode.is_some() {
             "mesh_solve.wgsl"
@@ -305,6 +335,8 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         tessellated,
         init_ms: solve_ms + classify_ms,
         compute,
+        shoot,
+        points: points_b,
         glass_classify,
         camera: scene.camera,
         shaders,
@@ -335,6 +367,14 @@ type GlassClassify = (
     Vec<(usize, ClassKey, u32)>,
 );
 
+/// The per-frame refinement of the other classes by shooting.
+struct ShootFrame {
+    solver: super::solve::ShootSolver,
+    data: wgpu::Buffer,
+    prims: wgpu::Buffer,
+    classes: u32,
+}
+
 /// The per-frame solve of the stack classes.
 struct StackFrame {
     solver: StackSolver,
@@ -356,6 +396,8 @@ pub struct Renderer {
     tessellated: usize,
     init_ms: f64,
     compute: Option<StackFrame>,
+    shoot: Option<ShootFrame>,
+    points: wgpu::Buffer,
     glass_classify: Option<GlassClassify>,
     camera: crate::scene::Camera,
     shaders: Vec<String>,
@@ -421,22 +463,44 @@ impl Renderer {
                 .map_err(|e| GpuError::Work(e.to_string()))
         };
         let t0 = Instant::now();
-        if let (Some(c), Mode::Compute) = (&self.compute, self.mode) {
+        let shoot = self.shoot.as_ref().filter(|_| self.mode == Mode::Compute);
+        let stack = self.compute.as_ref().filter(|_| self.mode == Mode::Compute);
+        if stack.is_some() || shoot.is_some() {
             let mut enc = gpu
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("solve") });
-            c.solver.encode(
-                gpu,
-                &mut enc,
-                self.nv,
-                c.classes,
-                64,
-                &c.points,
-                &c.data,
-                &self.raster.vv_b,
-                &c.slots,
-                self.timer.as_ref().map(|t| t.compute(0)),
-            );
+            if let Some(c) = stack {
+                c.solver.encode(
+                    gpu,
+                    &mut enc,
+                    self.nv,
+                    c.classes,
+                    64,
+                    &c.points,
+                    &c.data,
+                    &self.raster.vv_b,
+                    &c.slots,
+                    self.timer
+                        .as_ref()
+                        .map(|t| t.compute_part(0, true, shoot.is_none())),
+                );
+            }
+            if let Some(s) = shoot {
+                s.solver.encode(
+                    gpu,
+                    &mut enc,
+                    self.nv,
+                    s.classes,
+                    8,
+                    &self.points,
+                    &s.data,
+                    &self.raster.vv_b,
+                    &s.prims,
+                    self.timer
+                        .as_ref()
+                        .map(|t| t.compute_part(0, stack.is_none(), true)),
+                );
+            }
             gpu.queue.submit([enc.finish()]);
             wait()?;
         }
@@ -464,7 +528,7 @@ impl Renderer {
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
         if let Some(timer) = &self.timer {
             let ran = [
-                self.compute.is_some() && self.mode == Mode::Compute,
+                (self.compute.is_some() || self.shoot.is_some()) && self.mode == Mode::Compute,
                 self.glass_classify.is_some(),
                 true,
             ];

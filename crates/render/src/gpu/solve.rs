@@ -235,3 +235,93 @@ impl StackSolver {
         Ok(bytemuck::cast_slice(&bytes).to_vec())
     }
 }
+
+/// The words of one class for `shoot.wgsl`.
+pub const SHOOT_WORDS: usize = 12;
+
+/// One class for the shooting solver: its output slot, its primitive, its events.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShootClass(pub [u32; SHOOT_WORDS]);
+
+impl ShootClass {
+    /// The class of primitive `prim` with `key` (at most 8 events), drawn into `slot`.
+    pub fn new(slot: u32, prim: usize, key: &vitreous_core::ClassKey) -> Option<Self> {
+        if key.is_empty() || key.len() > SHOOT_WORDS - 4 {
+            return None;
+        }
+        let mut w = [0u32; SHOOT_WORDS];
+        w[0] = slot;
+        w[1] = prim as u32;
+        w[2] = key.len() as u32;
+        for (i, (surface, how)) in key.events().enumerate() {
+            w[4 + i] = surface as u32 | u32::from(how == vitreous_core::Interaction::Reflect) << 8;
+        }
+        Some(Self(w))
+    }
+}
+
+/// The shooting solver's pipeline (`shoot.wgsl`): a variant for the scene's kinds of primitive.
+pub struct ShootSolver {
+    pipeline: wgpu::ComputePipeline,
+}
+
+impl ShootSolver {
+    /// Builds the variant for these primitives.
+    pub fn new(gpu: &Gpu, prims: &[crate::scene::Primitive]) -> Self {
+        Self {
+            pipeline: gpu.compute_variant("shoot.wgsl", &super::classify::kind_constants(prims)),
+        }
+    }
+
+    /// Records the refinement of `vertices` points for `classes` classes into `enc`, in place in
+    /// `out` (`vec4` per slot and vertex, the start and the answer): the buffers are the points
+    /// (`vec4`), the classes ([`ShootClass`]) and the primitives
+    /// ([`super::classify::PrimU`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn encode(
+        &self,
+        gpu: &Gpu,
+        enc: &mut wgpu::CommandEncoder,
+        vertices: u32,
+        classes: u32,
+        max_iterations: u32,
+        points: &wgpu::Buffer,
+        class_data: &wgpu::Buffer,
+        out: &wgpu::Buffer,
+        prims: &wgpu::Buffer,
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        let params = Params {
+            vertices,
+            classes,
+            max_iterations,
+            _pad: 0,
+        };
+        let ub = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("shoot params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let layout = self.pipeline.get_bind_group_layout(0);
+        let entries: Vec<wgpu::BindGroupEntry> = [&ub, points, class_data, out, prims]
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        let bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shooting solver"),
+            layout: &layout,
+            entries: &entries,
+        });
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("shooting solver"),
+            timestamp_writes: timestamps,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups(vertices.div_ceil(64), classes, 1);
+    }
+}

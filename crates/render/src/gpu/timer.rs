@@ -56,6 +56,15 @@ impl Timer {
         }
     }
 
+    /// Writes for one of a stage's compute passes: its beginning, its end, or both.
+    pub fn compute_part(&self, stage: u32, begin: bool, end: bool) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites {
+            query_set: &self.set,
+            beginning_of_pass_write_index: begin.then_some(2 * stage),
+            end_of_pass_write_index: end.then_some(2 * stage + 1),
+        }
+    }
+
     /// Writes for a render pass: the stage's beginning, its end, or both.
     pub fn render(&self, stage: u32, begin: bool, end: bool) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
         (begin || end).then(|| wgpu::RenderPassTimestampWrites {

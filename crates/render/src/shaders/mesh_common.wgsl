@@ -1,7 +1,7 @@
 // What `mesh.wgsl` and `mesh_solve.wgsl` share: the camera, the mesh, the texture, and a vertex
 // shader that draws the triangles of the index buffer (vertex_index) for one class slot at the
 // virtual vertices `vertex_of(i, slot)` gives. A triangle with a vertex that has no path through
-// the class (status != 0) is dropped (placed outside the clip volume), and so is one with a vertex
+// the class (status > 0; below 0, the shooting kept its start) is dropped (placed outside the clip volume), and so is one with a vertex
 // on the wrong side of solid glass: slot 0's w is 2 + p for a point inside solid primitive p,
 // which only a class of p that ends inside can show.
 //
@@ -69,7 +69,7 @@ fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) instance: u3
     o.slot = slot;
     o.weight = 1.0;
     let sides = on_side(ia, inside) && on_side(ib, inside) && on_side(ic, inside);
-    if a.w != 0.0 || b.w != 0.0 || c.w != 0.0 || !sides {
+    if a.w > 0.0 || b.w > 0.0 || c.w > 0.0 || !sides {
         o.pos = vec4<f32>(2.0, 2.0, 2.0, 1.0);
         o.uv = vec2<f32>(0.0, 0.0);
         return o;

@@ -1,0 +1,214 @@
+// The glass primitives as the GPU meets them (vitreous-core's `Glass::first_hit`, in f32): boxes,
+// cylinders solid or hollow, balls. Shared by `classify.wgsl` and `shoot.wgsl`, appended to each;
+// the override constants compile out the kinds a scene lacks.
+
+override HAS_BOX: bool = true;
+override HAS_CYLINDER: bool = true;
+override HAS_BALL: bool = true;
+
+// One primitive, relative to the eye.
+struct Prim {
+    // Box: its centre; cylinder: the centre of its base; ball: its centre.
+    center: vec4<f32>,
+    // Box: half extents; cylinder: radius, height, inner radius, floor height; ball: radius.
+    size: vec4<f32>,
+    // Box: its axes; cylinder: axis0 is its axis.
+    axis0: vec4<f32>,
+    axis1: vec4<f32>,
+    axis2: vec4<f32>,
+    // Kind (0 box, 1 cylinder, 2 ball), whether a cylinder is hollow.
+    shape: vec4<u32>,
+    // The glass's index, the medium's.
+    index: vec4<f32>,
+}
+
+const NO_SURFACE: u32 = 255u;
+const EPS: f32 = 1.1920929e-7;
+
+fn axis(p: Prim, i: u32) -> vec3<f32> {
+    if i == 0u { return p.axis0.xyz; }
+    if i == 1u { return p.axis1.xyz; }
+    return p.axis2.xyz;
+}
+
+fn comp(v: vec3<f32>, i: u32) -> f32 {
+    if i == 0u { return v.x; }
+    if i == 1u { return v.y; }
+    return v.z;
+}
+
+struct Hit {
+    t: f32,
+    face: u32,
+    normal: vec3<f32>,
+}
+
+fn no_hit() -> Hit {
+    var h: Hit;
+    h.t = 3.4e38;
+    h.face = NO_SURFACE;
+    h.normal = vec3<f32>(0.0);
+    return h;
+}
+
+// The first face of a box met by o + t d, t > 0, leaving face `from_face`.
+fn box_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
+    let q = o - p.center.xyz;
+    let lo = vec3<f32>(dot(q, p.axis0.xyz), dot(q, p.axis1.xyz), dot(q, p.axis2.xyz));
+    let ld = vec3<f32>(dot(d, p.axis0.xyz), dot(d, p.axis1.xyz), dot(d, p.axis2.xyz));
+    let half = p.size.xyz;
+    var best = no_hit();
+    for (var f = 0u; f < 6u; f++) {
+        if f == from_face {
+            continue;
+        }
+        let a = f / 2u;
+        var sign = 1.0;
+        if f % 2u == 1u { sign = -1.0; }
+        let da = comp(ld, a);
+        if da == 0.0 {
+            continue;
+        }
+        let t = (sign * comp(half, a) - comp(lo, a)) / da;
+        if !(t > 0.0) || t >= best.t {
+            continue;
+        }
+        var inside = true;
+        for (var j = 0u; j < 3u; j++) {
+            if j != a && abs(comp(lo, j) + t * comp(ld, j)) > comp(half, j) * (1.0 + 64.0 * EPS) {
+                inside = false;
+            }
+        }
+        if inside {
+            best.t = t;
+            best.face = f;
+            best.normal = sign * axis(p, a);
+        }
+    }
+    return best;
+}
+
+// The positive root of a t^2 + 2 h t + c = 0 nearest zero (-1: none); on the surface, the root
+// nearest zero is the start and the other is taken (vitreous-core's `quadric_hit`).
+fn quadric_hit(a: f32, h: f32, c: f32, on_surface: bool) -> f32 {
+    if !(a > 0.0) {
+        return -1.0;
+    }
+    let disc = h * h - a * c;
+    if !(disc >= 0.0) {
+        return -1.0;
+    }
+    let sq = sqrt(disc);
+    var qq = -h + sq;
+    if h >= 0.0 { qq = -(h + sq); }
+    var t1 = 0.0;
+    var t2 = 0.0;
+    if qq != 0.0 {
+        t1 = qq / a;
+        t2 = c / qq;
+    }
+    if t1 > t2 {
+        let s = t1;
+        t1 = t2;
+        t2 = s;
+    }
+    if on_surface {
+        var far = t2;
+        if abs(t1) > abs(t2) { far = t1; }
+        return select(-1.0, far, far > 0.0);
+    }
+    if t1 > 0.0 { return t1; }
+    if t2 > 0.0 { return t2; }
+    return -1.0;
+}
+
+// A cylinder's surfaces: 0 outer wall, 1 inner wall, 2 top, 3 bottom, 4 the cup's floor.
+fn cylinder_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
+    let ax = p.axis0.xyz;
+    let q = o - p.center.xyz;
+    let oz = dot(q, ax);
+    let oh = q - oz * ax;
+    let dz = dot(d, ax);
+    let dh = d - dz * ax;
+    let radius = p.size.x;
+    let height = p.size.y;
+    let ri = p.size.z;
+    let bottom = p.size.w;
+    let hollow = p.shape.y != 0u;
+    let tol = 64.0 * EPS * (radius + height);
+    var best = no_hit();
+    for (var s = 0u; s < 2u; s++) {
+        if s == 1u && !hollow {
+            break;
+        }
+        var r = radius;
+        var z_lo = 0.0;
+        var sign = 1.0;
+        if s == 1u {
+            r = ri;
+            z_lo = bottom;
+            sign = -1.0;
+        }
+        let t = quadric_hit(dot(dh, dh), dot(oh, dh), dot(oh, oh) - r * r, from_face == s);
+        if !(t > 0.0) || t >= best.t {
+            continue;
+        }
+        let z = oz + t * dz;
+        if z >= z_lo - tol && z <= height + tol {
+            best.t = t;
+            best.face = s;
+            best.normal = sign * normalize(oh + t * dh);
+        }
+    }
+    let tube = hollow && bottom == 0.0;
+    for (var s = 2u; s < 5u; s++) {
+        if s == from_face || dz == 0.0 || (s == 4u && !(bottom > 0.0)) {
+            continue;
+        }
+        var zf = height;
+        var sign = 1.0;
+        var r_lo = ri;
+        var r_hi = radius;
+        if s == 3u {
+            zf = 0.0;
+            sign = -1.0;
+            r_lo = select(0.0, ri, tube);
+        }
+        if s == 4u {
+            zf = bottom;
+            r_lo = 0.0;
+            r_hi = ri;
+        }
+        let t = (zf - oz) / dz;
+        if !(t > 0.0) || t >= best.t {
+            continue;
+        }
+        let r = length(oh + t * dh);
+        if r >= r_lo - tol && r <= r_hi + tol {
+            best.t = t;
+            best.face = s;
+            best.normal = sign * ax;
+        }
+    }
+    return best;
+}
+
+fn ball_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
+    let q = o - p.center.xyz;
+    let r = p.size.x;
+    let t = quadric_hit(dot(d, d), dot(q, d), dot(q, q) - r * r, from_face == 0u);
+    var h = no_hit();
+    if t > 0.0 {
+        h.t = t;
+        h.face = 0u;
+        h.normal = normalize(q + t * d);
+    }
+    return h;
+}
+
+fn first_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
+    if HAS_BOX && p.shape.x == 0u { return box_hit(p, o, d, from_face); }
+    if HAS_CYLINDER && p.shape.x == 1u { return cylinder_hit(p, o, d, from_face); }
+    if HAS_BALL && p.shape.x == 2u { return ball_hit(p, o, d, from_face); }
+    return no_hit();
+}
