@@ -49,6 +49,7 @@ fn gpu_stack_solver_matches_the_core() {
         "cube-three-faces",
         "plate",
         "water-tank",
+        "display-case",
     ] {
         let scene = assets::builtin(name).unwrap();
         let eye = scene.camera.eye;
