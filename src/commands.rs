@@ -6,7 +6,7 @@ use vitreous::render::reference::{TraceOptions, Tracer};
 use vitreous::render::{Scene, assets, classmap, compare as cmp};
 
 /// A subcommand's failure, printed as one line.
-pub struct Failure(String);
+pub struct Failure(pub String);
 
 impl<E: std::fmt::Display> From<E> for Failure {
     fn from(e: E) -> Self {
@@ -267,6 +267,9 @@ pub struct RenderArgs {
     /// classification only masks).
     #[arg(long, default_value = "pixel")]
     pub fresnel_weights: String,
+    /// The GPU solvers' iteration budget per frame (64: until converged).
+    #[arg(long, default_value_t = 64)]
+    pub iterations: u32,
     /// Frames to time after a warm-up (medians are reported).
     #[arg(long, default_value_t = 20)]
     pub repeat: u32,
@@ -306,6 +309,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "vertex" => vitreous::render::gpu::render::Mode::Vertex,
             other => return Err(Failure(format!("--mode {other}: must be compute or vertex"))),
         },
+        max_iterations: a.iterations.clamp(1, 64),
         vertex_fresnel: match a.fresnel_weights.as_str() {
             "pixel" => false,
             "vertex" => true,
@@ -398,6 +402,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "prepare_ms": prepare_ms,
             "mode": a.mode,
             "fresnel_weights": a.fresnel_weights,
+            "iterations": a.iterations,
             "timing_source": times.first().map_or("none", |t| t.source.name()),
             "tolerance_px": a.tolerance,
         });

@@ -34,6 +34,8 @@ enum Command {
     Scenes,
     /// Compares two images: mean FLIP, PSNR, pixels over FLIP 0.1, class agreement.
     Compare(commands::CompareArgs),
+    /// Writes a report: error against run time, numerical stability, what each scene needed.
+    Report(report::ReportArgs),
     /// Writes the built-in scenes as glTF into a folder (default `assets/scenes`).
     Assets {
         /// The folder.
@@ -43,6 +45,7 @@ enum Command {
 }
 
 mod commands;
+mod report;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -58,6 +61,7 @@ fn main() -> ExitCode {
         }
         Command::Compare(a) => commands::report(commands::compare(&a)),
         Command::Assets { dir } => commands::report(commands::assets(&dir)),
+        Command::Report(a) => commands::report(report::run(&a)),
     }
 }
 

@@ -1038,3 +1038,62 @@ pub fn reason(s: &Solution) -> Option<NoPath> {
         Status::NoPath(r) => Some(r),
     }
 }
+
+/// One solve of an instance under a budget: the iterations it used and the relative misses of its
+/// eye ray traced forward (f64, and the f32 twin's ray traced in f64); `None` for a miss where
+/// that solve found no path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attempt {
+    /// Iterations (or function evaluations) the f64 solve used.
+    pub iterations: u32,
+    /// The f64 answer's relative miss.
+    pub miss_f64: Option<f64>,
+    /// The f32 twin's relative miss.
+    pub miss_f32: Option<f64>,
+}
+
+/// Solves a solvable instance with `opts` (its iteration budget, for the report's error against
+/// cost) and measures both answers against physics; `None` for an instance without a path.
+pub fn attempt(inst: &Instance, opts: &SolveOptions) -> Option<Attempt> {
+    if inst.expect != Expect::Solvable {
+        return None;
+    }
+    match inst.subject {
+        Subject::Path(path) => {
+            let s = path.solve(inst.eye, inst.point, opts);
+            let traced = |d: Vec3| {
+                trace(&path, inst.eye, d, FresnelModel::Exact)
+                    .ok()
+                    .map(|t| t.relative_miss(inst.point, inst.eye))
+            };
+            let s32 = vitreous_core::twin::path(&path, inst.eye).solve(
+                vitreous_core::f32::Vec3::ZERO,
+                (inst.point - inst.eye).as_vec3(),
+                opts,
+            );
+            Some(Attempt {
+                iterations: s.iterations,
+                miss_f64: if s.is_solved() { traced(s.direction) } else { None },
+                miss_f32: if s32.is_solved() {
+                    traced(s32.direction.as_dvec3())
+                } else {
+                    None
+                },
+            })
+        }
+        Subject::Primitive(prim, key) => {
+            let s = prim.solve(&key, inst.eye, inst.point, opts);
+            let miss_f64 = s
+                .is_solved()
+                .then(|| prim.miss(&key, inst.eye, inst.point, s.direction));
+            let miss_f32 = prim
+                .solve32(&key, inst.eye, inst.point, s.direction, opts)
+                .map(|(_, d32, _, _)| prim.miss(&key, inst.eye, inst.point, d32));
+            Some(Attempt {
+                iterations: s.iterations,
+                miss_f64,
+                miss_f32,
+            })
+        }
+    }
+}

@@ -61,6 +61,9 @@ pub struct RenderOptions {
     /// classification of the sample's eye ray; `true` per vertex, from the solver's path at each
     /// vertex, interpolated across the triangles (the classification then only masks).
     pub vertex_fresnel: bool,
+    /// The GPU solvers' iteration budget per frame (Newton steps of the stack solver, and at most
+    /// as many Gauss-Newton steps of the shooting solver; default 64, in effect until converged).
+    pub max_iterations: u32,
 }
 
 impl Default for RenderOptions {
@@ -74,6 +77,7 @@ impl Default for RenderOptions {
             mode: Mode::Compute,
             tolerance: Some(0.5),
             vertex_fresnel: false,
+            max_iterations: 64,
         }
     }
 }
@@ -300,6 +304,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         &meshes,
         &weights,
         vertex_mode.as_ref().map(|(p, d, sc)| (*p, *d, sc)),
+        opts.max_iterations.max(1),
     )?;
     let mut shaders: Vec<String> = Vec::new();
     if let Some(c) = &classifier {
@@ -341,6 +346,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         camera: scene.camera,
         shaders,
         left_out: left_out(scene),
+        iterations: opts.max_iterations.max(1),
         nv: nv as u32,
         ss,
         out: (opts.width, opts.height),
@@ -402,6 +408,7 @@ pub struct Renderer {
     camera: crate::scene::Camera,
     shaders: Vec<String>,
     left_out: Vec<String>,
+    iterations: u32,
     nv: u32,
     ss: u32,
     out: (u32, u32),
@@ -475,7 +482,7 @@ impl Renderer {
                     &mut enc,
                     self.nv,
                     c.classes,
-                    64,
+                    self.iterations,
                     &c.points,
                     &c.data,
                     &self.raster.vv_b,
@@ -491,7 +498,7 @@ impl Renderer {
                     &mut enc,
                     self.nv,
                     s.classes,
-                    8,
+                    self.iterations.min(8),
                     &self.points,
                     &s.data,
                     &self.raster.vv_b,
@@ -767,6 +774,7 @@ impl Raster {
         meshes: &Meshes,
         weights: &[u32],
         vertex_mode: Option<(&wgpu::Buffer, &wgpu::Buffer, &wgpu::Buffer)>,
+        iterations: u32,
     ) -> Result<Self, GpuError> {
         let (uvs, tris, ranges) = (&meshes.uvs, &meshes.tris, &meshes.ranges);
         let (nv, size) = (meshes.positions.len(), meshes.size);
@@ -914,8 +922,18 @@ impl Raster {
         });
         // The variant: per-vertex Fresnel weights or per-pixel ones.
         let vertex_fresnel = [("VERTEX_FRESNEL", if vw.len() > 1 { 1.0 } else { 0.0 })];
+        let mesh_constants = [vertex_fresnel[0], ("STACK_ITERATIONS", iterations as f64)];
         let variant = || wgpu::PipelineCompilationOptions {
             constants: &vertex_fresnel,
+            ..Default::default()
+        };
+        // The vertex mode's shader also has the stack solver's budget.
+        let mesh_variant = || wgpu::PipelineCompilationOptions {
+            constants: if vertex_mode.is_some() {
+                &mesh_constants
+            } else {
+                &vertex_fresnel
+            },
             ..Default::default()
         };
         let mesh_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -924,7 +942,7 @@ impl Raster {
             vertex: wgpu::VertexState {
                 module: &mesh_sm,
                 entry_point: Some("vs_main"),
-                compilation_options: variant(),
+                compilation_options: mesh_variant(),
                 buffers: &[],
             },
             primitive: wgpu::PrimitiveState::default(),

@@ -3,6 +3,9 @@
 // vertices solved elsewhere, as `mesh.wgsl` does. Prepended to `mesh_common.wgsl` and
 // `stack_lib.wgsl`.
 
+// The stack solver's iteration budget (`RenderOptions::max_iterations`).
+override STACK_ITERATIONS: u32 = 64u;
+
 @group(0) @binding(4) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read> class_data: array<f32>;
 @group(0) @binding(6) var<storage, read> slot_class: array<u32>;
@@ -12,6 +15,6 @@ fn vertex_of(i: u32, slot: u32) -> vec4<f32> {
     if c == 0xffffffffu {
         return vv[slot * cam.vertices + i];
     }
-    return stack_solve(c, points[i].xyz, 64u);
+    return stack_solve(c, points[i].xyz, STACK_ITERATIONS);
 }
 

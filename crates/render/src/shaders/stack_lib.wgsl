@@ -142,7 +142,9 @@ fn stack_solve(c: u32, m: vec3<f32>, max_iterations: u32) -> vec4<f32> {
             }
             t = next;
         }
-        if !done {
+        // A budget under 64 is a choice of speed over accuracy: its last iterate is drawn. With
+        // the full budget, a solve that has not converged has no answer.
+        if !done && max_iterations >= 64u {
             return vec4<f32>(m, 7.0);
         }
         tau = t;
