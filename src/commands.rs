@@ -399,6 +399,8 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "classify_ms": classify_ms,
             "raster_ms": raster_ms,
             "total_ms": total_ms,
+            "wall_ms": med(|t| t.wall_ms),
+            "wall_solve_ms": med(|t| t.wall_solve_ms),
             "prepare_ms": prepare_ms,
             "mode": a.mode,
             "fresnel_weights": a.fresnel_weights,

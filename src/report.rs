@@ -680,33 +680,12 @@ fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result
         bar.inc(1);
     }
     let file = "cost-vertices.png";
-    plot::draw(
-        &Chart {
-            title: "COST AGAINST VERTICES".into(),
-            x_label: "OBJECT VERTICES (AFTER TESSELLATION)".into(),
-            y_label: "MS".into(),
-            log_x: true,
-            log_y: true,
-            series: vec![
-                Series {
-                    name: "FRAME".into(),
-                    points: frame_pts,
-                    color: PALETTE[0],
-                    line: true,
-                    marker: Marker::Dot,
-                },
-                Series {
-                    name: "SOLVE".into(),
-                    points: solve_pts,
-                    color: PALETTE[1],
-                    line: true,
-                    marker: Marker::Ring,
-                },
-            ],
-        },
+    cost_chart(
+        "COST AGAINST VERTICES",
+        "OBJECT VERTICES (AFTER TESSELLATION)",
+        [("FRAME", frame_pts), ("SOLVE", solve_pts)],
         &out.join(file),
-    )
-    .map_err(fail)?;
+    )?;
     let _ = writeln!(md, "\n![cost against vertices]({file})\n");
     let _ = writeln!(
         md,
@@ -749,35 +728,46 @@ fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result
         bar.inc(1);
     }
     let file = "cost-resolution.png";
+    cost_chart(
+        "COST AGAINST RESOLUTION",
+        "PIXELS",
+        [("FRAME", res_pts), ("CLASSIFY", cls_pts)],
+        &out.join(file),
+    )?;
+    let _ = writeln!(md, "\n![cost against resolution]({file})\n");
+    Ok(md)
+}
+
+/// A log-log chart of two timings (ms) against a size.
+fn cost_chart(
+    title: &str,
+    x_label: &str,
+    series: [(&str, Vec<(f64, f64)>); 2],
+    path: &Path,
+) -> Result<(), Failure> {
+    let [(a, pa), (b, pb)] = series;
+    let one = |name: &str, points, color, marker| Series {
+        name: name.into(),
+        points,
+        color,
+        line: true,
+        marker,
+    };
     plot::draw(
         &Chart {
-            title: "COST AGAINST RESOLUTION".into(),
-            x_label: "PIXELS".into(),
+            title: title.into(),
+            x_label: x_label.into(),
             y_label: "MS".into(),
             log_x: true,
             log_y: true,
             series: vec![
-                Series {
-                    name: "FRAME".into(),
-                    points: res_pts,
-                    color: PALETTE[0],
-                    line: true,
-                    marker: Marker::Dot,
-                },
-                Series {
-                    name: "CLASSIFY".into(),
-                    points: cls_pts,
-                    color: PALETTE[3],
-                    line: true,
-                    marker: Marker::Ring,
-                },
+                one(a, pa, PALETTE[0], Marker::Dot),
+                one(b, pb, PALETTE[3], Marker::Ring),
             ],
         },
-        &out.join(file),
+        path,
     )
-    .map_err(fail)?;
-    let _ = writeln!(md, "\n![cost against resolution]({file})\n");
-    Ok(md)
+    .map_err(fail)
 }
 
 fn stability_section() -> String {

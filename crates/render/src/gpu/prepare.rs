@@ -595,11 +595,7 @@ pub fn solve_on_cpu(
                     if !on_side(scene, class, *p) {
                         return [0.0, 0.0, 0.0, 1.0];
                     }
-                    let s = match g.primitive {
-                        Primitive::Cylinder(c) => c.solve_near(eye, *p, &class.key, opts, last.as_ref()),
-                        Primitive::Cuboid(c) => c.solve(eye, *p, &class.key, opts),
-                        Primitive::Sphere(b) => b.solve(eye, *p, &class.key, opts),
-                    };
+                    let s = core_solve(&g.primitive, eye, *p, &class.key, opts, last.as_ref());
                     if s.is_solved() {
                         last = Some(s);
                     }
@@ -665,11 +661,7 @@ fn traced_weights(
                             .ok()
                             .map(|t| t.weight as f32);
                     }
-                    let s = match g.primitive {
-                        Primitive::Cylinder(c) => c.solve_near(eye, *p, &class.key, opts, last.as_ref()),
-                        Primitive::Cuboid(c) => c.solve(eye, *p, &class.key, opts),
-                        Primitive::Sphere(b) => b.solve(eye, *p, &class.key, opts),
-                    };
+                    let s = core_solve(&g.primitive, eye, *p, &class.key, opts, last.as_ref());
                     if s.is_solved() {
                         last = Some(s);
                         Some(s.weight as f32)
@@ -680,4 +672,21 @@ fn traced_weights(
                 .collect::<Vec<_>>()
         })
         .collect()
+}
+
+/// The core's solve of a class at a point (f64); a cylinder's warm-started from `last`, the
+/// answer at a neighbouring vertex.
+fn core_solve(
+    prim: &Primitive,
+    eye: DVec3,
+    p: DVec3,
+    key: &ClassKey,
+    opts: &SolveOptions,
+    last: Option<&vitreous_core::f64::Solution>,
+) -> vitreous_core::f64::Solution {
+    match prim {
+        Primitive::Cylinder(c) => c.solve_near(eye, p, key, opts, last),
+        Primitive::Cuboid(c) => c.solve(eye, p, key, opts),
+        Primitive::Sphere(b) => b.solve(eye, p, key, opts),
+    }
 }

@@ -447,6 +447,10 @@ pub struct Timing {
     pub raster_ms: f64,
     /// All of it.
     pub total_ms: f64,
+    /// The CPU wall time of the whole frame (each stage waited for), whatever the source.
+    pub wall_ms: f64,
+    /// The CPU wall time of the solve stage.
+    pub wall_solve_ms: f64,
     /// Where the times come from.
     pub source: TimingSource,
 }
@@ -545,6 +549,8 @@ impl Renderer {
                 classify_ms,
                 raster_ms,
                 total_ms: solve_ms + classify_ms + raster_ms,
+                wall_ms: ms(t0, t3),
+                wall_solve_ms: ms(t0, t1),
                 source: TimingSource::GpuTimestamps,
             });
         }
@@ -553,6 +559,8 @@ impl Renderer {
             classify_ms: ms(t1, t2),
             raster_ms: ms(t2, t3),
             total_ms: ms(t0, t3),
+            wall_ms: ms(t0, t3),
+            wall_solve_ms: ms(t0, t1),
             source: TimingSource::CpuWallTime,
         })
     }

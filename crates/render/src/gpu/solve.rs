@@ -95,32 +95,16 @@ impl StackSolver {
             max_iterations,
             _pad: 0,
         };
-        let ub = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("params"),
-            contents: bytemuck::bytes_of(&params),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let layout = self.pipeline.get_bind_group_layout(0);
-        let entries: Vec<wgpu::BindGroupEntry> = [&ub, points, class_data, out, class_slots]
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect();
-        let bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("stack solver"),
-            layout: &layout,
-            entries: &entries,
-        });
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("stack solver"),
-            timestamp_writes: timestamps,
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups(vertices.div_ceil(64), classes, 1);
+        let buffers = [points, class_data, out, class_slots];
+        dispatch(
+            gpu,
+            enc,
+            &self.pipeline,
+            "stack solver",
+            &params,
+            &buffers,
+            timestamps,
+        );
     }
 
     /// Solves every point (relative to the eye) for every class: `out[c * points + v]` is
@@ -297,31 +281,53 @@ impl ShootSolver {
             max_iterations,
             _pad: 0,
         };
-        let ub = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("shoot params"),
-            contents: bytemuck::bytes_of(&params),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let layout = self.pipeline.get_bind_group_layout(0);
-        let entries: Vec<wgpu::BindGroupEntry> = [&ub, points, class_data, out, prims]
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect();
-        let bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shooting solver"),
-            layout: &layout,
-            entries: &entries,
-        });
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("shooting solver"),
-            timestamp_writes: timestamps,
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups(vertices.div_ceil(64), classes, 1);
+        let buffers = [points, class_data, out, prims];
+        dispatch(
+            gpu,
+            enc,
+            &self.pipeline,
+            "shooting solver",
+            &params,
+            &buffers,
+            timestamps,
+        );
     }
+}
+
+/// Records one dispatch of a per-(vertex, class) solver: `params` at binding 0, then `buffers` at
+/// bindings 1.., a workgroup of 64 vertices by one class.
+fn dispatch(
+    gpu: &Gpu,
+    enc: &mut wgpu::CommandEncoder,
+    pipeline: &wgpu::ComputePipeline,
+    label: &str,
+    params: &Params,
+    buffers: &[&wgpu::Buffer],
+    timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+) {
+    let ub = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::bytes_of(params),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&ub)
+        .chain(buffers.iter().copied())
+        .enumerate()
+        .map(|(i, b)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    let bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &entries,
+    });
+    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(label),
+        timestamp_writes: timestamps,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, &bind, &[]);
+    pass.dispatch_workgroups(params.vertices.div_ceil(64), params.classes, 1);
 }

@@ -1,6 +1,6 @@
-//! GPU timestamp queries around a frame's stages, where the device has them
+//! GPU timestamp queries around a frame's stages, where a hardware device has them
 //! (`Features::TIMESTAMP_QUERY`); the renderer falls back to CPU wall time around the submitted
-//! work where it does not.
+//! work where it does not, and on software adapters.
 
 use super::{Gpu, GpuError};
 
@@ -15,9 +15,15 @@ pub struct Timer {
 }
 
 impl Timer {
-    /// A timer, or `None` when the device cannot write timestamps.
+    /// A timer, or `None` when the device cannot write timestamps, or is the CPU itself.
+    ///
+    /// On a software adapter (lavapipe, llvmpipe) the wall time is what a user waits for, and its
+    /// stamps around a compute pass proved not to time the pass: 0.03 ms stamped against 421 ms of
+    /// wall time for 10 million stack solves (the classification's pass was timed right).
     pub fn new(gpu: &Gpu) -> Option<Self> {
-        if !gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+        if !gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+            || gpu.info.device_type == wgpu::DeviceType::Cpu
+        {
             return None;
         }
         let set = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
