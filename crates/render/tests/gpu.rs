@@ -686,3 +686,24 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
         "{compared} of {total} solved"
     );
 }
+
+#[test]
+fn the_same_scene_renders_the_same_bits() {
+    use vitreous_render::gpu::render::{RenderOptions, render};
+    let Some(gpu) = gpu() else { return };
+    for name in ["cube-graphics", "water-tank", "display-case"] {
+        let scene = assets::builtin(name).unwrap();
+        let opts = RenderOptions {
+            width: 96,
+            height: 72,
+            ..RenderOptions::default()
+        };
+        let (a, b) = (
+            render(&gpu, &scene, &opts).unwrap(),
+            render(&gpu, &scene, &opts).unwrap(),
+        );
+        assert!(a.rgba == b.rgba, "{name}: two renders differ");
+        assert_eq!(a.class_ids, b.class_ids, "{name}: two class maps differ");
+        assert_eq!(a.tessellated_triangles, b.tessellated_triangles);
+    }
+}
