@@ -25,7 +25,8 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
             source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
         });
     }
-    let (doc, buffers, images) = gltf::import(path).map_err(gltf_err)?;
+    let (doc, buffers, images) =
+        guarded(path.display().to_string(), || gltf::import(path))?.map_err(gltf_err)?;
     let name = path
         .file_stem()
         .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
@@ -34,11 +35,28 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 
 /// Loads a scene from the bytes of a `.glb` (or a `.gltf` whose buffers are embedded).
 pub fn load_slice(bytes: &[u8], name: &str) -> Result<Scene, SceneError> {
-    let (doc, buffers, images) = gltf::import_slice(bytes).map_err(|e| SceneError::Gltf {
-        path: "<memory>".into(),
-        message: e.to_string(),
-    })?;
+    let (doc, buffers, images) =
+        guarded("<memory>".into(), || gltf::import_slice(bytes))?.map_err(|e| SceneError::Gltf {
+            path: "<memory>".into(),
+            message: e.to_string(),
+        })?;
     build(name, &doc, &buffers, &images)
+}
+
+/// Runs the glTF library on a file, turning a panic of its own into an error: its validation
+/// indexes accessors without a bounds check (gltf-json 1.4.1, `mesh.rs:151`: a POSITION accessor
+/// index past the accessors; found by the `scene` fuzz target).
+fn guarded<T>(path: String, import: impl FnOnce() -> T) -> Result<T, SceneError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(import)).map_err(|p| SceneError::Gltf {
+        path,
+        message: format!(
+            "the glTF library failed on this file ({}); an index in it is probably out of range",
+            p.downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| p.downcast_ref::<&str>().copied())
+                .unwrap_or("no message")
+        ),
+    })
 }
 
 fn node_name(n: &gltf::Node) -> String {

@@ -217,3 +217,12 @@ fn a_glb_loads_like_its_gltf() {
         assert!(matches!(load(&cut), Err(SceneError::Gltf { .. })));
     }
 }
+
+#[test]
+fn fuzz_findings_are_errors() {
+    // A POSITION accessor index past the accessors: the glTF library's validation indexed it
+    // unchecked and panicked (the `scene` fuzz target's first finding).
+    let bytes = include_bytes!("data/fuzz-position-accessor-out-of-range.gltf");
+    let e = load_slice(bytes, "fuzz").unwrap_err().to_string();
+    assert!(e.contains("glTF"), "{e}");
+}
