@@ -11,7 +11,11 @@ fuzz_target!(|data: &[u8]| {
     let rest = &data[4..];
     let half = rest.len() / 2;
     let (a, b) = rest.split_at(half);
-    let b = if data[2] % 2 == 0 { &b[..a.len().min(b.len())] } else { b };
+    let b = if data[2] % 2 == 0 {
+        &b[..a.len().min(b.len())]
+    } else {
+        b
+    };
     if let Ok((m, _)) = vitreous_render::compare::compare(a, b, w, h) {
         assert!(m.flip_mean.is_finite() && m.flip_mean >= 0.0, "{m:?}");
     }

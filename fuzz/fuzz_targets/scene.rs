@@ -12,7 +12,9 @@ fuzz_target!(|data: &[u8]| {
     QUIET.call_once(|| std::panic::set_hook(Box::new(|_| {})));
     if let Ok(scene) = vitreous_render::load_slice(data, "fuzz") {
         for g in &scene.glass {
-            let _ = g.primitive.classes(scene.camera.eye, &vitreous_core::ClassOptions::default());
+            let _ = g
+                .primitive
+                .classes(scene.camera.eye, &vitreous_core::ClassOptions::default());
         }
     }
 });

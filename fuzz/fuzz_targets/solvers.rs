@@ -47,7 +47,8 @@ fuzz_target!(|data: &[u8]| {
     let dir = point - eye;
     match kind {
         0 => {
-            let Ok(c) = Cuboid::axis_aligned(v(data, 8), [f(data, 11), f(data, 12), f(data, 13)], n, m) else {
+            let Ok(c) = Cuboid::axis_aligned(v(data, 8), [f(data, 11), f(data, 12), f(data, 13)], n, m)
+            else {
                 return;
             };
             if let Ok(set) = c.classes(eye, &copts) {
