@@ -119,10 +119,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
-fn fail(e: impl std::fmt::Display) -> Failure {
-    Failure(e.to_string())
-}
-
 /// Prepares, warms up, times `frames` frames (median, ms) and reads the image back.
 fn measure(
     gpu: &Gpu,
@@ -149,7 +145,7 @@ pub fn run(a: &ReportArgs) -> Result<(), Failure> {
     } else {
         assets::SCENES.iter().map(|s| s.0.to_string()).collect()
     };
-    std::fs::create_dir_all(&a.out).map_err(|e| fail(format!("{}: {e}", a.out.display())))?;
+    std::fs::create_dir_all(&a.out).map_err(|e| Failure(format!("{}: {e}", a.out.display())))?;
     let gpu = Gpu::new(Backend::Auto, None)?;
     let per_scene = plan.tracer_spp.len() + 1 + 2 * (plan.tolerances.len() + plan.iterations.len()) + 1;
     let steps = names.len() * per_scene + plan.edges.len() + plan.resolutions.len() + 2;
@@ -184,13 +180,13 @@ pub fn run(a: &ReportArgs) -> Result<(), Failure> {
                     progress: false,
                     ..TraceOptions::default()
                 },
-            )
-            .map_err(fail)?
+            )?
             .render();
             (t.rgba8(), t.class_ids())
         };
         bar.inc(1);
-        let cmp = |rgba: &[u8]| compare::compare(&ref_img, rgba, plan.width, plan.height).map_err(fail);
+        let cmp =
+            |rgba: &[u8]| compare::compare(&ref_img, rgba, plan.width, plan.height).map_err(Failure::from);
         // The tracer's own points.
         let mut tracer_pts = Vec::new();
         for &spp in &plan.tracer_spp {
@@ -205,8 +201,7 @@ pub fn run(a: &ReportArgs) -> Result<(), Failure> {
                     progress: false,
                     ..TraceOptions::default()
                 },
-            )
-            .map_err(fail)?
+            )?
             .render();
             let ms = start.elapsed().as_secs_f64() * 1e3;
             let (m, _) = cmp(&t.rgba8())?;
@@ -294,7 +289,7 @@ pub fn run(a: &ReportArgs) -> Result<(), Failure> {
     md.push_str(&needs_md);
     let _ = writeln!(md, "## 6. The machine\n\n{}\n", machine_block(&gpu));
     let path = a.out.join("README.md");
-    std::fs::write(&path, md).map_err(|e| fail(format!("{}: {e}", path.display())))?;
+    std::fs::write(&path, md).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     bar.finish_and_clear();
     println!("report written to {}", path.display());
     Ok(())
@@ -366,7 +361,7 @@ fn error_time_plot(
         },
         path,
     )
-    .map_err(fail)
+    .map_err(Failure::from)
 }
 
 fn write_images_section(
@@ -599,8 +594,7 @@ fn vertex_section(plan: &Plan, out: &Path) -> Result<String, Failure> {
                 series,
             },
             &out.join(&file),
-        )
-        .map_err(fail)?;
+        )?;
         let _ = writeln!(md, "\n![per-vertex miss, {prec}]({file})");
     }
     for s in &mut hist_series {
@@ -616,8 +610,7 @@ fn vertex_section(plan: &Plan, out: &Path) -> Result<String, Failure> {
             series: hist_series,
         },
         &out.join("vertex-iterations.png"),
-    )
-    .map_err(fail)?;
+    )?;
     let _ = writeln!(
         md,
         "\nIterations (or function evaluations) each family takes to converge, with the full budget:\n\n![iterations to converge](vertex-iterations.png)\n\n{hist_md}"
@@ -767,7 +760,7 @@ fn cost_chart(
         },
         path,
     )
-    .map_err(fail)
+    .map_err(Failure::from)
 }
 
 fn stability_section() -> String {

@@ -277,7 +277,6 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     });
     let compute = (!stack.is_empty()).then(|| StackFrame {
         solver,
-        points: init("points", bytemuck::cast_slice(&pts)),
         data: init("stack classes", bytemuck::cast_slice(&data)),
         slots: init("stack slots", bytemuck::cast_slice(&stack_slots)),
         classes: stack.len() as u32,
@@ -288,7 +287,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     }
     let vertex_mode = match (&compute, opts.mode) {
         (Some(c), Mode::Vertex) => Some((
-            &c.points,
+            &points_b,
             &c.data,
             init("slot classes", bytemuck::cast_slice(&slot_class)),
         )),
@@ -384,7 +383,6 @@ struct ShootFrame {
 /// The per-frame solve of the stack classes.
 struct StackFrame {
     solver: StackSolver,
-    points: wgpu::Buffer,
     data: wgpu::Buffer,
     slots: wgpu::Buffer,
     classes: u32,
@@ -487,7 +485,7 @@ impl Renderer {
                     self.nv,
                     c.classes,
                     self.iterations,
-                    &c.points,
+                    &self.points,
                     &c.data,
                     &self.raster.vv_b,
                     &c.slots,
