@@ -59,16 +59,7 @@ pub struct TraceArgs {
 
 /// A built-in scene by name, or a file.
 pub fn scene(name: &str) -> Result<Scene, Failure> {
-    if assets::SCENES.iter().any(|(n, _)| *n == name) {
-        return Ok(assets::builtin(name)?);
-    }
-    let path = Path::new(name);
-    if path.extension().is_some_and(|e| e == "gltf" || e == "glb") || path.exists() {
-        return Ok(vitreous::render::load(path)?);
-    }
-    Err(Failure(format!(
-        "no built-in scene and no file named {name:?} (see `vitreous scenes`)"
-    )))
+    Ok(assets::open(name)?)
 }
 
 fn check_size(w: u32, h: u32) -> Result<(), Failure> {

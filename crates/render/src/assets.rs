@@ -47,6 +47,18 @@ pub const SCENES: &[(&str, &str)] = &[
 /// The default scene.
 pub const DEFAULT_SCENE: &str = "cube-graphics";
 
+/// A built-in scene by name, else a `.gltf` / `.glb` file by path.
+pub fn open(name_or_path: &str) -> Result<Scene, SceneError> {
+    if SCENES.iter().any(|(n, _)| *n == name_or_path) {
+        return builtin(name_or_path);
+    }
+    let path = std::path::Path::new(name_or_path);
+    if path.extension().is_some_and(|e| e == "gltf" || e == "glb") || path.exists() {
+        return crate::load(path);
+    }
+    Err(SceneError::UnknownScene(name_or_path.to_string()))
+}
+
 /// A built-in scene by name.
 pub fn builtin(name: &str) -> Result<Scene, SceneError> {
     Ok(match name {

@@ -49,7 +49,7 @@ pub enum SceneError {
         message: String,
     },
     /// No built-in scene of that name.
-    #[error("no built-in scene named {0:?} (see `vitreous scenes`)")]
+    #[error("no built-in scene and no file named {0:?} (see `vitreous scenes`)")]
     UnknownScene(String),
 }
 

@@ -438,6 +438,29 @@ impl<'a> Tracer<'a> {
 
     /// Traces the image.
     pub fn render(&self) -> Traced {
+        let never = std::sync::atomic::AtomicBool::new(false);
+        let rows = std::sync::atomic::AtomicU32::new(0);
+        self.trace_rows(&rows, &never)
+    }
+
+    /// Traces the image from another thread's point of view: `rows` counts the rows done (of
+    /// `height`), and setting `cancel` stops the trace soon (the rows under way finish), which
+    /// then returns `None`.
+    pub fn render_watched(
+        &self,
+        rows_done: &std::sync::atomic::AtomicU32,
+        cancel: &std::sync::atomic::AtomicBool,
+    ) -> Option<Traced> {
+        let traced = self.trace_rows(rows_done, cancel);
+        (!cancel.load(std::sync::atomic::Ordering::Relaxed)).then_some(traced)
+    }
+
+    fn trace_rows(
+        &self,
+        rows_done: &std::sync::atomic::AtomicU32,
+        cancel: &std::sync::atomic::AtomicBool,
+    ) -> Traced {
+        use std::sync::atomic::Ordering;
         let start = Instant::now();
         let (w, h, n) = (self.opts.width, self.opts.height, self.opts.spp.max(1));
         let bar = if self.opts.progress {
@@ -457,6 +480,9 @@ impl<'a> Tracer<'a> {
             .map(|j| {
                 let mut row = Vec::with_capacity(w as usize);
                 let mut rays = 0;
+                if cancel.load(Ordering::Relaxed) {
+                    return (row, rays);
+                }
                 for i in 0..w {
                     let mut parts: Vec<(u32, [f64; 3], f64)> = Vec::new();
                     for a in 0..n {
@@ -502,6 +528,7 @@ impl<'a> Tracer<'a> {
                     });
                 }
                 bar.inc(1);
+                rows_done.fetch_add(1, Ordering::Relaxed);
                 (row, rays)
             })
             .collect();

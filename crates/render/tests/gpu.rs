@@ -431,7 +431,7 @@ fn only_the_classes_some_ray_takes_get_a_slot() {
     let mut total = (0, 0);
     for name in ["cube-graphics", "water-tank", "paperweight"] {
         let scene = assets::builtin(name).unwrap();
-        let kept = prepare::kept_classes(&scene).unwrap();
+        let kept = prepare::kept_classes(&scene, 8).unwrap();
         let listed = kept.len();
         let (w, h) = (96u32, 72u32);
         let prims: Vec<_> = scene.glass.iter().map(|g| g.primitive).collect();
@@ -565,7 +565,7 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
         // The classes the shooting solver takes: those some pixel's ray takes (they get a slot)
         // that are not parallel stacks.
         let classifier = vitreous_render::gpu::classify::GlassClassifier::new(&gpu, &prims, scene.fresnel);
-        let listed = prepare::kept_classes(&scene).unwrap();
+        let listed = prepare::kept_classes(&scene, 8).unwrap();
         let (_, slots) = prepare::classify_pixels(&gpu, Some(&classifier), &scene, listed, 128, 96).unwrap();
         let kept: Vec<_> = slots
             .kept

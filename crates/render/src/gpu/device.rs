@@ -45,9 +45,19 @@ pub enum GpuError {
     /// The device ran out of memory.
     #[error("the GPU ran out of memory during {0}")]
     OutOfMemory(String),
+    /// The device was lost (a driver reset, a removed GPU, or `destroy`); [`Gpu::revive`] opens
+    /// a new one on the same adapter.
+    #[error("the GPU device was lost during {what}: {reason}")]
+    Lost {
+        /// What was being done.
+        what: String,
+        /// The driver's reason.
+        reason: String,
+    },
 }
 
-/// A device and its queue, with what was chosen.
+/// A device and its queue, with what was chosen. Cloning shares the device.
+#[derive(Clone)]
 pub struct Gpu {
     /// The device.
     pub device: wgpu::Device,
@@ -55,6 +65,12 @@ pub struct Gpu {
     pub queue: wgpu::Queue,
     /// The adapter's name, type and backend.
     pub info: wgpu::AdapterInfo,
+    /// The adapter, where this side opened the device (to open a new one when it is lost).
+    adapter: Option<wgpu::Adapter>,
+    /// The limits asked for.
+    limits: wgpu::Limits,
+    /// Set, with the driver's reason, when the device is lost.
+    lost: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
 impl fmt::Debug for Gpu {
@@ -63,8 +79,9 @@ impl fmt::Debug for Gpu {
     }
 }
 
-/// The preference of an adapter: hardware first, then lavapipe (Vulkan on the CPU), then GL.
-fn rank(info: &wgpu::AdapterInfo) -> u32 {
+/// The preference of an adapter, lowest first: hardware first, then lavapipe (Vulkan on the CPU),
+/// then GL.
+pub fn rank(info: &wgpu::AdapterInfo) -> u32 {
     use wgpu::DeviceType::*;
     match (info.device_type, info.backend) {
         (DiscreteGpu, _) => 0,
@@ -114,25 +131,79 @@ impl Gpu {
     /// Opens a device on a given adapter, with the adapter's own limits (wgpu's defaults cap
     /// storage buffers at 128 MiB and GL at WebGL2 levels).
     pub fn from_adapter(adapter: &wgpu::Adapter) -> Result<Self, GpuError> {
+        Self::with_limits(adapter, adapter.limits())
+    }
+
+    /// Opens a device on a given adapter with the given limits (lower than the adapter's to test
+    /// what does not fit; an adapter refuses more than its own).
+    pub fn with_limits(adapter: &wgpu::Adapter, limits: wgpu::Limits) -> Result<Self, GpuError> {
         let info = adapter.get_info();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("vitreous"),
-            required_limits: adapter.limits(),
-            // Timestamps time the frames, and f32 blending sums the layers, where the adapter has them.
-            required_features: adapter.features()
-                & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::FLOAT32_BLENDABLE),
-            ..Default::default()
-        }))
+        let (device, queue) = pollster::block_on(
+            adapter.request_device(&Self::descriptor(adapter, limits.clone())),
+        )
         .map_err(|e| GpuError::Device {
             adapter: info.name.clone(),
             message: e.to_string(),
         })?;
-        Ok(Self { device, queue, info })
+        let mut gpu = Self::from_parts(device, queue, info);
+        gpu.adapter = Some(adapter.clone());
+        gpu.limits = limits;
+        Ok(gpu)
     }
 
-    /// Wraps a device and queue the caller already has (its own wgpu program).
+    /// The device this library asks for: `limits`, and timestamps (to time the frames) and f32
+    /// blending (to sum the layers) where the adapter has them. For a program that opens the
+    /// device itself and hands it over with [`Gpu::from_parts`].
+    pub fn descriptor(adapter: &wgpu::Adapter, limits: wgpu::Limits) -> wgpu::DeviceDescriptor<'static> {
+        wgpu::DeviceDescriptor {
+            label: Some("vitreous"),
+            required_limits: limits,
+            required_features: adapter.features()
+                & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::FLOAT32_BLENDABLE),
+            ..Default::default()
+        }
+    }
+
+    /// Wraps a device and queue the caller already has (its own wgpu program). A lost device is
+    /// reported, but only [`Gpu::with_limits`] and [`Gpu::new`] can open a new one.
     pub fn from_parts(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Self {
-        Self { device, queue, info }
+        let lost = std::sync::Arc::new(std::sync::Mutex::new(None));
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut l) = flag.lock() {
+                *l = Some(format!("{reason:?}: {message}"));
+            }
+        });
+        let limits = device.limits();
+        Self {
+            device,
+            queue,
+            info,
+            adapter: None,
+            limits,
+            lost,
+        }
+    }
+
+    /// The driver's reason when the device has been lost, else `None`.
+    pub fn lost(&self) -> Option<String> {
+        self.lost.lock().ok().and_then(|l| l.clone())
+    }
+
+    /// Opens a new device on the same adapter, with the same limits, when this one is lost
+    /// (returns whether it did). What was prepared on the lost device must be prepared again.
+    pub fn revive(&mut self) -> Result<bool, GpuError> {
+        if self.lost().is_none() {
+            return Ok(false);
+        }
+        let Some(adapter) = self.adapter.clone() else {
+            return Err(GpuError::Lost {
+                what: "reopening the device".into(),
+                reason: "the device was handed over by the program, which must open a new one".into(),
+            });
+        };
+        *self = Self::with_limits(&adapter, self.limits.clone())?;
+        Ok(true)
     }
 
     /// Maps a `MAP_READ` buffer after the submitted work, waits, and returns its bytes.
@@ -189,12 +260,23 @@ impl Gpu {
 
     /// Runs `work` with wgpu's validation and out-of-memory errors captured (by error scopes on
     /// this thread) and returned as [`GpuError`]s instead of wgpu's default handler's panic.
+    /// A lost device (before or during the work) is [`GpuError::Lost`].
     pub fn checked<T>(&self, what: &str, work: impl FnOnce() -> Result<T, GpuError>) -> Result<T, GpuError> {
+        let lost = |reason| GpuError::Lost {
+            what: what.to_string(),
+            reason,
+        };
+        if let Some(reason) = self.lost() {
+            return Err(lost(reason));
+        }
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let out = work();
         let refused = pollster::block_on(validation.pop());
         let memory = pollster::block_on(oom.pop());
+        if let Some(reason) = self.lost() {
+            return Err(lost(reason));
+        }
         if let Some(e) = refused {
             return Err(GpuError::Refused {
                 what: what.to_string(),

@@ -6,12 +6,14 @@
 pub mod classify;
 pub mod device;
 pub mod prepare;
+pub mod present;
 pub mod render;
 pub mod solve;
 mod tessellate;
 pub mod timer;
 
 pub use device::{Backend, Gpu, GpuError};
+pub use present::Presenter;
 
 /// The WGSL sources, by name, for validation and for building pipelines.
 pub const SHADERS: &[(&str, &str)] = &[
@@ -38,6 +40,7 @@ pub const SHADERS: &[(&str, &str)] = &[
         ),
     ),
     ("composite.wgsl", include_str!("../shaders/composite.wgsl")),
+    ("present.wgsl", include_str!("../shaders/present.wgsl")),
     (
         "classify.wgsl",
         concat!(

@@ -113,31 +113,15 @@ pub fn solid_containing(scene: &Scene, p: DVec3) -> Option<usize> {
 
 /// The kept classes of every glass primitive for the scene's eye. With several primitives a
 /// class's id is the reference tracer's `(primitive + 1) << 16 | id` and its label is prefixed
-/// with the primitive's name.
-pub fn kept_classes(scene: &Scene) -> Result<Vec<KeptClass>, GpuError> {
+/// with the primitive's name. Classes of more than `max_events` events are left out; above the
+/// listing's depth (4), a box's [`deep_classes`] up to `max_events` are added.
+pub fn kept_classes(scene: &Scene, max_events: usize) -> Result<Vec<KeptClass>, GpuError> {
+    let listing = ClassOptions::default().max_events;
     let several = scene.glass.len() > 1;
     let mut out = Vec::new();
     for (pi, g) in scene.glass.iter().enumerate() {
         let solid = is_solid(&g.primitive);
-        let holds_objects = solid
-            && scene
-                .meshes
-                .iter()
-                .flat_map(|m| &m.positions)
-                .any(|p| g.primitive.glass().contains(*p));
-        let set = g
-            .primitive
-            .classes(
-                scene.camera.eye,
-                &ClassOptions {
-                    fresnel: scene.fresnel,
-                    // A cup is open: light that ends inside its wall's circle leaves by the top
-                    // and shows what is in the cup or behind it. Solid glass shows what is inside it.
-                    inside: !solid || holds_objects,
-                    ..ClassOptions::default()
-                },
-            )
-            .map_err(|e| GpuError::Work(format!("{}: {e}", g.name)))?;
+        let set = listing_of(scene, pi, max_events)?;
         out.extend(set.kept().map(|c| KeptClass {
             prim: pi,
             key: c.key,
@@ -155,8 +139,58 @@ pub fn kept_classes(scene: &Scene) -> Result<Vec<KeptClass>, GpuError> {
             slot: None,
         }));
     }
-    let deep = deep_classes(scene);
-    out.extend(deep);
+    if max_events > listing {
+        out.extend(deep_classes(scene, max_events));
+    }
+    Ok(out)
+}
+
+/// The class listing of glass primitive `pi` for the scene's eye, up to `max_events` (at most the
+/// listing's 4): every class, the pruned ones with their reason.
+pub fn listing_of(scene: &Scene, pi: usize, max_events: usize) -> Result<vitreous_core::ClassSet, GpuError> {
+    let g = scene
+        .glass
+        .get(pi)
+        .ok_or_else(|| GpuError::Work(format!("no glass primitive {pi}")))?;
+    let solid = is_solid(&g.primitive);
+    let holds_objects = solid
+        && scene
+            .meshes
+            .iter()
+            .flat_map(|m| &m.positions)
+            .any(|p| g.primitive.glass().contains(*p));
+    g.primitive
+        .classes(
+            scene.camera.eye,
+            &ClassOptions {
+                fresnel: scene.fresnel,
+                // A cup is open: light that ends inside its wall's circle leaves by the top
+                // and shows what is in the cup or behind it. Solid glass shows what is inside it.
+                inside: !solid || holds_objects,
+                max_events: max_events.min(ClassOptions::default().max_events),
+                ..ClassOptions::default()
+            },
+        )
+        .map_err(|e| GpuError::Work(format!("{}: {e}", g.name)))
+}
+
+/// The classes of every glass primitive that the listing prunes for the scene's eye: label (with
+/// the primitive's name when there are several) and reason.
+pub fn pruned_classes(scene: &Scene, max_events: usize) -> Result<Vec<(String, String)>, GpuError> {
+    let several = scene.glass.len() > 1;
+    let mut out = Vec::new();
+    for (pi, g) in scene.glass.iter().enumerate() {
+        for c in listing_of(scene, pi, max_events)?.all() {
+            if let Some(why) = c.pruned {
+                let label = if several {
+                    format!("{}:{}", g.name, c.label)
+                } else {
+                    c.label.clone()
+                };
+                out.push((label, why.to_string()));
+            }
+        }
+    }
     Ok(out)
 }
 
@@ -172,11 +206,11 @@ pub const DEEP_LIGHT: f64 = 2.0;
 /// exact classification of a 160 x 120 grid of eye rays; kept, the brightest first, where they
 /// carry [`DEEP_LIGHT`], leave the glass and are a parallel stack (which the GPU solves). Their id
 /// is the reference tracer's for paths beyond its listing, [`crate::reference::OTHER`].
-pub fn deep_classes(scene: &Scene) -> Vec<KeptClass> {
+pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
     use vitreous_core::f64::glass::{ClassifyLimits, classify};
     let listing = ClassOptions::default().max_events;
     let limits = ClassifyLimits {
-        max_events: super::classify::DEEP_EVENTS,
+        max_events: max_events.min(super::classify::DEEP_EVENTS),
         min_weight: MIN_WEIGHT,
         fresnel: scene.fresnel,
     };

@@ -64,6 +64,11 @@ pub struct RenderOptions {
     /// The GPU solvers' iteration budget per frame (Newton steps of the stack solver, and at most
     /// as many Gauss-Newton steps of the shooting solver; default 64, in effect until converged).
     pub max_iterations: u32,
+    /// The largest number of events of a drawn class, 1 to 8 (default 8). Up to 4 (the listing's
+    /// depth: every class of the chapter's figures) every class is listed; above, a box's deeper
+    /// classes are drawn where a grid of exact rays finds them carrying light. Light of deeper
+    /// paths shows the background.
+    pub max_events: usize,
 }
 
 impl Default for RenderOptions {
@@ -78,6 +83,7 @@ impl Default for RenderOptions {
             tolerance: Some(0.5),
             vertex_fresnel: false,
             max_iterations: 64,
+            max_events: super::classify::DEEP_EVENTS,
         }
     }
 }
@@ -131,7 +137,22 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     };
     // The classes, and which of them some (sub)pixel's eye ray takes.
     let class_start = Instant::now();
-    let kept = prepare::kept_classes(scene)?;
+    if !(1..=super::classify::DEEP_EVENTS).contains(&opts.max_events) {
+        return Err(GpuError::Work(format!(
+            "the largest number of events must be 1 to {}, not {}",
+            super::classify::DEEP_EVENTS,
+            opts.max_events
+        )));
+    }
+    let max_dim = gpu.device.limits().max_texture_dimension_2d;
+    if w == 0 || h == 0 || w > max_dim || h > max_dim {
+        return Err(GpuError::Limits(format!(
+            "an image of {w} x {h} samples ({} x {} pixels, {ss} x {ss} samples each); this adapter's \
+             textures are 1 to {max_dim} wide and high",
+            opts.width, opts.height
+        )));
+    }
+    let kept = prepare::kept_classes(scene, opts.max_events)?;
     let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
     let classifier =
         (!prims.is_empty()).then(|| super::classify::GlassClassifier::new(gpu, &prims, scene.fresnel));
@@ -334,6 +355,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     Ok(Renderer {
         mode: opts.mode,
         raster,
+        visible: slots.active.clone(),
         slots,
         classes,
         tessellated,
@@ -344,7 +366,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         glass_classify,
         camera: scene.camera,
         shaders,
-        left_out: left_out(scene),
+        left_out: left_out(scene, opts.max_events),
         iterations: opts.max_iterations.max(1),
         nv: nv as u32,
         ss,
@@ -354,11 +376,16 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
 }
 
 /// What the renderer leaves out of a scene.
-fn left_out(scene: &Scene) -> Vec<String> {
-    let mut out = vec![format!(
-        "paths of more than {} events at a primitive's surfaces",
-        vitreous_core::ClassOptions::default().max_events
-    )];
+fn left_out(scene: &Scene, max_events: usize) -> Vec<String> {
+    let listing = vitreous_core::ClassOptions::default().max_events;
+    let mut out = vec![if max_events > listing {
+        format!(
+            "paths of more than {listing} events at a primitive's surfaces, except a box's up to \
+             {max_events} that carry light on a grid of exact rays"
+        )
+    } else {
+        format!("paths of more than {max_events} events at a primitive's surfaces")
+    }];
     if scene.glass.len() > 1 {
         out.push("paths that meet two primitives (one piece of glass seen in or through another)".into());
     }
@@ -411,6 +438,23 @@ pub struct Renderer {
     ss: u32,
     out: (u32, u32),
     timer: Option<super::timer::Timer>,
+    /// Per slot, whether its layer is drawn: the active slots, less those hidden.
+    visible: Vec<bool>,
+}
+
+/// A slot of a frame (see [`Renderer::slots`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SlotInfo {
+    /// The slot.
+    pub slot: u32,
+    /// The tracer's id of its class ([`crate::reference::OTHER`] for classes beyond the listing).
+    pub id: u32,
+    /// Its label.
+    pub label: String,
+    /// Some sample's eye ray takes it.
+    pub active: bool,
+    /// Its layer is drawn.
+    pub visible: bool,
 }
 
 /// Where a frame's times come from.
@@ -531,7 +575,7 @@ impl Renderer {
         }
         let t2 = Instant::now();
         self.raster
-            .draw(gpu, &self.slots, &self.slots.active, self.timer.as_ref());
+            .draw(gpu, &self.slots, &self.visible, self.timer.as_ref());
         wait()?;
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
@@ -579,9 +623,103 @@ impl Renderer {
             self.raster.draw(gpu, &self.slots, &only, None);
             out.push((self.slots.id(s as u32), self.image_unchecked(gpu)?.rgba));
         }
-        // Leave the full frame in place.
-        self.raster.draw(gpu, &self.slots, active, None);
+        // Leave the frame in place.
+        self.raster.draw(gpu, &self.slots, &self.visible, None);
         Ok(out)
+    }
+
+    /// The frame's slots in drawing order: slot 0 the direct view, then the kept classes some ray
+    /// takes or could take, then the background (light no drawn class carries).
+    pub fn slots(&self) -> Vec<SlotInfo> {
+        (0..self.slots.len() as u32)
+            .map(|s| SlotInfo {
+                slot: s,
+                id: self.slots.id(s),
+                label: if s == 0 {
+                    "direct".into()
+                } else if s == self.slots.background() {
+                    "background (light of no drawn class)".into()
+                } else {
+                    self.slots.class(s).map_or_else(String::new, |c| c.label.clone())
+                },
+                active: self.slots.active[s as usize],
+                visible: self.visible[s as usize],
+            })
+            .collect()
+    }
+
+    /// Every kept class: id, label, triangles with a virtual vertex at every corner, solved on
+    /// the GPU, drawn (some sample's ray takes it); the direct view first.
+    pub fn classes(&self) -> &[(u32, String, usize, bool, bool)] {
+        &self.classes
+    }
+
+    /// What the renderer leaves out of this scene, in words.
+    pub fn left_out(&self) -> &[String] {
+        &self.left_out
+    }
+
+    /// The shaders (and variants) a frame runs.
+    pub fn shaders(&self) -> &[String] {
+        &self.shaders
+    }
+
+    /// Triangles after tessellation.
+    pub fn triangles(&self) -> usize {
+        self.tessellated
+    }
+
+    /// The preparation's milliseconds (classification, tessellation, solves).
+    pub fn prepare_ms(&self) -> f64 {
+        self.init_ms
+    }
+
+    /// The tracer's id of each slot (see [`Renderer::slots`]).
+    pub fn slot_ids(&self) -> Vec<u32> {
+        (0..self.slots.len() as u32).map(|s| self.slots.id(s)).collect()
+    }
+
+    /// Shows or hides a slot's layer in the next frames (a slot no ray takes stays hidden).
+    pub fn set_visible(&mut self, slot: u32, visible: bool) {
+        let s = slot as usize;
+        if s < self.visible.len() {
+            self.visible[s] = visible && self.slots.active[s];
+        }
+    }
+
+    /// Per slot, from the last frame's class map: the share of the samples it dominates and its
+    /// mean weight there (its Fresnel weight, or the share of the sample's light it carries).
+    pub fn shares(&self, gpu: &Gpu) -> Result<Vec<(f64, f64)>, GpuError> {
+        let ids = gpu.checked("the class shares", || self.raster.read(gpu, &self.raster.ids))?;
+        let mut sums = vec![(0usize, 0.0f64); self.slots.len()];
+        for px in ids.chunks_exact(3) {
+            let v = px[0].round() as usize;
+            if let Some(e) = v.checked_sub(1).and_then(|s| sums.get_mut(s)) {
+                e.0 += 1;
+                e.1 += px[1] as f64;
+            }
+        }
+        let n = (ids.len() / 3).max(1) as f64;
+        Ok(sums
+            .into_iter()
+            .map(|(c, w)| (c as f64 / n, if c > 0 { w / c as f64 } else { 0.0 }))
+            .collect())
+    }
+
+    /// The output size (before supersampling).
+    pub fn size(&self) -> (u32, u32) {
+        self.out
+    }
+
+    /// The samples per pixel along each axis.
+    pub fn supersample(&self) -> u32 {
+        self.ss
+    }
+
+    /// The accumulated image and the class-id target (slot + 1 and its weight in `r`, `g`), both
+    /// `supersample` times the output size; for [`super::Presenter`].
+    pub fn targets(&self) -> (&wgpu::Texture, &wgpu::Texture) {
+        (&self.raster.accum, &self.raster.ids)
     }
 
     /// The accumulated image of the last frame (linear RGB in `Rgba16Float`, `supersample` times the
