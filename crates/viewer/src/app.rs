@@ -127,6 +127,7 @@ impl App {
         cc: &eframe::CreationContext<'_>,
         scene: Option<String>,
         screenshot: Option<Screenshot>,
+        overlay: Option<f32>,
     ) -> Result<Self, String> {
         let rs = cc
             .wgpu_render_state
@@ -149,6 +150,10 @@ impl App {
         if let Some(s) = scene {
             settings.scene = s;
         }
+        if let Some(o) = overlay {
+            settings.overlay = o.clamp(0.0, 1.0);
+        }
+        let _ = tx.send(Command::Overlay(settings.overlay));
         let (base, source, load_error) = match assets::open(&settings.scene) {
             Ok(s) => (s, settings.scene.clone(), None),
             Err(e) => {
@@ -970,7 +975,8 @@ impl eframe::App for App {
         }
         if self.settings.side_panel {
             egui::Panel::right("side")
-                .default_size(340.0)
+                .default_size(360.0)
+                .size_range(260.0..=520.0)
                 .show(ui, |ui| self.side_panel(ui, &ctx));
         }
         egui::CentralPanel::default()

@@ -35,6 +35,9 @@ struct Args {
     /// The frames to render before the screenshot.
     #[arg(long, default_value_t = 3)]
     frames: u32,
+    /// Mix this much of the class map (0 to 1) into the image.
+    #[arg(long)]
+    overlay: Option<f32>,
     /// The window's inner size, WIDTHxHEIGHT in points.
     #[arg(long, default_value = "1280x800")]
     size: String,
@@ -118,11 +121,12 @@ fn main() {
         shot.as_ref()
             .map(|_| vitreous_render::assets::DEFAULT_SCENE.to_string())
     });
+    let overlay = args.overlay.filter(|o| o.is_finite());
     let run = eframe::run_native(
         "vitreous",
         options,
         Box::new(move |cc| {
-            app::App::new(cc, scene, shot)
+            app::App::new(cc, scene, shot, overlay)
                 .map(|a| Box::new(a) as Box<dyn eframe::App>)
                 .map_err(|e| e.into())
         }),

@@ -185,6 +185,11 @@ impl Gpu {
         }
     }
 
+    /// The adapter, where this side opened the device.
+    pub fn adapter(&self) -> Option<&wgpu::Adapter> {
+        self.adapter.as_ref()
+    }
+
     /// The driver's reason when the device has been lost, else `None`.
     pub fn lost(&self) -> Option<String> {
         self.lost.lock().ok().and_then(|l| l.clone())
@@ -266,12 +271,28 @@ impl Gpu {
             what: what.to_string(),
             reason,
         };
+        // A loss is reported by the device's callback, which runs when the device is polled.
+        let _ = self.device.poll(wgpu::PollType::Poll);
         if let Some(reason) = self.lost() {
             return Err(lost(reason));
         }
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let out = work();
+        // wgpu's own helpers panic on some failures of a lost device (a buffer mapped at
+        // creation): that, too, is an error here.
+        let out = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
+            Ok(out) => out,
+            Err(p) => {
+                let message = p
+                    .downcast_ref::<String>()
+                    .map(String::as_str)
+                    .or_else(|| p.downcast_ref::<&str>().copied())
+                    .unwrap_or("no message")
+                    .to_string();
+                Err(GpuError::Work(format!("wgpu failed during {what}: {message}")))
+            }
+        };
+        let _ = self.device.poll(wgpu::PollType::Poll);
         let refused = pollster::block_on(validation.pop());
         let memory = pollster::block_on(oom.pop());
         if let Some(reason) = self.lost() {

@@ -824,29 +824,40 @@ struct FrameU {
 }
 
 /// A texture's mip chain, each level the 2 x 2 box average of the one above in linear light
-/// (odd sizes clamp): the level count and the bytes, level after level.
-fn mip_chain(t: &crate::scene::Texture) -> (u32, Vec<u8>) {
-    let mut levels = 1;
-    let mut data: Vec<u8> = t.rgba.iter().flatten().copied().collect();
+/// (odd sizes clamp), from the first level no wider or higher than `max_dim` (a texture larger
+/// than the adapter allows is drawn from its smaller levels): the first level's size, the level
+/// count and the bytes, level after level. Works in f32 (16 bytes per texel of the largest level).
+fn mip_chain(t: &crate::scene::Texture, max_dim: u32) -> ((u32, u32), u32, Vec<u8>) {
+    let lut: Vec<f32> = (0..=255u8).map(|c| crate::srgb_to_linear(c) as f32).collect();
     let (mut w, mut h) = (t.width as usize, t.height as usize);
-    let mut cur: Vec<[f64; 4]> = t
+    let max = max_dim.max(1) as usize;
+    let mut data: Vec<u8> = Vec::new();
+    let mut first: Option<(u32, u32)> = None;
+    let mut levels = 0;
+    let fits = |w: usize, h: usize| w <= max && h <= max;
+    if fits(w, h) {
+        data.extend(t.rgba.iter().flatten());
+        first = Some((w as u32, h as u32));
+        levels = 1;
+    }
+    let mut cur: Vec<[f32; 4]> = t
         .rgba
         .iter()
         .map(|p| {
             [
-                crate::srgb_to_linear(p[0]),
-                crate::srgb_to_linear(p[1]),
-                crate::srgb_to_linear(p[2]),
-                p[3] as f64,
+                lut[p[0] as usize],
+                lut[p[1] as usize],
+                lut[p[2] as usize],
+                p[3] as f32,
             ]
         })
         .collect();
     while w > 1 || h > 1 {
         let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
-        let mut next = vec![[0.0; 4]; nw * nh];
+        let mut next = vec![[0.0f32; 4]; nw * nh];
         for j in 0..nh {
             for i in 0..nw {
-                let mut acc = [0.0; 4];
+                let mut acc = [0.0f32; 4];
                 for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                     let p = cur[(2 * j + dj).min(h - 1) * w + (2 * i + di).min(w - 1)];
                     for k in 0..4 {
@@ -856,19 +867,22 @@ fn mip_chain(t: &crate::scene::Texture) -> (u32, Vec<u8>) {
                 next[j * nw + i] = acc;
             }
         }
-        for p in &next {
-            data.extend([
-                crate::linear_to_srgb(p[0]),
-                crate::linear_to_srgb(p[1]),
-                crate::linear_to_srgb(p[2]),
-                p[3].round().clamp(0.0, 255.0) as u8,
-            ]);
-        }
         cur = next;
         (w, h) = (nw, nh);
-        levels += 1;
+        if fits(w, h) {
+            for p in &cur {
+                data.extend([
+                    crate::linear_to_srgb(p[0] as f64),
+                    crate::linear_to_srgb(p[1] as f64),
+                    crate::linear_to_srgb(p[2] as f64),
+                    p[3].round().clamp(0.0, 255.0) as u8,
+                ]);
+            }
+            first.get_or_insert((w as u32, h as u32));
+            levels += 1;
+        }
     }
-    (levels, data)
+    (first.unwrap_or((1, 1)), levels.max(1), data)
 }
 
 fn f16_to_f32(h: u16) -> f32 {
@@ -1171,14 +1185,14 @@ impl Raster {
             .textures
             .iter()
             .map(|t| {
-                let (levels, data) = mip_chain(t);
+                let ((tw, th), levels, data) = mip_chain(t, limits.max_texture_dimension_2d);
                 let tex = dev.create_texture_with_data(
                     &gpu.queue,
                     &wgpu::TextureDescriptor {
                         label: Some("texture"),
                         size: wgpu::Extent3d {
-                            width: t.width,
-                            height: t.height,
+                            width: tw,
+                            height: th,
                             depth_or_array_layers: 1,
                         },
                         mip_level_count: levels,

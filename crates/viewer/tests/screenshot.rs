@@ -1,0 +1,104 @@
+//! The viewer in a real window: `vitreous-viewer --screenshot` under Xvfb on the machine's
+//! adapter (lavapipe here). The screenshot must not be blank, and its scene area must match
+//! `vitreous render` of the same view within a FLIP bound. Without `xvfb-run` or an adapter
+//! the test says so loudly, and fails when `CI` is set.
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use vitreous_render::gpu::render::{RenderOptions, render};
+use vitreous_render::gpu::{Backend, Gpu};
+use vitreous_render::{assets, compare};
+
+fn skip(why: &str) {
+    if std::env::var_os("CI").is_some() {
+        panic!("CI is set and {why}");
+    }
+    eprintln!("\n*** SKIPPED: {why} ***\n");
+}
+
+fn on_path(tool: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
+}
+
+#[test]
+fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
+    if !on_path("xvfb-run") {
+        return skip("xvfb-run is not installed (apt-get install xvfb xauth)");
+    }
+    let gpu = match Gpu::new(Backend::Auto, None) {
+        Ok(g) => g,
+        Err(e) => return skip(&format!("there is no GPU: {e}")),
+    };
+    let dir: PathBuf = std::env::temp_dir().join(format!("vitreous-viewer-shot-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("viewer.png");
+    let scene_name = "cube-eraser";
+    let mut child = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(env!("CARGO_BIN_EXE_vitreous-viewer"))
+        .arg("--screenshot")
+        .arg(&png)
+        .args(["--scene", scene_name, "--frames", "3", "--size", "960x600"])
+        .env("VITREOUS_VIEWER_SETTINGS", dir.join("settings.json"))
+        .spawn()
+        .expect("xvfb-run starts");
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > Duration::from_secs(240) {
+            let _ = child.kill();
+            panic!("the viewer did not finish in 240 s");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(status.success(), "the viewer failed: {status}");
+    let shot = image::open(&png).expect("the screenshot is a PNG").to_rgba8();
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(png.with_extension("json")).unwrap()).unwrap();
+    let (ww, wh) = shot.dimensions();
+    assert_eq!(info["window"], serde_json::json!([ww, wh]));
+    // Not blank: the window holds many colours.
+    let mut colours: Vec<[u8; 4]> = shot.pixels().map(|p| p.0).collect();
+    colours.sort();
+    colours.dedup();
+    assert!(colours.len() > 200, "{} colours in the window", colours.len());
+    // The scene area, pixel for pixel.
+    let r: Vec<u32> = info["image"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap() as u32)
+        .collect();
+    let (x, y, w, h) = (r[0], r[1], r[2], r[3]);
+    assert!(
+        x + w <= ww && y + h <= wh && w >= 64 && h >= 64,
+        "image at {r:?} in {ww} x {wh}"
+    );
+    let mut crop = Vec::with_capacity((w * h * 4) as usize);
+    for j in y..y + h {
+        for i in x..x + w {
+            crop.extend(shot.get_pixel(i, j).0);
+        }
+    }
+    let scene = assets::builtin(scene_name).unwrap();
+    let ours = render(
+        &gpu,
+        &scene,
+        &RenderOptions {
+            width: w,
+            height: h,
+            ..RenderOptions::default()
+        },
+    )
+    .unwrap();
+    let (c, _) = compare::compare(&ours.rgba, &crop, w, h).unwrap();
+    eprintln!(
+        "viewer screenshot against vitreous render at {w} x {h}: FLIP {:.5}, PSNR {:.1} dB",
+        c.flip_mean, c.psnr_db
+    );
+    assert!(c.flip_mean < 0.01, "FLIP {}", c.flip_mean);
+}
