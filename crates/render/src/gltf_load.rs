@@ -25,12 +25,44 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
             source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
         });
     }
-    let (doc, buffers, images) =
-        guarded(path.display().to_string(), || gltf::import(path))?.map_err(gltf_err)?;
+    let (doc, buffers, images) = guarded(path.display().to_string(), || gltf::import(path))?
+        .map_err(|e| missing_file(path).unwrap_or_else(|| gltf_err(e)))?;
     let name = path
         .file_stem()
         .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
     build(&name, &doc, &buffers, &images)
+}
+
+/// When a file the glTF file refers to (a buffer, an image) is not there: the error naming it.
+fn missing_file(path: &Path) -> Option<SceneError> {
+    let g = guarded(String::new(), || gltf::Gltf::open(path)).ok()?.ok()?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let uris = g
+        .buffers()
+        .filter_map(|b| match b.source() {
+            gltf::buffer::Source::Uri(u) => Some(("buffer", b.index(), u)),
+            gltf::buffer::Source::Bin => None,
+        })
+        .chain(g.images().filter_map(|i| match i.source() {
+            gltf::image::Source::Uri { uri, .. } => Some(("image", i.index(), uri)),
+            gltf::image::Source::View { .. } => None,
+        }));
+    for (what, index, uri) in uris {
+        if uri.starts_with("data:") {
+            continue;
+        }
+        let file = dir.join(uri);
+        if !file.exists() {
+            return Some(SceneError::Io {
+                path: file,
+                source: std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    format!("no such file ({what} {index} of {})", path.display()),
+                ),
+            });
+        }
+    }
+    None
 }
 
 /// Loads a scene from the bytes of a `.glb` (or a `.gltf` whose buffers are embedded).
@@ -334,10 +366,33 @@ fn read_primitive(
     if prim.mode() != gltf::mesh::Mode::Triangles {
         return Err(SceneError::node(node, &place, "only triangle lists are drawn"));
     }
+    // Refused before it is read: more triangles than the loader holds.
+    let declared = prim
+        .indices()
+        .or_else(|| prim.get(&gltf::Semantic::Positions))
+        .map_or(0, |a| a.count())
+        / 3;
+    let before: usize = scene.meshes.iter().map(|m| m.indices.len()).sum();
+    if before.saturating_add(declared) > MAX_TRIANGLES {
+        return Err(SceneError::node(
+            node,
+            &place,
+            format!(
+                "{declared} triangles, with the {before} before them more than the {MAX_TRIANGLES} a scene may hold"
+            ),
+        ));
+    }
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let positions: Vec<DVec3> = reader
         .read_positions()
-        .ok_or_else(|| SceneError::node(node, &format!("{place} POSITION"), "missing"))?
+        .ok_or_else(|| {
+            let why = if prim.get(&gltf::Semantic::Positions).is_some() {
+                "its data lies outside its buffer (a buffer view or accessor past the end)"
+            } else {
+                "missing"
+            };
+            SceneError::node(node, &format!("{place} POSITION"), why)
+        })?
         .map(|p| world.transform_point3(DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)))
         .collect();
     if positions.iter().any(|p| !p.is_finite()) {
@@ -412,8 +467,25 @@ fn read_primitive(
     })
 }
 
+/// The most triangles a scene may hold (about 100 bytes each once loaded: 1.6 GB).
+pub const MAX_TRIANGLES: usize = 16_000_000;
+
+/// The most texels a texture may have (8192 x 8192: 256 MiB as RGBA8). The glTF reader decodes
+/// an image within the image library's default allocation limit (512 MiB) before this is checked.
+pub const MAX_TEXTURE_PIXELS: u64 = 8192 * 8192;
+
 fn to_rgba8(node: &str, d: &gltf::image::Data) -> Result<Texture, SceneError> {
     use gltf::image::Format;
+    if d.width as u64 * d.height as u64 > MAX_TEXTURE_PIXELS {
+        return Err(SceneError::node(
+            node,
+            "baseColorTexture",
+            format!(
+                "the image is {} x {}, more than the {MAX_TEXTURE_PIXELS} texels (8192 x 8192) a texture may have",
+                d.width, d.height
+            ),
+        ));
+    }
     let n = (d.width as usize) * (d.height as usize);
     let px: Vec<[u8; 4]> = match d.format {
         Format::R8G8B8A8 => d

@@ -31,7 +31,7 @@ fn a_lost_device_is_reported_and_the_next_render_revives_it() {
     let Some(mut gpu) = gpu() else { return };
     let scene = assets::builtin("cube-eraser").unwrap();
     let before = render(&gpu, &scene, &small(64, 48)).unwrap();
-    assert_eq!(gpu.revive().unwrap(), false, "a live device is kept");
+    assert!(!gpu.revive().unwrap(), "a live device is kept");
     gpu.device.destroy();
     match render(&gpu, &scene, &small(64, 48)) {
         Err(GpuError::Lost { what, reason }) => eprintln!("lost during {what}: {reason}"),

@@ -226,3 +226,24 @@ fn fuzz_findings_are_errors() {
     let e = load_slice(bytes, "fuzz").unwrap_err().to_string();
     assert!(e.contains("glTF"), "{e}");
 }
+
+#[test]
+fn the_fuzz_seeds_are_scenes() {
+    // The `scene` fuzz target starts from these (`fuzz/seeds/scene`): each must load, so that the
+    // fuzzer mutates scenes, not noise.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/seeds/scene");
+    let mut bad = Vec::new();
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        let bytes = std::fs::read(&path).unwrap();
+        match load_slice(&bytes, "seed") {
+            Ok(s) if !s.meshes.is_empty() && !s.glass.is_empty() => {}
+            Ok(_) => bad.push(format!("{}: no meshes or no glass", path.display())),
+            Err(e) => bad.push(format!("{}: {e}", path.display())),
+        }
+        n += 1;
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+    assert!(n >= 4, "{n} seeds");
+}

@@ -152,6 +152,14 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             opts.width, opts.height
         )));
     }
+    // More triangles than the tessellation may make are refused before any work.
+    let triangles: usize = scene.meshes.iter().map(|m| m.indices.len()).sum();
+    if triangles > opts.max_triangles {
+        return Err(GpuError::Limits(format!(
+            "the scene has {triangles} triangles, more than the {} the renderer is allowed (max_triangles)",
+            opts.max_triangles
+        )));
+    }
     let kept = prepare::kept_classes(scene, opts.max_events)?;
     let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
     let classifier =
@@ -163,6 +171,18 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             "{} classes to draw, at most {} fit",
             slots.len() - 2,
             MAX_SLOTS - 2
+        )));
+    }
+    // Virtual vertices (one per vertex and slot, at least) beyond a storage binding are refused
+    // before the tessellation and the solves.
+    let vertices: u64 = scene.meshes.iter().map(|m| m.positions.len() as u64).sum();
+    let binding = gpu.device.limits().max_storage_buffer_binding_size;
+    if vertices * slots.len() as u64 * 16 > binding {
+        return Err(GpuError::Limits(format!(
+            "{vertices} vertices seen through {} slots need at least {} bytes of virtual vertices; \
+             this adapter binds at most {binding}",
+            slots.len(),
+            vertices * slots.len() as u64 * 16
         )));
     }
     let solve_start = Instant::now();
