@@ -261,6 +261,10 @@ pub struct RenderArgs {
     /// The GPU solvers' iteration budget per frame (64: until converged).
     #[arg(long, default_value_t = 64)]
     pub iterations: u32,
+    /// The largest number of events of a drawn class, 1 to 8 (up to 4 every class is listed;
+    /// above, a box's deeper classes where they carry light).
+    #[arg(long, default_value_t = 8)]
+    pub max_events: usize,
     /// Frames to time after a warm-up (medians are reported).
     #[arg(long, default_value_t = 20)]
     pub repeat: u32,
@@ -301,6 +305,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             other => return Err(Failure(format!("--mode {other}: must be compute or vertex"))),
         },
         max_iterations: a.iterations.clamp(1, 64),
+        max_events: a.max_events,
         vertex_fresnel: match a.fresnel_weights.as_str() {
             "pixel" => false,
             "vertex" => true,

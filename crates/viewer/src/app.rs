@@ -452,7 +452,7 @@ impl App {
     }
 
     fn start_trace(&mut self, ctx: &egui::Context) {
-        let (Some(p), Some(sent)) = (&self.shown, &self.sent) else {
+        let Some(p) = &self.shown else {
             return;
         };
         let scene = match self.scene() {
@@ -467,7 +467,6 @@ impl App {
         let trace = Trace::start(Arc::new(scene), p.size.0, p.size.1, 2, move || {
             c.request_repaint()
         });
-        let _ = sent;
         self.trace = Some((trace, want, Instant::now()));
     }
 
@@ -753,8 +752,7 @@ impl App {
         // Input: orbit with the primary button, pan with the secondary or middle one (or with
         // shift), zoom with the wheel; R or a double click resets the view.
         let response = ui.allocate_rect(avail, egui::Sense::click_and_drag());
-        let (center, radius) = self.bounds;
-        let _ = center;
+        let radius = self.bounds.1;
         let mut moved = false;
         let mut orbit = self.orbit.unwrap_or(self.home);
         if response.dragged() {

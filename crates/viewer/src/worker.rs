@@ -29,7 +29,7 @@ pub enum Command {
     Overlay(f32),
     /// Each drawn class's contribution alone (the layer gallery).
     Layers,
-    /// Read the presented image back (to compare it with the reference).
+    /// Read the presented image back, without the class map (to compare it with the reference).
     ReadBack,
 }
 
@@ -188,7 +188,17 @@ fn run(gpu: &Gpu, current: &mut Option<Current>, overlay: &mut f32, c: Command) 
         }
         Command::ReadBack => {
             let cur = current.as_ref()?;
-            Some(match cur.presenter.read(gpu) {
+            // The image itself, without the class map mixed in.
+            let read = || -> Result<Vec<u8>, vitreous_render::gpu::GpuError> {
+                if cur.overlay > 0.0 {
+                    cur.presenter.run(gpu, 0.0)?;
+                    let rgba = cur.presenter.read(gpu)?;
+                    cur.presenter.run(gpu, cur.overlay)?;
+                    return Ok(rgba);
+                }
+                cur.presenter.read(gpu)
+            };
+            Some(match read() {
                 Ok(rgba) => Report::Image(rgba, cur.renderer.size()),
                 Err(e) => Report::Failed {
                     generation: 0,
