@@ -273,9 +273,14 @@ impl App {
         RenderOptions {
             width: size.0,
             height: size.1,
-            // While the view moves, a cheaper image; the full one when it stops.
+            // While the view moves, a cheaper image (one sample per pixel, a coarser
+            // tessellation: fewer vertices to solve); the full one when it stops.
             supersample: if self.interacting { 1 } else { st.supersample },
-            tolerance: Some(st.tolerance),
+            tolerance: Some(if self.interacting {
+                (4.0 * st.tolerance).max(2.0)
+            } else {
+                st.tolerance
+            }),
             mode: if st.mode == "vertex" {
                 Mode::Vertex
             } else {
@@ -508,102 +513,106 @@ impl App {
     }
 
     fn side_panel(&mut self, ui: &mut egui::Ui, ctx: &egui::Context) {
-        egui::ScrollArea::vertical().show(ui, |ui| {
-            ui.heading("Scene");
-            let mut pick: Option<String> = None;
-            egui::ComboBox::from_id_salt("scene")
-                .selected_text(&self.source)
-                .show_ui(ui, |ui| {
-                    for (name, about) in assets::SCENES {
-                        if ui
-                            .selectable_label(self.source == *name, *name)
-                            .on_hover_text(*about)
-                            .clicked()
-                        {
-                            pick = Some(name.to_string());
-                        }
-                    }
-                });
-            if let Some(p) = pick {
-                self.open(&p);
-            }
-            ui.separator();
-            ui.heading("Glass");
-            let mut changed = false;
-            for (gi, g) in self.base.glass.iter().enumerate() {
-                let Some(e) = self.edits.get_mut(gi) else {
-                    continue;
-                };
-                egui::CollapsingHeader::new(&g.name)
-                    .default_open(gi == 0)
-                    .show(ui, |ui| {
-                        ui.horizontal(|ui| {
-                            ui.label("IOR");
-                            changed |= ui
-                                .add(egui::Slider::new(&mut e.ior, 1.0..=3.0).max_decimals(3))
-                                .changed();
-                        });
-                        ui.horizontal_wrapped(|ui| {
-                            for (name, n) in PRESETS {
-                                if ui.selectable_label(e.ior == *n, format!("{name} {n}")).clicked() {
-                                    e.ior = *n;
-                                    changed = true;
-                                }
+        egui::ScrollArea::vertical()
+            .auto_shrink([false, false])
+            .show(ui, |ui| {
+                ui.heading("Scene");
+                let mut pick: Option<String> = None;
+                egui::ComboBox::from_id_salt("scene")
+                    .selected_text(&self.source)
+                    .show_ui(ui, |ui| {
+                        for (name, about) in assets::SCENES {
+                            if ui
+                                .selectable_label(self.source == *name, *name)
+                                .on_hover_text(*about)
+                                .clicked()
+                            {
+                                pick = Some(name.to_string());
                             }
-                        });
-                        for (k, name) in Edit::names(&g.primitive).iter().enumerate() {
-                            ui.horizontal(|ui| {
-                                ui.label(*name);
-                                changed |= ui
-                                    .add(egui::DragValue::new(&mut e.dims[k]).speed(0.01).range(0.0..=1e6))
-                                    .changed();
-                            });
                         }
                     });
-            }
-            if ui.button("Undo the edits").clicked() {
-                self.edits = self.base.glass.iter().map(|g| Edit::of(&g.primitive)).collect();
-                changed = true;
-            }
-            if changed {
-                self.edit_count += 1;
-            }
-            if let Some(e) = &self.edit_error {
-                ui.colored_label(Color32::LIGHT_RED, e);
-            }
-            ui.separator();
-            ui.heading("Rendering");
-            let st = &mut self.settings;
-            egui::ComboBox::from_label("Fresnel")
-                .selected_text(&st.fresnel)
-                .show_ui(ui, |ui| {
-                    for f in ["exact", "schlick", "off"] {
-                        ui.selectable_value(&mut st.fresnel, f.to_string(), f);
-                    }
+                if let Some(p) = pick {
+                    self.open(&p);
+                }
+                ui.separator();
+                ui.heading("Glass");
+                let mut changed = false;
+                for (gi, g) in self.base.glass.iter().enumerate() {
+                    let Some(e) = self.edits.get_mut(gi) else {
+                        continue;
+                    };
+                    egui::CollapsingHeader::new(&g.name)
+                        .default_open(gi == 0)
+                        .show(ui, |ui| {
+                            ui.horizontal(|ui| {
+                                ui.label("IOR");
+                                changed |= ui
+                                    .add(egui::Slider::new(&mut e.ior, 1.0..=3.0).max_decimals(3))
+                                    .changed();
+                            });
+                            ui.horizontal_wrapped(|ui| {
+                                for (name, n) in PRESETS {
+                                    if ui.selectable_label(e.ior == *n, format!("{name} {n}")).clicked() {
+                                        e.ior = *n;
+                                        changed = true;
+                                    }
+                                }
+                            });
+                            for (k, name) in Edit::names(&g.primitive).iter().enumerate() {
+                                ui.horizontal(|ui| {
+                                    ui.label(*name);
+                                    changed |= ui
+                                        .add(
+                                            egui::DragValue::new(&mut e.dims[k]).speed(0.01).range(0.0..=1e6),
+                                        )
+                                        .changed();
+                                });
+                            }
+                        });
+                }
+                if ui.button("Undo the edits").clicked() {
+                    self.edits = self.base.glass.iter().map(|g| Edit::of(&g.primitive)).collect();
+                    changed = true;
+                }
+                if changed {
+                    self.edit_count += 1;
+                }
+                if let Some(e) = &self.edit_error {
+                    ui.colored_label(Color32::LIGHT_RED, e);
+                }
+                ui.separator();
+                ui.heading("Rendering");
+                let st = &mut self.settings;
+                egui::ComboBox::from_label("Fresnel")
+                    .selected_text(&st.fresnel)
+                    .show_ui(ui, |ui| {
+                        for f in ["exact", "schlick", "off"] {
+                            ui.selectable_value(&mut st.fresnel, f.to_string(), f);
+                        }
+                    });
+                ui.add(egui::Slider::new(&mut st.max_events, 1..=8).text("largest number of events"));
+                ui.add(
+                    egui::Slider::new(&mut st.tolerance, 0.1..=8.0)
+                        .logarithmic(true)
+                        .text("tolerance (px)"),
+                );
+                ui.horizontal(|ui| {
+                    ui.label("solve");
+                    ui.radio_value(&mut st.mode, "compute".to_string(), "compute pass");
+                    ui.radio_value(&mut st.mode, "vertex".to_string(), "vertex shader");
                 });
-            ui.add(egui::Slider::new(&mut st.max_events, 1..=8).text("largest number of events"));
-            ui.add(
-                egui::Slider::new(&mut st.tolerance, 0.1..=8.0)
-                    .logarithmic(true)
-                    .text("tolerance (px)"),
-            );
-            ui.horizontal(|ui| {
-                ui.label("solve");
-                ui.radio_value(&mut st.mode, "compute".to_string(), "compute pass");
-                ui.radio_value(&mut st.mode, "vertex".to_string(), "vertex shader");
+                ui.add(egui::Slider::new(&mut st.supersample, 1..=4).text("supersampling"));
+                ui.add(egui::Slider::new(&mut st.resolution_divisor, 1..=4).text("resolution divisor"));
+                let before = st.overlay;
+                ui.add(egui::Slider::new(&mut st.overlay, 0.0..=1.0).text("class map"));
+                if st.overlay != before {
+                    let _ = self.tx.send(Command::Overlay(self.settings.overlay));
+                }
+                ui.separator();
+                self.reference_ui(ui, ctx);
+                ui.separator();
+                self.classes_ui(ui);
             });
-            ui.add(egui::Slider::new(&mut st.supersample, 1..=4).text("supersampling"));
-            ui.add(egui::Slider::new(&mut st.resolution_divisor, 1..=4).text("resolution divisor"));
-            let before = st.overlay;
-            ui.add(egui::Slider::new(&mut st.overlay, 0.0..=1.0).text("class map"));
-            if st.overlay != before {
-                let _ = self.tx.send(Command::Overlay(self.settings.overlay));
-            }
-            ui.separator();
-            self.reference_ui(ui, ctx);
-            ui.separator();
-            self.classes_ui(ui);
-        });
     }
 
     fn reference_ui(&mut self, ui: &mut egui::Ui, ctx: &egui::Context) {
@@ -673,7 +682,9 @@ impl App {
                     let (r, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
                     ui.painter()
                         .rect_filled(r, 2.0, Color32::from_rgb(c[0], c[1], c[2]));
-                    ui.label(&s.label);
+                    // A fixed width: the longest labels would widen the panel past the window.
+                    ui.add_sized([200.0, 14.0], egui::Label::new(&s.label).truncate())
+                        .on_hover_text(&s.label);
                 });
                 let (share, weight) = p.shares.get(s.slot as usize).copied().unwrap_or_default();
                 ui.label(format!("{:.1} %", 100.0 * share));
@@ -738,12 +749,9 @@ impl App {
     fn central(&mut self, ui: &mut egui::Ui) {
         let avail = ui.available_rect_before_wrap();
         let ppp = ui.ctx().pixels_per_point();
-        let halves = self.view == View::SideBySide && self.reference.is_some();
-        let width_pts = if halves {
-            avail.width() / 2.0
-        } else {
-            avail.width()
-        };
+        // The render's size is the area's, whatever is shown (side by side, both images are drawn
+        // at half scale: the reference stays the view's).
+        let width_pts = avail.width();
         let div = self.settings.resolution_divisor.max(1) as f32;
         let size_px = (
             ((width_pts * ppp / div).floor() as u32).max(16),
@@ -800,8 +808,9 @@ impl App {
             (avail.min.x * ppp).round() / ppp,
             (avail.min.y * ppp).round() / ppp,
         );
-        let draw = |ui: &mut egui::Ui, id: egui::TextureId, at: egui::Pos2, size: (u32, u32)| {
-            let r = egui::Rect::from_min_size(at, egui::vec2(size.0 as f32, size.1 as f32) * div / ppp);
+        let draw = |ui: &mut egui::Ui, id: egui::TextureId, at: egui::Pos2, size: (u32, u32), scale: f32| {
+            let r =
+                egui::Rect::from_min_size(at, egui::vec2(size.0 as f32, size.1 as f32) * div * scale / ppp);
             ui.painter().image(
                 id,
                 r,
@@ -823,9 +832,15 @@ impl App {
         let size = p.size;
         match (self.view, &self.reference, &self.flip) {
             (View::SideBySide, Some(r), _) => {
-                let a = draw(ui, id, origin, size);
+                let a = draw(ui, id, origin, size, 0.5);
                 let at = egui::pos2(a.max.x, origin.y);
-                draw(ui, r.texture.id(), at, r.size);
+                draw(
+                    ui,
+                    r.texture.id(),
+                    at,
+                    r.size,
+                    0.5 * size.0 as f32 / r.size.0.max(1) as f32,
+                );
                 ui.painter().text(
                     at + egui::vec2(6.0, 6.0),
                     egui::Align2::LEFT_TOP,
@@ -835,7 +850,7 @@ impl App {
                 );
             }
             (View::Flip, _, Some((t, mean))) => {
-                draw(ui, t.id(), origin, size);
+                draw(ui, t.id(), origin, size, 1.0);
                 ui.painter().text(
                     origin + egui::vec2(6.0, 6.0),
                     egui::Align2::LEFT_TOP,
@@ -845,7 +860,7 @@ impl App {
                 );
             }
             _ => {
-                let r = draw(ui, id, origin, size);
+                let r = draw(ui, id, origin, size, 1.0);
                 self.image_rect_px = Some([
                     (r.min.x * ppp).round() as u32,
                     (r.min.y * ppp).round() as u32,
