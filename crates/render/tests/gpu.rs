@@ -705,5 +705,16 @@ fn the_same_scene_renders_the_same_bits() {
         assert!(a.rgba == b.rgba, "{name}: two renders differ");
         assert_eq!(a.class_ids, b.class_ids, "{name}: two class maps differ");
         assert_eq!(a.tessellated_triangles, b.tessellated_triangles);
+        // The preparation runs on rayon's threads: one thread gives the same bits.
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| render(&gpu, &scene, &opts).unwrap());
+        assert!(one.rgba == a.rgba, "{name}: one thread renders other bits");
+        assert_eq!(
+            one.class_ids, a.class_ids,
+            "{name}: one thread classifies otherwise"
+        );
     }
 }
