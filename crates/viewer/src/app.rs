@@ -479,7 +479,13 @@ impl App {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
                 if ui.button("Open...").clicked() {
-                    let dir = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
+                    // The folder of the scene open, if it is a file, else the working folder.
+                    let dir = std::path::Path::new(&self.source)
+                        .parent()
+                        .filter(|d| d.is_dir() && !d.as_os_str().is_empty())
+                        .map(std::path::Path::to_path_buf)
+                        .or_else(|| std::env::current_dir().ok())
+                        .unwrap_or_else(|| PathBuf::from("."));
                     self.browser = Some(Browser::new(dir));
                     ui.close();
                 }
