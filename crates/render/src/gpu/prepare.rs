@@ -437,6 +437,9 @@ pub struct Meshes {
     pub ranges: Vec<(u32, u32, usize)>,
     /// The size of the scene (the diagonal of the meshes' and the eye's bounds).
     pub size: f64,
+    /// Per vertex, each drawn class's virtual vertex as the adaptive tessellation solved it
+    /// ([`virtual_vertex`], in slot order); empty without the adaptive tessellation.
+    pub known: Vec<Vec<Option<DVec3>>>,
 }
 
 /// The extended solve the GPU does for a stack class (the planes beyond the faces, no check of
@@ -578,22 +581,27 @@ pub fn tessellate_meshes(
         tris: Vec::new(),
         ranges: Vec::new(),
         size,
+        known: Vec::new(),
     };
     for m in &scene.meshes {
         let (p, u, t) = tessellate(&m.positions, &m.uvs, &m.indices, max_edge * size, max_triangles);
         let (p, u, t) = match tolerance {
-            Some(tol) if !drawn.is_empty() => adaptive(
-                &p,
-                &u,
-                &t,
-                drawn.len(),
-                &virtual_pos,
-                &project,
-                &visible,
-                tol,
-                max_triangles,
-                10,
-            ),
+            Some(tol) if !drawn.is_empty() => {
+                let (p, u, t, known) = adaptive(
+                    &p,
+                    &u,
+                    &t,
+                    drawn.len(),
+                    &virtual_pos,
+                    &project,
+                    &visible,
+                    tol,
+                    max_triangles,
+                    10,
+                );
+                out.known.extend(known);
+                (p, u, t)
+            }
             _ => (p, u, t),
         };
         let base = out.positions.len() as u32;
@@ -609,16 +617,32 @@ pub fn tessellate_meshes(
 /// The virtual vertices of a class the GPU does not solve, by the core (f64), relative to the eye
 /// in `xyz`, `w` 0 where solved and 1 where not: in chunks of neighbouring vertices, a cylinder's
 /// each warm-started from the one before.
+/// `known(i)`: vertex `i`'s virtual vertex as already solved by [`virtual_vertex`] (by the
+/// tessellation), used where the core's solve would be the same (a ball's and a box's; a
+/// cylinder's is warm-started here, so solved again).
 pub fn solve_on_cpu(
     scene: &Scene,
     class: &KeptClass,
     positions: &[DVec3],
     opts: &SolveOptions,
+    known: Option<&(dyn Fn(usize) -> Option<DVec3> + Sync)>,
 ) -> Vec<[f32; 4]> {
     let eye = scene.camera.eye;
     let Some(g) = scene.glass.get(class.prim) else {
         return vec![[0.0, 0.0, 0.0, 1.0]; positions.len()];
     };
+    if let Some(known) = known.filter(|_| !matches!(g.primitive, Primitive::Cylinder(_))) {
+        return (0..positions.len())
+            .into_par_iter()
+            .map(|i| match known(i) {
+                Some(v) => {
+                    let r = (v - eye).as_vec3();
+                    [r.x, r.y, r.z, 0.0]
+                }
+                None => [0.0, 0.0, 0.0, 1.0],
+            })
+            .collect();
+    }
     positions
         .par_chunks(64)
         .flat_map_iter(|chunk| {

@@ -233,7 +233,16 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             vv.extend_from_slice(&solved[next_stack * nv..(next_stack + 1) * nv]);
             next_stack += 1;
         } else {
-            vv.extend(prepare::solve_on_cpu(scene, &slots.kept[ki], positions, &sopts));
+            let known = |i: usize| meshes.known[i][k];
+            let known: Option<&(dyn Fn(usize) -> Option<glam::DVec3> + Sync)> =
+                (meshes.known.len() == nv).then_some(&known);
+            vv.extend(prepare::solve_on_cpu(
+                scene,
+                &slots.kept[ki],
+                positions,
+                &sopts,
+                known,
+            ));
         }
     }
     // The background slot draws nothing.

@@ -57,7 +57,7 @@ pub fn adaptive(
     tolerance: f64,
     max_triangles: usize,
     max_levels: usize,
-) -> (Vec<DVec3>, Vec<[f64; 2]>, Vec<[u32; 3]>) {
+) -> Adaptive {
     use rayon::prelude::*;
     use std::collections::HashMap;
     let mut pos = positions.to_vec();
@@ -71,11 +71,15 @@ pub fn adaptive(
         (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt(),
         _ => 0.0,
     };
+    // An edge judged whole stays whole: its ends and their virtual vertices do not change, so it
+    // is not judged (its midpoint not solved) again in later rounds.
+    let mut settled: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
     for _ in 0..max_levels {
         let mut edges: Vec<(u32, u32)> = tris
             .iter()
             .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
             .map(|(a, b)| (a.min(b), a.max(b)))
+            .filter(|e| !settled.contains(e))
             .collect();
         edges.sort_unstable();
         edges.dedup();
@@ -115,6 +119,9 @@ pub fn adaptive(
         }
         let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
         for (k, &(a, b)) in edges.iter().enumerate() {
+            if judged[k].is_none() {
+                settled.insert((a, b));
+            }
             if let Some(v) = judged[k].clone() {
                 vp.push(v);
                 pos.push(0.5 * (pos[a as usize] + pos[b as usize]));
@@ -145,8 +152,12 @@ pub fn adaptive(
             break;
         }
     }
-    (pos, uv, tris)
+    (pos, uv, tris, vp)
 }
+
+/// What [`adaptive`] makes: positions, uvs, triangles, and per vertex each class's virtual vertex
+/// (as `virtual_pos` gave it).
+pub type Adaptive = (Vec<DVec3>, Vec<[f64; 2]>, Vec<[u32; 3]>, Vec<Vec<Option<DVec3>>>);
 
 #[cfg(test)]
 mod tests {
@@ -185,7 +196,7 @@ mod tests {
         let tris = [[0, 1, 2], [0, 2, 3]];
         let bend = |_c: usize, p: DVec3| Some(DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z));
         let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
-        let (p, _, t) = adaptive(
+        let (p, _, t, vp) = adaptive(
             &pos,
             &[[0.0, 0.0]; 4],
             &tris,
@@ -198,6 +209,9 @@ mod tests {
             10,
         );
         assert!(t.len() > 2, "no split");
+        // The virtual vertices come with the vertices.
+        assert_eq!(vp.len(), p.len());
+        assert!(vp.iter().zip(&p).all(|(v, q)| v[0] == bend(0, *q)));
         assert!((area(&p, &t) - 16.0).abs() < 1e-9, "area {}", area(&p, &t));
         // Conforming: every edge is shared by at most two triangles, and no vertex lies inside
         // another triangle's edge (a T-junction, where a crack would open).
