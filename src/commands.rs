@@ -292,7 +292,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         other => return Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
     };
     let scene = scene(&a.scene)?;
-    let gpu = Gpu::new(backend, a.adapter.as_deref())?;
+    let mut gpu = Gpu::new(backend, a.adapter.as_deref())?;
     let opts = RenderOptions {
         width: a.width,
         height: a.height,
@@ -333,12 +333,24 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         return Err(Failure(format!("--repeat {}: must be in 1..=10000", a.repeat)));
     }
     let prepare = std::time::Instant::now();
-    let renderer = vitreous::render::gpu::render::Renderer::new(&gpu, &scene, &opts)?;
+    use vitreous::render::gpu::{GpuError, render::Renderer};
+    let mut renderer = Renderer::new(&gpu, &scene, &opts)?;
     let prepare_ms = prepare.elapsed().as_secs_f64() * 1e3;
     renderer.frame(&gpu)?; // warm-up
     let mut times = Vec::with_capacity(a.repeat as usize);
-    for _ in 0..a.repeat {
-        times.push(renderer.frame(&gpu)?);
+    let mut revived = false;
+    while times.len() < a.repeat as usize {
+        match renderer.frame(&gpu) {
+            Ok(t) => times.push(t),
+            // A device lost while timing is replaced once, and the scene prepared again.
+            Err(e @ GpuError::Lost { .. }) if !revived => {
+                eprintln!("warning: {e}; opening a new device and preparing again");
+                gpu.revive()?;
+                renderer = Renderer::new(&gpu, &scene, &opts)?;
+                revived = true;
+            }
+            Err(e) => return Err(e.into()),
+        }
     }
     let frame = renderer.image(&gpu)?;
     if let Some(dir) = &a.layers {

@@ -4,7 +4,7 @@
 //! light; the largest number of events cuts the listing. Without an adapter these tests say so
 //! loudly, and fail when `CI` is set.
 use vitreous_render::assets;
-use vitreous_render::gpu::render::{RenderOptions, Renderer, render};
+use vitreous_render::gpu::render::{RenderOptions, Renderer, render, render_reviving};
 use vitreous_render::gpu::{Backend, Gpu, GpuError, Presenter};
 
 fn gpu() -> Option<Gpu> {
@@ -38,10 +38,15 @@ fn a_lost_device_is_reported_and_the_next_render_revives_it() {
         other => panic!("expected a lost device, got {:?}", other.map(|f| f.width)),
     }
     assert!(gpu.lost().is_some());
-    assert!(gpu.revive().unwrap(), "a lost device is replaced");
+    // The next render recreates the device.
+    let after = render_reviving(&mut gpu, &scene, &small(64, 48)).unwrap();
     assert!(gpu.lost().is_none());
-    let after = render(&gpu, &scene, &small(64, 48)).unwrap();
     assert!(before.rgba == after.rgba, "the new device renders the same image");
+    // And so does an explicit revival.
+    gpu.device.destroy();
+    assert!(render(&gpu, &scene, &small(64, 48)).is_err());
+    assert!(gpu.revive().unwrap(), "a lost device is replaced");
+    assert!(render(&gpu, &scene, &small(64, 48)).unwrap().rgba == before.rgba);
 }
 
 #[test]

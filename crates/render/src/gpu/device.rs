@@ -232,6 +232,47 @@ impl Gpu {
         Ok(bytes)
     }
 
+    /// Copies a texture's first level back, rows tightly packed (the copy pads them to 256 bytes).
+    pub fn read_texture(&self, texture: &wgpu::Texture) -> Result<Vec<u8>, GpuError> {
+        let (w, h) = (texture.width(), texture.height());
+        let texel = texture
+            .format()
+            .block_copy_size(Some(wgpu::TextureAspect::All))
+            .ok_or_else(|| GpuError::Work(format!("{:?} cannot be read back", texture.format())))?;
+        let packed = (w * texel) as usize;
+        let row = (w * texel).div_ceil(256) * 256;
+        let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("read-back"),
+            size: (row * h) as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
+        enc.copy_texture_to_buffer(
+            texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buf,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.queue.submit([enc.finish()]);
+        let data = self.read_mapped(&buf)?;
+        Ok((0..h as usize)
+            .flat_map(|j| data[j * row as usize..j * row as usize + packed].iter().copied())
+            .collect())
+    }
+
     /// A compute pipeline of one of [`super::SHADERS`], entry point `main`, layout from the shader.
     pub fn compute_pipeline(&self, shader: &str) -> wgpu::ComputePipeline {
         self.compute_variant(shader, &[])

@@ -244,33 +244,6 @@ impl Presenter {
 
     /// Reads the presented texture back (RGBA8, for tests and screenshots).
     pub fn read(&self, gpu: &Gpu) -> Result<Vec<u8>, GpuError> {
-        let (w, h) = (self.target.width(), self.target.height());
-        let row = (w * 4).div_ceil(256) * 256;
-        let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("present read-back"),
-            size: (row * h) as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
-        enc.copy_texture_to_buffer(
-            self.target.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buf,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(row),
-                    rows_per_image: Some(h),
-                },
-            },
-            self.target.size(),
-        );
-        gpu.queue.submit([enc.finish()]);
-        let data = gpu.read_mapped(&buf)?;
-        Ok((0..h as usize)
-            .flat_map(|j| data[j * row as usize..j * row as usize + 4 * w as usize].to_vec())
-            .collect())
+        gpu.read_texture(&self.target)
     }
 }

@@ -127,6 +127,14 @@ pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, G
     Ok(f)
 }
 
+/// [`render`] on a device that may have been lost: a lost device is replaced first (on the same
+/// adapter, [`Gpu::revive`]), so that after a loss, reported as [`GpuError::Lost`] by the render
+/// it happened in, the next render recreates the device.
+pub fn render_reviving(gpu: &mut Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, GpuError> {
+    gpu.revive()?;
+    render(gpu, scene, opts)
+}
+
 fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, GpuError> {
     let ss = opts.supersample.clamp(1, 4);
     let (w, h) = (opts.width * ss, opts.height * ss);
@@ -1405,56 +1413,21 @@ impl Raster {
 
     /// Reads one of the `Rgba16Float` targets back, RGB.
     fn read(&self, gpu: &Gpu, accum: &wgpu::Texture) -> Result<Vec<f32>, GpuError> {
-        let dev = &gpu.device;
-        let (w, h) = (self.w, self.h);
-        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
-        // Read back the accumulated image: rows padded to 256 bytes.
+        // RGB of each texel, from f32 or half floats.
+        let data = gpu.read_texture(accum)?;
         let texel = if accum.format() == wgpu::TextureFormat::Rgba32Float {
             16
         } else {
             8
         };
-        let row = (w * texel).div_ceil(256) * 256;
-        let read = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("read-back"),
-            size: (row * h) as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: accum,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &read,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(row),
-                    rows_per_image: Some(h),
-                },
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-        );
-        gpu.queue.submit([enc.finish()]);
-        let data = gpu.read_mapped(&read)?;
-        let mut linear = Vec::with_capacity((w * h * 3) as usize);
-        for j in 0..h as usize {
-            let r = &data[j * row as usize..j * row as usize + (w * texel) as usize];
-            for px in r.chunks_exact(texel as usize) {
-                for c in 0..3 {
-                    linear.push(if texel == 16 {
-                        f32::from_le_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])
-                    } else {
-                        f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]]))
-                    });
-                }
+        let mut linear = Vec::with_capacity(data.len() / texel * 3);
+        for px in data.chunks_exact(texel) {
+            for c in 0..3 {
+                linear.push(if texel == 16 {
+                    f32::from_le_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])
+                } else {
+                    f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]]))
+                });
             }
         }
         Ok(linear)
