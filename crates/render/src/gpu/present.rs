@@ -162,22 +162,14 @@ impl Presenter {
                 },
             ],
         });
-        let target = dev.create_texture(&wgpu::TextureDescriptor {
-            label: Some("presented frame"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+        let target = gpu.texture_2d(
+            "presented frame",
+            (w, h),
+            FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        );
         let view = target.create_view(&Default::default());
         Self {
             pipeline,

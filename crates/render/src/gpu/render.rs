@@ -1007,22 +1007,7 @@ impl Raster {
         let usage_rt = wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC;
-        let tex2d = |label: &str, format, usage| {
-            dev.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
+        let tex2d = |label: &str, format, usage| gpu.texture_2d(label, (w, h), format, usage);
         let layer = tex2d("layer", hdr, usage_rt);
         // The sum of the layers in f32 where the device blends it (a half float's rounding, added
         // over dozens of layers, shows), else in half floats.
