@@ -163,8 +163,8 @@ impl App {
                 (s, name, Some(e.to_string()))
             }
         };
-        if let (Some(shot), Some(e)) = (&screenshot, &load_error) {
-            return Err(format!("{}: {e}", shot.path.display()));
+        if let (Some(_), Some(e)) = (&screenshot, &load_error) {
+            return Err(e.clone());
         }
         let mut app = Self {
             saved: settings.clone(),

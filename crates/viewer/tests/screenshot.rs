@@ -21,6 +21,59 @@ fn on_path(tool: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
 }
 
+/// Runs the viewer under Xvfb with `args`, within 240 s: its status and its standard error.
+fn viewer(args: &[&std::ffi::OsStr], settings: &std::path::Path) -> (std::process::ExitStatus, String) {
+    let err = settings.with_extension("stderr");
+    let mut child = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(env!("CARGO_BIN_EXE_vitreous-viewer"))
+        .args(args)
+        .env("VITREOUS_VIEWER_SETTINGS", settings)
+        .stderr(std::fs::File::create(&err).unwrap())
+        .spawn()
+        .expect("xvfb-run starts");
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > Duration::from_secs(240) {
+            let _ = child.kill();
+            panic!("the viewer did not finish in 240 s");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    (status, std::fs::read_to_string(&err).unwrap_or_default())
+}
+
+#[test]
+fn a_bad_scene_fails_the_screenshot_with_its_reason() {
+    if !on_path("xvfb-run") {
+        return skip("xvfb-run is not installed (apt-get install xvfb xauth)");
+    }
+    let dir: PathBuf = std::env::temp_dir().join(format!("vitreous-viewer-bad-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("broken.gltf");
+    std::fs::write(&bad, "{\"asset\": ").unwrap();
+    let png = dir.join("never.png");
+    let (status, err) = viewer(
+        &[
+            "--screenshot".as_ref(),
+            png.as_os_str(),
+            "--scene".as_ref(),
+            bad.as_os_str(),
+        ],
+        &dir.join("settings.json"),
+    );
+    assert!(!status.success(), "a broken scene must fail the run");
+    assert!(
+        err.contains("broken.gltf") && err.contains("not a valid glTF"),
+        "{err}"
+    );
+    assert!(!png.exists());
+}
+
 #[test]
 fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
     if !on_path("xvfb-run") {
@@ -35,27 +88,20 @@ fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("viewer.png");
     let scene_name = "cube-eraser";
-    let mut child = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x800x24"])
-        .arg(env!("CARGO_BIN_EXE_vitreous-viewer"))
-        .arg("--screenshot")
-        .arg(&png)
-        .args(["--scene", scene_name, "--frames", "3", "--size", "960x600"])
-        .env("VITREOUS_VIEWER_SETTINGS", dir.join("settings.json"))
-        .spawn()
-        .expect("xvfb-run starts");
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if start.elapsed() > Duration::from_secs(240) {
-            let _ = child.kill();
-            panic!("the viewer did not finish in 240 s");
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    assert!(status.success(), "the viewer failed: {status}");
+    let (status, err) = viewer(
+        &[
+            "--screenshot".as_ref(),
+            png.as_os_str(),
+            "--scene".as_ref(),
+            scene_name.as_ref(),
+            "--frames".as_ref(),
+            "3".as_ref(),
+            "--size".as_ref(),
+            "960x600".as_ref(),
+        ],
+        &dir.join("settings.json"),
+    );
+    assert!(status.success(), "the viewer failed: {status}: {err}");
     let shot = image::open(&png).expect("the screenshot is a PNG").to_rgba8();
     let info: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(png.with_extension("json")).unwrap()).unwrap();
