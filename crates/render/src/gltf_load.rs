@@ -78,8 +78,26 @@ pub fn load_slice(bytes: &[u8], name: &str) -> Result<Scene, SceneError> {
 /// Runs the glTF library on a file, turning a panic of its own into an error: its validation
 /// indexes accessors without a bounds check (gltf-json 1.4.1, `mesh.rs:151`: a POSITION accessor
 /// index past the accessors; found by the `scene` fuzz target).
+///
+/// The panic's message is not printed: a hook, installed once and chaining to the one before it,
+/// stays quiet on the thread that is loading (other threads' panics print as before).
 fn guarded<T>(path: String, import: impl FnOnce() -> T) -> Result<T, SceneError> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(import)).map_err(|p| SceneError::Gltf {
+    thread_local! {
+        static LOADING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    }
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let before = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !LOADING.with(|l| l.get()) {
+                before(info);
+            }
+        }));
+    });
+    LOADING.with(|l| l.set(true));
+    let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(import));
+    LOADING.with(|l| l.set(false));
+    out.map_err(|p| SceneError::Gltf {
         path,
         message: format!(
             "the glTF library failed on this file ({}); an index in it is probably out of range",
