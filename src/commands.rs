@@ -354,13 +354,13 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
     }
     let frame = renderer.image(&gpu)?;
     if let Some(dir) = &a.layers {
-        for (id, rgba) in renderer.layers(&gpu)? {
-            let label = frame
-                .classes
-                .iter()
-                .find(|c| c.0 == id)
-                .map_or("other".to_string(), |c| c.1.clone());
-            let file = format!("{id:05}-{}.png", label.replace(['>', '(', ')', ':'], "_"));
+        for (slot, rgba) in renderer.layers(&gpu)? {
+            // The label, not the id, names the class: the classes beyond the listing share one id.
+            let file = format!(
+                "{:05}-{}.png",
+                slot.id,
+                slot.label.replace(['>', '(', ')', ':', ' '], "_")
+            );
             save_png(&dir.join(file), &rgba, a.width, a.height)?;
         }
         save_png(&dir.join("combined.png"), &frame.rgba, a.width, a.height)?;

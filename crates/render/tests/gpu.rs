@@ -354,6 +354,11 @@ fn gpu_layers_sum_to_the_image() {
     let combined = r.image(&gpu).unwrap().rgba;
     let layers = r.layers(&gpu).unwrap();
     assert!(layers.len() >= 5, "{} layers", layers.len());
+    // One layer per drawn slot, each under its own label (classes beyond the listing share an id).
+    let mut labels: Vec<&str> = layers.iter().map(|(s, _)| s.label.as_str()).collect();
+    labels.sort();
+    labels.dedup();
+    assert_eq!(labels.len(), layers.len(), "layers share a label");
     let (mut worst, mut sum_err) = (0.0f64, 0.0f64);
     for k in 0..combined.len() {
         if k % 4 == 3 {

@@ -153,7 +153,7 @@ fn hiding_a_class_removes_its_light_and_showing_it_restores_the_image() {
         .layers(&gpu)
         .unwrap()
         .into_iter()
-        .find(|(id, _)| *id == slots[s as usize].id)
+        .find(|(slot, _)| slot.slot == s)
         .unwrap()
         .1;
     r.set_visible(s, false);

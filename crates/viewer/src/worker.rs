@@ -165,18 +165,11 @@ fn run(gpu: &Gpu, current: &mut Option<Current>, overlay: &mut f32, c: Command) 
         }
         Command::Layers => {
             let cur = current.as_ref()?;
-            let slots = cur.renderer.slots();
-            let label = |id: u32| {
-                slots
-                    .iter()
-                    .find(|s| s.id == id)
-                    .map_or_else(|| "other".to_string(), |s| s.label.clone())
-            };
             Some(match cur.renderer.layers(gpu) {
                 Ok(layers) => Report::Layers(
                     layers
                         .into_iter()
-                        .map(|(id, rgba)| (label(id), id, rgba))
+                        .map(|(slot, rgba)| (slot.label, slot.id, rgba))
                         .collect(),
                     cur.renderer.size(),
                 ),

@@ -644,21 +644,22 @@ impl Renderer {
         })
     }
 
-    /// Each drawn class's contribution alone (the chapter's Figs. 15 and 17): id and sRGB RGBA,
-    /// the background's (light no drawn class carries) as [`crate::reference::OTHER`]. Runs a
-    /// frame per class.
-    pub fn layers(&self, gpu: &Gpu) -> Result<Vec<(u32, Vec<u8>)>, GpuError> {
+    /// Each drawn slot's contribution alone (the chapter's Figs. 15 and 17): the slot (its id,
+    /// which classes beyond the listing share as [`crate::reference::OTHER`], and its label, which
+    /// is its own; the background's is the light no drawn class carries) and sRGB RGBA. Runs a
+    /// frame per slot.
+    pub fn layers(&self, gpu: &Gpu) -> Result<Vec<(SlotInfo, Vec<u8>)>, GpuError> {
         gpu.checked("the layers", || self.layers_unchecked(gpu))
     }
 
-    fn layers_unchecked(&self, gpu: &Gpu) -> Result<Vec<(u32, Vec<u8>)>, GpuError> {
+    fn layers_unchecked(&self, gpu: &Gpu) -> Result<Vec<(SlotInfo, Vec<u8>)>, GpuError> {
         let mut out = Vec::new();
         let active = &self.slots.active;
-        for s in (0..active.len()).filter(|&s| active[s]) {
+        for info in self.slots().into_iter().filter(|i| i.active) {
             let mut only = vec![false; active.len()];
-            only[s] = true;
+            only[info.slot as usize] = true;
             self.raster.draw(gpu, &self.slots, &only, None);
-            out.push((self.slots.id(s as u32), self.image_unchecked(gpu)?.rgba));
+            out.push((info, self.image_unchecked(gpu)?.rgba));
         }
         // Leave the frame in place.
         self.raster.draw(gpu, &self.slots, &self.visible, None);
