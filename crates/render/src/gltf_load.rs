@@ -101,10 +101,7 @@ fn guarded<T>(path: String, import: impl FnOnce() -> T) -> Result<T, SceneError>
         path,
         message: format!(
             "the glTF library failed on this file ({}); an index in it is probably out of range",
-            p.downcast_ref::<String>()
-                .map(String::as_str)
-                .or_else(|| p.downcast_ref::<&str>().copied())
-                .unwrap_or("no message")
+            crate::panic_message(p.as_ref())
         ),
     })
 }

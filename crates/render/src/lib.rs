@@ -29,3 +29,12 @@ pub use error::SceneError;
 pub use gltf_load::{MAX_TEXTURE_PIXELS, MAX_TRIANGLES, load, load_slice};
 pub use gltf_save::save;
 pub use scene::{Camera, Glass, Mesh, Primitive, Scene, Texture, linear_to_srgb, srgb_to_linear};
+
+/// The message of a caught panic (a `String` or a `&str` payload).
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("no message")
+}

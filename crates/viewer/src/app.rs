@@ -42,6 +42,8 @@ struct Want {
     tolerance: u64,
     mode: String,
     supersample: u32,
+    /// The cheaper image drawn while the view moves.
+    preview: bool,
 }
 
 /// The reference image and what it was traced for.
@@ -208,7 +210,7 @@ impl App {
     }
 
     fn reset_scene(&mut self) {
-        self.edits = self.base.glass.iter().map(|g| Edit::of(&g.primitive)).collect();
+        self.undo_edits();
         self.edit_error = None;
         self.edit_count += 1;
         self.bounds = bounds(&self.base);
@@ -231,6 +233,11 @@ impl App {
             }
             Err(e) => self.message = Some((e.to_string(), true)),
         }
+    }
+
+    /// Each glass primitive's values as loaded.
+    fn undo_edits(&mut self) {
+        self.edits = self.base.glass.iter().map(|g| Edit::of(&g.primitive)).collect();
     }
 
     /// The scene to render: the edits applied, the view's camera.
@@ -265,6 +272,7 @@ impl App {
             tolerance: st.tolerance.to_bits(),
             mode: st.mode.clone(),
             supersample: st.supersample,
+            preview: self.interacting,
         }
     }
 
@@ -300,10 +308,7 @@ impl App {
             }
         };
         self.edit_error = None;
-        let mut want = self.want(size, &scene);
-        if self.interacting {
-            want.supersample = 0;
-        }
+        let want = self.want(size, &scene);
         if self.sent.as_ref() == Some(&want) {
             return;
         }
@@ -577,7 +582,7 @@ impl App {
                         });
                 }
                 if ui.button("Undo the edits").clicked() {
-                    self.edits = self.base.glass.iter().map(|g| Edit::of(&g.primitive)).collect();
+                    self.undo_edits();
                     changed = true;
                 }
                 if changed {
@@ -637,8 +642,10 @@ impl App {
         }
         if let Some(r) = &self.reference {
             let current = self.sent.as_ref().is_some_and(|w| {
+                // The same view, whatever its samples.
                 let mut w = w.clone();
                 w.supersample = r.want.supersample;
+                w.preview = r.want.preview;
                 w == r.want
             });
             ui.label(format!(
@@ -803,11 +810,7 @@ impl App {
         if response.double_clicked() || ui.input(|i| i.key_pressed(egui::Key::R)) {
             self.orbit = None;
         }
-        let was = self.interacting;
         self.interacting = response.dragged();
-        if was && !self.interacting {
-            self.sent = None;
-        }
         self.request(size_px);
         // The image, pixel for pixel at the top left of the area.
         let origin = egui::pos2(

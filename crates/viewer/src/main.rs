@@ -46,17 +46,13 @@ struct Args {
 /// The adapter the viewer asks for, as the library ranks them (hardware, then lavapipe, then
 /// GL), among those that can draw to the window; `WGPU_ADAPTER_NAME` narrows them.
 fn choose(adapters: &[wgpu::Adapter], surface: Option<&wgpu::Surface<'_>>) -> Result<wgpu::Adapter, String> {
-    let name = std::env::var("WGPU_ADAPTER_NAME").ok().map(|s| s.to_lowercase());
-    let mut ok: Vec<&wgpu::Adapter> = adapters
+    use vitreous_render::gpu::device;
+    let name = device::wanted_name(None);
+    let drawable = adapters
         .iter()
         .filter(|a| surface.is_none_or(|s| a.is_surface_supported(s)))
-        .filter(|a| {
-            name.as_ref()
-                .is_none_or(|n| a.get_info().name.to_lowercase().contains(n))
-        })
-        .collect();
-    ok.sort_by_key(|a| vitreous_render::gpu::device::rank(&a.get_info()));
-    ok.first().map(|a| (*a).clone()).ok_or_else(|| {
+        .cloned();
+    device::choose(drawable, name.as_deref()).ok_or_else(|| {
         format!(
             "no GPU adapter can draw to this window{} (install mesa-vulkan-drivers for lavapipe)",
             name.map(|n| format!(" named like {n:?}")).unwrap_or_default()

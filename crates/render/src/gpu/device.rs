@@ -93,6 +93,26 @@ pub fn rank(info: &wgpu::AdapterInfo) -> u32 {
     }
 }
 
+/// The adapter name asked for: `explicit`, else `WGPU_ADAPTER_NAME`, lower case.
+pub fn wanted_name(explicit: Option<&str>) -> Option<String> {
+    explicit
+        .map(str::to_string)
+        .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok())
+        .map(|s| s.to_lowercase())
+}
+
+/// The best of `adapters` by [`rank`] (the first of equals) among those whose name contains
+/// `name` (lower case, see [`wanted_name`]), if any.
+pub fn choose(
+    adapters: impl IntoIterator<Item = wgpu::Adapter>,
+    name: Option<&str>,
+) -> Option<wgpu::Adapter> {
+    adapters
+        .into_iter()
+        .filter(|a| name.is_none_or(|n| a.get_info().name.to_lowercase().contains(n)))
+        .min_by_key(|a| rank(&a.get_info()))
+}
+
 impl Gpu {
     /// Opens a device. `adapter` (or `WGPU_ADAPTER_NAME`) picks one whose name contains it,
     /// ignoring case; `WGPU_BACKEND` narrows [`Backend::Auto`].
@@ -106,19 +126,9 @@ impl Gpu {
         };
         let backends = desc.backends;
         let instance = wgpu::Instance::new(desc);
-        let name = adapter
-            .map(str::to_string)
-            .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok())
-            .map(|s| s.to_lowercase());
-        let mut adapters: Vec<wgpu::Adapter> = pollster::block_on(instance.enumerate_adapters(backends))
-            .into_iter()
-            .filter(|a| {
-                name.as_ref()
-                    .is_none_or(|n| a.get_info().name.to_lowercase().contains(n))
-            })
-            .collect();
-        adapters.sort_by_key(|a| rank(&a.get_info()));
-        let Some(chosen) = adapters.into_iter().next() else {
+        let name = wanted_name(adapter);
+        let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        let Some(chosen) = choose(adapters, name.as_deref()) else {
             let what = match &name {
                 Some(n) => format!(" named like {n:?} for {backends:?}"),
                 None => format!(" for {backends:?}"),
@@ -347,15 +357,10 @@ impl Gpu {
         // creation): that, too, is an error here.
         let out = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
             Ok(out) => out,
-            Err(p) => {
-                let message = p
-                    .downcast_ref::<String>()
-                    .map(String::as_str)
-                    .or_else(|| p.downcast_ref::<&str>().copied())
-                    .unwrap_or("no message")
-                    .to_string();
-                Err(GpuError::Work(format!("wgpu failed during {what}: {message}")))
-            }
+            Err(p) => Err(GpuError::Work(format!(
+                "wgpu failed during {what}: {}",
+                crate::panic_message(p.as_ref())
+            ))),
         };
         let _ = self.device.poll(wgpu::PollType::Poll);
         let refused = pollster::block_on(validation.pop());

@@ -130,11 +130,7 @@ pub fn kept_classes(scene: &Scene, max_events: usize) -> Result<Vec<KeptClass>, 
             } else {
                 c.id as u32
             },
-            label: if several {
-                format!("{}:{}", g.name, c.label)
-            } else {
-                c.label.clone()
-            },
+            label: scene_label(scene, pi, &c.label),
             inside: solid && c.key.ends_in_glass(),
             slot: None,
         }));
@@ -177,21 +173,24 @@ pub fn listing_of(scene: &Scene, pi: usize, max_events: usize) -> Result<vitreou
 /// The classes of every glass primitive that the listing prunes for the scene's eye: label (with
 /// the primitive's name when there are several) and reason.
 pub fn pruned_classes(scene: &Scene, max_events: usize) -> Result<Vec<(String, String)>, GpuError> {
-    let several = scene.glass.len() > 1;
     let mut out = Vec::new();
-    for (pi, g) in scene.glass.iter().enumerate() {
+    for pi in 0..scene.glass.len() {
         for c in listing_of(scene, pi, max_events)?.all() {
             if let Some(why) = c.pruned {
-                let label = if several {
-                    format!("{}:{}", g.name, c.label)
-                } else {
-                    c.label.clone()
-                };
-                out.push((label, why.to_string()));
+                out.push((scene_label(scene, pi, &c.label), why.to_string()));
             }
         }
     }
     Ok(out)
+}
+
+/// A class label of glass primitive `pi` as the scene shows it: prefixed with the primitive's
+/// name when the scene has several.
+fn scene_label(scene: &Scene, pi: usize, label: &str) -> String {
+    match scene.glass.get(pi) {
+        Some(g) if scene.glass.len() > 1 => format!("{}:{label}", g.name),
+        _ => label.to_string(),
+    }
 }
 
 /// The most classes beyond the listing's depth a scene may add.
@@ -261,11 +260,7 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
                 prim: pi,
                 key,
                 id: crate::reference::OTHER,
-                label: if scene.glass.len() > 1 {
-                    format!("{}:{}", g.name, g.primitive.label(&key))
-                } else {
-                    g.primitive.label(&key)
-                },
+                label: scene_label(scene, pi, &g.primitive.label(&key)),
                 inside: false,
                 slot: None,
             };
