@@ -145,6 +145,53 @@ fn broken_buffers_and_accessors_are_refused_naming_the_file_or_the_node() {
         &["broken.gltf"],
     );
 
+    // What the glTF library's reader panics on or makes without bound, refused before it reads
+    // (the first two found by the `scene` fuzz target): indices of floats, a stride shorter
+    // than a position, sparse indices of floats (refused by its validation), a count of 0, and four billion zeros.
+    let mut b = v.clone();
+    b["meshes"][0]["primitives"][0]["indices"] = json!(0);
+    refused(
+        "indices of floats",
+        load_doc(&dir, &b),
+        &["card", "indices", "component type F32"],
+    );
+    let mut b = v.clone();
+    b["bufferViews"][0]["byteStride"] = json!(4);
+    refused(
+        "stride shorter than a position",
+        load_doc(&dir, &b),
+        &["card", "POSITION", "byteStride 4"],
+    );
+    let sparse = json!({
+        "count": 1,
+        "indices": {"bufferView": 2, "componentType": 5126},
+        "values": {"bufferView": 0}
+    });
+    let mut b = v.clone();
+    b["accessors"][0]["sparse"] = sparse.clone();
+    refused(
+        "sparse indices of floats",
+        load_doc(&dir, &b),
+        &["broken.gltf", "sparse.indices.componentType"],
+    );
+    let mut b = v.clone();
+    b["accessors"][0]["count"] = json!(0);
+    refused(
+        "a count of 0",
+        load_doc(&dir, &b),
+        &["card", "POSITION", "count of 0"],
+    );
+    let mut b = v.clone();
+    b["accessors"][0]["count"] = json!(4_000_000_000u64);
+    b["accessors"][0].as_object_mut().unwrap().remove("bufferView");
+    b["accessors"][0]["sparse"] = sparse;
+    b["accessors"][0]["sparse"]["indices"]["componentType"] = json!(5125);
+    refused(
+        "four billion zeros",
+        load_doc(&dir, &b),
+        &["card", "POSITION", "count of 4000000000"],
+    );
+
     // Vertex indices out of range: the card's indices read from its positions' bytes (floats as
     // integers).
     let mut b = v.clone();

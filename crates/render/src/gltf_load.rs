@@ -1,11 +1,13 @@
 use std::path::Path;
 
 use glam::{DMat4, DVec3};
+use gltf::accessor::{DataType, Dimensions};
 use serde_json::Value;
 use vitreous_core::FresnelModel;
 use vitreous_core::f64::{Cuboid, Cylinder, Sphere, Wall};
 
 use crate::SceneError;
+use crate::gltf_check::{Wanted, check};
 use crate::scene::{Camera, Glass, Mesh, Primitive, Scene, Texture};
 
 /// Loads a glTF 2.0 scene (`.gltf` with its buffers and textures, or `.glb`).
@@ -188,16 +190,20 @@ fn build(
         }
         if let Some(mesh) = node.mesh() {
             for (k, prim) in mesh.primitives().enumerate() {
-                let m = read_primitive(
-                    &nname,
-                    k,
-                    &prim,
-                    &world,
-                    buffers,
-                    images,
-                    &mut out,
-                    &mut texture_of_image,
-                )?;
+                // The checks in `gltf_check` refuse what the glTF library's reader is known to
+                // panic on; the guard turns any other panic of the library into an error.
+                let m = guarded(name.into(), || {
+                    read_primitive(
+                        &nname,
+                        k,
+                        &prim,
+                        &world,
+                        buffers,
+                        images,
+                        &mut out,
+                        &mut texture_of_image,
+                    )
+                })??;
                 out.meshes.push(m);
             }
         }
@@ -396,6 +402,30 @@ fn read_primitive(
                 "{declared} triangles, with the {before} before them more than the {MAX_TRIANGLES} a scene may hold"
             ),
         ));
+    }
+    let vertices = Wanted {
+        types: &[DataType::F32],
+        dims: Dimensions::Vec3,
+        most: 3 * MAX_TRIANGLES,
+    };
+    let uv = Wanted {
+        types: &[DataType::F32, DataType::U8, DataType::U16],
+        dims: Dimensions::Vec2,
+        most: 3 * MAX_TRIANGLES,
+    };
+    let index = Wanted {
+        types: &[DataType::U8, DataType::U16, DataType::U32],
+        dims: Dimensions::Scalar,
+        most: 3 * MAX_TRIANGLES,
+    };
+    for (what, acc, want) in [
+        ("POSITION", prim.get(&gltf::Semantic::Positions), &vertices),
+        ("TEXCOORD_0", prim.get(&gltf::Semantic::TexCoords(0)), &uv),
+        ("indices", prim.indices(), &index),
+    ] {
+        if let Some(acc) = acc {
+            check(&acc, want).map_err(|why| SceneError::node(node, &format!("{place} {what}"), why))?;
+        }
     }
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let positions: Vec<DVec3> = reader

@@ -19,6 +19,7 @@ pub mod classmap;
 pub mod compare;
 mod error;
 pub mod font;
+mod gltf_check;
 mod gltf_load;
 mod gltf_save;
 pub mod gpu;

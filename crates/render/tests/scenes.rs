@@ -225,6 +225,15 @@ fn fuzz_findings_are_errors() {
     let bytes = include_bytes!("data/fuzz-position-accessor-out-of-range.gltf");
     let e = load_slice(bytes, "fuzz").unwrap_err().to_string();
     assert!(e.contains("glTF"), "{e}");
+    // Indices that are floats: the library's reader reached `unreachable!()` (found twice, in
+    // `.gltf` and in `.glb`, by the 60-second run in CI).
+    for bytes in [
+        &include_bytes!("data/fuzz-indices-of-floats.gltf")[..],
+        &include_bytes!("data/fuzz-indices-of-floats-2.glb")[..],
+    ] {
+        let e = load_slice(bytes, "fuzz").unwrap_err().to_string();
+        assert!(e.contains("indices") && e.contains("component type"), "{e}");
+    }
 }
 
 #[test]
