@@ -2,6 +2,8 @@
 //! bounded memory and time. The bounds, enforced by the loader and the renderer:
 //! - a scene holds at most `MAX_TRIANGLES` (16 M) triangles, refused before they are read
 //!   (about 100 bytes each once loaded);
+//! - a scene reads only regular files of at most `MAX_FILE_BYTES` (2 GiB): the scene file and
+//!   each buffer and image it refers to, checked before the glTF library reads them whole;
 //! - a texture has at most `MAX_TEXTURE_PIXELS` (8192 x 8192) texels; the glTF reader decodes an
 //!   image within the image library's 512 MiB allocation limit before that is checked;
 //! - the GPU renderer refuses more triangles than its tessellation cap (4 M by default) before any
@@ -15,7 +17,7 @@ use serde_json::{Value, json};
 use vitreous::render::gpu::render::{RenderOptions, render};
 use vitreous::render::gpu::{Backend, Gpu, GpuError};
 use vitreous::render::reference::{TraceOptions, Tracer};
-use vitreous::render::{MAX_TRIANGLES, Scene, SceneError, assets, load, load_slice, save};
+use vitreous::render::{MAX_FILE_BYTES, MAX_TRIANGLES, Scene, SceneError, assets, load, load_slice, save};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("vitreous-malformed-{}-{name}", std::process::id()));
@@ -325,6 +327,56 @@ fn textures_missing_tiny_and_huge() {
         load_doc(&dir, &b),
         &["card", "baseColorTexture", "16384 x 16384"],
     );
+}
+
+#[test]
+fn files_that_are_not_regular_or_too_large_are_not_read() {
+    // The glTF library reads a referenced file whole: `/dev/zero` would fill memory, a pipe would
+    // wait forever, a file of terabytes would be read. Each is refused before it is opened.
+    let dir = tmp("files");
+    let v = base(&dir);
+    let unix = Path::new("/dev/zero").exists();
+    if unix {
+        for uri in ["file:///dev/zero", "../../../../../../../../dev/zero"] {
+            let mut b = v.clone();
+            b["buffers"][0]["uri"] = json!(uri);
+            refused(
+                &format!("buffer {uri}"),
+                load_doc(&dir, &b),
+                &["dev/zero", "not a regular file", "buffer 0 of"],
+            );
+        }
+        refused(
+            "the scene is /dev/zero",
+            load(Path::new("/dev/zero")),
+            &["/dev/zero", "not a regular file"],
+        );
+    } else {
+        eprintln!("\n*** SKIPPED (the /dev/zero cases): no /dev/zero here ***\n");
+    }
+    // A folder as an image, and a percent-encoded name resolved as the glTF library resolves it.
+    std::fs::create_dir_all(dir.join("a folder.png")).unwrap();
+    let mut b = v.clone();
+    b["images"][0]["uri"] = json!("a%20folder.png");
+    refused(
+        "a folder as an image",
+        load_doc(&dir, &b),
+        &["a folder.png", "not a regular file", "image 0 of"],
+    );
+    // A buffer file one byte over the bound: sparse, so it takes no disk and no memory.
+    let big = dir.join("big.bin");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(MAX_FILE_BYTES + 1)
+        .unwrap();
+    let mut b = v.clone();
+    b["buffers"][0]["uri"] = json!("big.bin");
+    refused(
+        "a buffer file over the bound",
+        load_doc(&dir, &b),
+        &["big.bin", &(MAX_FILE_BYTES + 1).to_string(), "buffer 0 of"],
+    );
+    let _ = std::fs::remove_file(&big);
 }
 
 /// A `.glb` of one grid mesh of `n` x `n` vertices (2 (n - 1)^2 triangles) on the floor, the

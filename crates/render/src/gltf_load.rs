@@ -21,50 +21,108 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         path: path.display().to_string(),
         message: e.to_string(),
     };
-    if !path.exists() {
-        return Err(SceneError::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
-        });
-    }
-    let (doc, buffers, images) = guarded(path.display().to_string(), || gltf::import(path))?
-        .map_err(|e| missing_file(path).unwrap_or_else(|| gltf_err(e)))?;
+    let bytes = read_file(path, None)?;
+    let gltf::Gltf { document, blob } =
+        guarded(path.display().to_string(), || gltf::Gltf::from_slice(&bytes))?.map_err(gltf_err)?;
+    drop(bytes);
+    let base = path.parent().unwrap_or(Path::new("."));
+    check_referenced_files(path, base, &document)?;
+    let (buffers, images) = guarded(path.display().to_string(), || {
+        let buffers = gltf::import_buffers(&document, Some(base), blob)?;
+        let images = gltf::import_images(&document, Some(base), &buffers)?;
+        Ok((buffers, images))
+    })?
+    .map_err(gltf_err)?;
     let name = path
         .file_stem()
         .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
-    build(&name, &doc, &buffers, &images)
+    build(&name, &document, &buffers, &images)
 }
 
-/// When a file the glTF file refers to (a buffer, an image) is not there: the error naming it.
-fn missing_file(path: &Path) -> Option<SceneError> {
-    let g = guarded(String::new(), || gltf::Gltf::open(path)).ok()?.ok()?;
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let uris = g
+/// The most bytes of a file a scene may read: the scene file itself, or a buffer or an image it
+/// refers to (2 GiB; a scene of `MAX_TRIANGLES` needs well under 1 GiB). The glTF library reads a
+/// referenced file whole, so a device such as `/dev/zero`, a pipe or a file of terabytes would
+/// otherwise eat all memory or wait forever: only regular files within the bound are read.
+pub const MAX_FILE_BYTES: u64 = 2 << 30;
+
+/// Reads `path` when it is a regular file of at most `MAX_FILE_BYTES`; `of` says which scene
+/// refers to it (`None` for the scene file itself).
+fn read_file(path: &Path, of: Option<&str>) -> Result<Vec<u8>, SceneError> {
+    let io = |e: std::io::Error| SceneError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    };
+    let refuse = |why: String| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            match of {
+                Some(of) => format!("{why} ({of})"),
+                None => why,
+            },
+        ))
+    };
+    let meta = std::fs::metadata(path).map_err(|e| match (e.kind(), of) {
+        (std::io::ErrorKind::NotFound, Some(of)) => io(std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            format!("no such file ({of})"),
+        )),
+        (std::io::ErrorKind::NotFound, None) => {
+            io(std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"))
+        }
+        _ => io(e),
+    })?;
+    if !meta.is_file() {
+        return Err(refuse(
+            "not a regular file (a folder, a device or a pipe), so it is not read".into(),
+        ));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(refuse(format!(
+            "{} bytes, more than the {MAX_FILE_BYTES} (2 GiB) a scene may read from one file",
+            meta.len()
+        )));
+    }
+    match of {
+        // A referenced file is read by the glTF library; here it is only checked.
+        Some(_) => Ok(Vec::new()),
+        None => std::fs::read(path).map_err(io),
+    }
+}
+
+/// Each file the document refers to (a buffer, an image), resolved as the glTF library resolves
+/// it, is there, is a regular file and is within `MAX_FILE_BYTES`; else the error naming it.
+fn check_referenced_files(path: &Path, base: &Path, doc: &gltf::Document) -> Result<(), SceneError> {
+    let uris = doc
         .buffers()
         .filter_map(|b| match b.source() {
             gltf::buffer::Source::Uri(u) => Some(("buffer", b.index(), u)),
             gltf::buffer::Source::Bin => None,
         })
-        .chain(g.images().filter_map(|i| match i.source() {
+        .chain(doc.images().filter_map(|i| match i.source() {
             gltf::image::Source::Uri { uri, .. } => Some(("image", i.index(), uri)),
             gltf::image::Source::View { .. } => None,
         }));
     for (what, index, uri) in uris {
-        if uri.starts_with("data:") {
+        // gltf 1.4.1's `Scheme::parse`: `file://` and `file:` name a path as written; any other
+        // scheme (data URIs included) reads no file; no scheme is a percent-encoded relative path.
+        let file = if let Some(rest) = uri.strip_prefix("file://").or(uri.strip_prefix("file:")) {
+            std::path::PathBuf::from(rest)
+        } else if uri.contains(':') {
             continue;
-        }
-        let file = dir.join(uri);
-        if !file.exists() {
-            return Some(SceneError::Io {
-                path: file,
-                source: std::io::Error::new(
-                    std::io::ErrorKind::NotFound,
-                    format!("no such file ({what} {index} of {})", path.display()),
-                ),
-            });
-        }
+        } else {
+            match urlencoding::decode(uri) {
+                Ok(rel) => base.join(&*rel),
+                Err(_) => {
+                    return Err(SceneError::Gltf {
+                        path: path.display().to_string(),
+                        message: format!("{what} {index}: its URI {uri:?} is not UTF-8 once decoded"),
+                    });
+                }
+            }
+        };
+        read_file(&file, Some(&format!("{what} {index} of {}", path.display())))?;
     }
-    None
+    Ok(())
 }
 
 /// Loads a scene from the bytes of a `.glb` (or a `.gltf` whose buffers are embedded).

@@ -27,7 +27,7 @@ pub mod reference;
 mod scene;
 
 pub use error::SceneError;
-pub use gltf_load::{MAX_TEXTURE_PIXELS, MAX_TRIANGLES, load, load_slice};
+pub use gltf_load::{MAX_FILE_BYTES, MAX_TEXTURE_PIXELS, MAX_TRIANGLES, load, load_slice};
 pub use gltf_save::save;
 pub use scene::{Camera, Glass, Mesh, Primitive, Scene, Texture, linear_to_srgb, srgb_to_linear};
 
