@@ -363,6 +363,18 @@ fn files_that_are_not_regular_or_too_large_are_not_read() {
         load_doc(&dir, &b),
         &["a folder.png", "not a regular file", "image 0 of"],
     );
+    // A URI that is not UTF-8 once decoded (the glTF library unwraps the decoding).
+    let mut b = v.clone();
+    b["buffers"][0]["uri"] = json!("%FF.bin");
+    refused(
+        "a URI that is not UTF-8",
+        load_doc(&dir, &b),
+        &["buffer 0", "\"%FF.bin\"", "not UTF-8"],
+    );
+    // Data URIs read no file: a self-contained `.gltf` (a fuzz seed) loads from its path.
+    let embedded = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/scene/cube-graphics-embedded.gltf");
+    let s = load(&embedded).expect("an embedded .gltf loads from its path");
+    assert!(!s.meshes.is_empty() && !s.glass.is_empty());
     // A buffer file one byte over the bound: sparse, so it takes no disk and no memory.
     let big = dir.join("big.bin");
     std::fs::File::create(&big)
