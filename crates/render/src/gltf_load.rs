@@ -21,7 +21,11 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         path: path.display().to_string(),
         message: e.to_string(),
     };
-    let bytes = read_file(path, None)?;
+    check_file(path, None)?;
+    let bytes = std::fs::read(path).map_err(|e| SceneError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
     let gltf::Gltf { document, blob } =
         guarded(path.display().to_string(), || gltf::Gltf::from_slice(&bytes))?.map_err(gltf_err)?;
     drop(bytes);
@@ -45,48 +49,43 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// otherwise eat all memory or wait forever: only regular files within the bound are read.
 pub const MAX_FILE_BYTES: u64 = 2 << 30;
 
-/// Reads `path` when it is a regular file of at most `MAX_FILE_BYTES`; `of` says which scene
-/// refers to it (`None` for the scene file itself).
-fn read_file(path: &Path, of: Option<&str>) -> Result<Vec<u8>, SceneError> {
-    let io = |e: std::io::Error| SceneError::Io {
+/// `Ok` when `path` is a regular file of at most `MAX_FILE_BYTES`; else the error naming it, and
+/// `of`, which scene refers to it (`None` for the scene file itself).
+fn check_file(path: &Path, of: Option<&str>) -> Result<(), SceneError> {
+    use std::io::ErrorKind::{InvalidInput, NotFound};
+    let refuse = |kind, why: String| SceneError::Io {
         path: path.to_path_buf(),
-        source: e,
-    };
-    let refuse = |why: String| {
-        io(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
+        source: std::io::Error::new(
+            kind,
             match of {
                 Some(of) => format!("{why} ({of})"),
                 None => why,
             },
-        ))
+        ),
     };
-    let meta = std::fs::metadata(path).map_err(|e| match (e.kind(), of) {
-        (std::io::ErrorKind::NotFound, Some(of)) => io(std::io::Error::new(
-            std::io::ErrorKind::NotFound,
-            format!("no such file ({of})"),
-        )),
-        (std::io::ErrorKind::NotFound, None) => {
-            io(std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"))
-        }
-        _ => io(e),
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        NotFound => refuse(NotFound, "no such file".into()),
+        _ => SceneError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        },
     })?;
     if !meta.is_file() {
         return Err(refuse(
+            InvalidInput,
             "not a regular file (a folder, a device or a pipe), so it is not read".into(),
         ));
     }
     if meta.len() > MAX_FILE_BYTES {
-        return Err(refuse(format!(
-            "{} bytes, more than the {MAX_FILE_BYTES} (2 GiB) a scene may read from one file",
-            meta.len()
-        )));
+        return Err(refuse(
+            InvalidInput,
+            format!(
+                "{} bytes, more than the {MAX_FILE_BYTES} (2 GiB) a scene may read from one file",
+                meta.len()
+            ),
+        ));
     }
-    match of {
-        // A referenced file is read by the glTF library; here it is only checked.
-        Some(_) => Ok(Vec::new()),
-        None => std::fs::read(path).map_err(io),
-    }
+    Ok(())
 }
 
 /// Each file the document refers to (a buffer, an image), resolved as the glTF library resolves
@@ -120,7 +119,8 @@ fn check_referenced_files(path: &Path, base: &Path, doc: &gltf::Document) -> Res
                 }
             }
         };
-        read_file(&file, Some(&format!("{what} {index} of {}", path.display())))?;
+        // The glTF library reads it; here it is only checked.
+        check_file(&file, Some(&format!("{what} {index} of {}", path.display())))?;
     }
     Ok(())
 }
