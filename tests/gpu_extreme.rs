@@ -4,20 +4,11 @@
 //! path, the GPU must not claim one. Without an adapter the test says so loudly, and fails when
 //! `CI` is set.
 use vitreous::render::gpu::solve::{StackClass, StackSolver};
-use vitreous::render::gpu::{Backend, Gpu};
 use vitreous::stability::{self, Expect, Subject};
 use vitreous_core::SolveOptions;
 
-fn gpu() -> Option<Gpu> {
-    match Gpu::new(Backend::Auto, None) {
-        Ok(g) => Some(g),
-        Err(e) if std::env::var_os("CI").is_some() => panic!("CI is set and there is no GPU: {e}"),
-        Err(e) => {
-            eprintln!("\n*** SKIPPED: no GPU adapter: {e} ***\n");
-            None
-        }
-    }
-}
+mod common;
+use common::gpu;
 
 #[test]
 fn gpu_stack_solver_on_the_extreme_case_table() {

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 use vitreous::render::gpu::render::{RenderOptions, render};
-use vitreous::render::gpu::{Backend, Gpu, GpuError};
+use vitreous::render::gpu::{Gpu, GpuError};
 use vitreous::render::reference::{TraceOptions, Tracer};
 use vitreous::render::{MAX_FILE_BYTES, MAX_TRIANGLES, Scene, SceneError, assets, load, load_slice, save};
 
@@ -26,16 +26,8 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-fn gpu() -> Option<Gpu> {
-    match Gpu::new(Backend::Auto, None) {
-        Ok(g) => Some(g),
-        Err(e) if std::env::var_os("CI").is_some() => panic!("CI is set and there is no GPU: {e}"),
-        Err(e) => {
-            eprintln!("\n*** SKIPPED (GPU part): no GPU adapter: {e} ***\n");
-            None
-        }
-    }
-}
+mod common;
+use common::gpu;
 
 /// The cube-graphics scene saved as glTF in `dir` (with its buffer and texture beside it), as JSON.
 fn base(dir: &Path) -> Value {

@@ -22,19 +22,8 @@ fn every_shader_parses_and_validates() {
 }
 
 /// The GPU, or `None` after saying loudly why there is none (a panic when `CI` is set).
-fn gpu() -> Option<Gpu> {
-    match Gpu::new(Backend::Auto, None) {
-        Ok(g) => {
-            eprintln!("GPU tests on {}", g.describe());
-            Some(g)
-        }
-        Err(e) if std::env::var_os("CI").is_some() => panic!("CI is set and there is no GPU: {e}"),
-        Err(e) => {
-            eprintln!("\n*** SKIPPED: no GPU adapter: {e} ***\n");
-            None
-        }
-    }
-}
+mod common;
+use common::gpu;
 
 #[test]
 fn gpu_stack_solver_matches_the_core() {

@@ -5,18 +5,10 @@
 //! loudly, and fail when `CI` is set.
 use vitreous_render::assets;
 use vitreous_render::gpu::render::{RenderOptions, Renderer, render, render_reviving};
-use vitreous_render::gpu::{Backend, Gpu, GpuError, Presenter};
+use vitreous_render::gpu::{Gpu, GpuError, Presenter};
 
-fn gpu() -> Option<Gpu> {
-    match Gpu::new(Backend::Auto, None) {
-        Ok(g) => Some(g),
-        Err(e) if std::env::var_os("CI").is_some() => panic!("CI is set and there is no GPU: {e}"),
-        Err(e) => {
-            eprintln!("\n*** SKIPPED: no GPU adapter: {e} ***\n");
-            None
-        }
-    }
-}
+mod common;
+use common::gpu;
 
 fn small(w: u32, h: u32) -> RenderOptions {
     RenderOptions {

@@ -1,0 +1,18 @@
+//! What the root package's test binaries share.
+use vitreous::render::gpu::{Backend, Gpu};
+
+/// The best GPU adapter (`WGPU_ADAPTER_NAME` narrows the choice), or `None` with a loud notice
+/// that the GPU checks are skipped; when `CI` is set, no adapter is a failure, never a skip.
+pub fn gpu() -> Option<Gpu> {
+    match Gpu::new(Backend::Auto, None) {
+        Ok(g) => {
+            eprintln!("GPU checks on {}", g.describe());
+            Some(g)
+        }
+        Err(e) if std::env::var_os("CI").is_some() => panic!("CI is set and there is no GPU: {e}"),
+        Err(e) => {
+            eprintln!("\n*** SKIPPED (the GPU checks): no GPU adapter: {e} ***\n");
+            None
+        }
+    }
+}
