@@ -12,11 +12,11 @@ use vitreous_oracle::{Oracle, walls};
 
 mod common;
 
-/// Distances agree to this, relative to the glass's size plus the distance (measured worst
-/// 2026-12-16: see the test output; the bound is ten times it).
-const T_TOL: f64 = 1e-12;
-/// Normals agree to this (measured worst: see the test output).
-const N_TOL: f64 = 1e-12;
+/// Distances agree to this, relative to the glass's size plus the distance: ten times the worst
+/// measured on 2026-12-16 over 10^5 lines of each kind (2.3e-14, `PROPTEST_CASES=100000`).
+const T_TOL: f64 = 2.5e-13;
+/// Normals agree to this: ten times the worst measured then (3.8e-13, a cylinder's wall).
+const N_TOL: f64 = 4e-12;
 
 /// The core's hits along `eye + t dir`, `t > 0`, stepped from hit to hit: `(t, surface, normal)`.
 fn core_hits(g: &dyn Glass, eye: Vec3, dir: Vec3) -> Vec<(f64, u8, Vec3)> {

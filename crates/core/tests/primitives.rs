@@ -1,33 +1,57 @@
-//! The glass primitives against physics: every solve is checked by following the returned eye ray
-//! through the finite primitive with the exact classifier (plane, cylinder and sphere hits, exact
-//! Snell): it must take the requested class and pass within 1e-10 (relative) of the point. The
-//! f32 twin must agree with f64 within 1e-5. Instances come from eye rays traced forward, so that a
-//! path exists by construction.
+//! The glass primitives against physics, judged by the independent oracle (`vitreous-oracle`:
+//! parry3d's ray casts, Snell and Fresnel written out; nothing of the core's `glass` module).
+//!
+//! Instances: random eye rays are split at every surface by the oracle, so that a path of each
+//! branch's class exists by construction, and the point is placed on the branch where it leaves
+//! the glass. Each is solved by the core and checked by following the returned eye ray through the
+//! finite primitive with the oracle: it must take the class and pass within the bound (relative to
+//! the path length, raised by the problem's own amplification of a one-ulp change where that is
+//! larger) of the point, with the oracle's Fresnel weight, and the class's weight bound must hold.
+//! The f32 twin must agree with f64 where the problem is well conditioned.
+//!
+//! The ranges reach the hard cases: indices from 1 to 4 (and in (1, 1.05)), a surrounding medium
+//! denser than the glass (total reflection on the way in), eyes 1e-6 of the glass's size from a face
+//! or its surface, points 1e-6 of it beyond the exit. Every branch that gives no instance is
+//! counted by its reason, and the shares are asserted.
 use proptest::prelude::*;
-use vitreous_core::f64::glass::{ClassifyLimits, Glass, classify, follow};
 use vitreous_core::f64::{Cuboid, Cylinder, Solution, Sphere, Vec3, Wall};
-use vitreous_core::{ClassKey, ClassOptions, ClassSet, FresnelModel, SolveOptions, Status};
+use vitreous_core::{ClassKey, ClassOptions, ClassSet, FresnelModel, Pruned, SolveOptions, Status};
+use vitreous_oracle::convert::{key as key_of, steps};
+use vitreous_oracle::{
+    Followed, Fresnel, Glass as OracleGlass, Oracle, PlaneEvent, Step, Stop, branches, follow, follow_planes,
+    walls,
+};
+
+mod common;
+use common::Tally;
 
 const OPTS: SolveOptions = SolveOptions {
     fresnel: FresnelModel::Exact,
     max_iterations: 64,
 };
-const F64_TOL: f64 = 1e-10;
-const F32_TOL: f64 = 1e-5;
 
-/// What one forward-traced instance showed.
-#[derive(Debug, Default)]
-struct Tally {
-    solved: usize,
-    multiple: usize,
-    worst_miss: f64,
-    worst_f32: f64,
-    ill_conditioned: usize,
-    f32_floor: usize,
-}
+/// The bounds on the relative miss of the f64 answers' eye rays, per primitive: ten times the
+/// worst measured on 2026-12-16 over 30,000 cases each (`PROPTEST_CASES=30000`; box 1.4e-12, ball
+/// 3.6e-11; cylinder 1.35e-11 over the 21,554 cases before its first failure, see below), where
+/// the problem's amplification of a one-ulp change does not raise them. Over CI's 1,500 cases the
+/// worst are 5.1e-15, 1.3e-11 and 6.2e-13.
+const BOX_TOL: f64 = 1.4e-11;
+const CYLINDER_TOL: f64 = 1.4e-10;
+const BALL_TOL: f64 = 3.6e-10;
+/// The f32 twin's deviation from f64 where the problem is well conditioned (worst measured
+/// 2026-12-16: 1.9e-6 box, 1.1e-5 cylinder, 2.0e-6 ball).
+const F32_TOL: f64 = 1.6e-5;
+/// The relative miss of an f32 answer's own eye ray (traced in f64 on the exact glass) where
+/// rounding is not much amplified. Curved glass: ten times the worst measured on 2026-12-16
+/// (5.3e-5, a cylinder's internal reflections seen from 1e-5 of the wall, where the f32 wall
+/// solver's polish stops 450 ulp short). A box: the Fermat chain in f32 refuses its own answers
+/// beyond 1e-3 ([`vitreous_core::f32::Solution::validated`]; worst measured 7.4e-4 over 30,000
+/// cases), and the oracle's exact trace is within twice its f32 trace's.
+const F32_MISS_CURVED: f64 = 5e-4;
+const F32_MISS_BOX: f64 = 2e-3;
 
 /// An f32 answer, back in f64, with the f32-traced relative misses of its own eye ray and of the
-/// f64 answer's eye ray rounded to f32.
+/// f64 answer's rounded to f32 (see [`solved32`]).
 struct F32Answer {
     v: Vec3,
     d: Vec3,
@@ -35,167 +59,334 @@ struct F32Answer {
     reference_miss: f64,
 }
 
-/// Solves every branch of the eye ray `eye + t dir` that leaves the primitive (or ends inside it
-/// at `inside_at`), with the point placed on the branch at `dist`, and checks it.
-#[allow(clippy::too_many_arguments)]
-fn check_ray<G: Glass>(
-    glass: &G,
-    extended: Option<&dyn Glass>,
-    perturbed: &[&dyn Glass],
-    set: &ClassSet,
-    eye: Vec3,
-    dir: Vec3,
-    dist: f64,
+/// Where the solver answers a class: on the finite glass (a ball), or on the glass's surfaces
+/// extended (a box's and a cylinder cap's planes, a cylinder's walls), where another image of a
+/// curved class may lie, and where a ray within rounding of an edge still takes its planes.
+enum Model {
+    Finite,
+    Glass(Box<OracleGlass>),
+    Planes(Vec<PlaneEvent>, f64),
+}
+
+impl Model {
+    fn follow(
+        &self,
+        finite: &OracleGlass,
+        steps: &[Step],
+        eye: Vec3,
+        d: Vec3,
+        fresnel: Fresnel,
+    ) -> Result<Followed, Stop> {
+        match self {
+            Model::Finite => follow(finite, steps, eye, d, fresnel),
+            Model::Glass(g) => follow(g, steps, eye, d, fresnel),
+            Model::Planes(p, n_eye) => follow_planes(p, *n_eye, eye, d, fresnel),
+        }
+    }
+}
+
+/// One primitive under test, with what checks it.
+struct Subject<'a> {
+    set: ClassSet,
+    /// The oracle's glass.
+    oracle: OracleGlass,
+    /// The solver's model of a class.
+    model: &'a dyn Fn(&ClassKey) -> Model,
+    /// The glass changed by 1e-9 (scaled, moved, turned): the problem's sensitivity to rounding.
+    perturbed: &'a dyn Fn(&ClassKey) -> Vec<Model>,
     size: f64,
-    solve: &dyn Fn(Vec3, Vec3, &ClassKey) -> Solution,
-    solve32: &dyn Fn(Vec3, Vec3, &ClassKey, Vec3) -> Option<F32Answer>,
-    accept: &dyn Fn(Vec3, Vec3, &ClassKey) -> bool,
-    tally: &mut Tally,
-) -> Result<(), TestCaseError> {
-    let limits = ClassifyLimits {
-        max_events: 4,
-        min_weight: 1e-6,
-        fresnel: FresnelModel::Exact,
-    };
-    let branches = classify(glass, eye, dir, &limits).unwrap();
-    for b in branches.as_slice() {
-        if b.key.is_empty() || !b.escaped || set.find(&b.key).is_none() {
+    tol: f64,
+    /// The bound on an f32 answer's own relative miss where rounding is not much amplified.
+    f32_miss: f64,
+    solve: &'a dyn Fn(Vec3, Vec3, &ClassKey) -> Solution,
+    solve32: &'a dyn Fn(Vec3, Vec3, &ClassKey, Vec3) -> Option<F32Answer>,
+    /// The distance of a point outside the glass from it.
+    clearance: &'a dyn Fn(Vec3) -> f64,
+}
+
+/// The eye ray `eye + t dir`, split by the oracle: every branch that leaves the glass gives an
+/// instance with the point `dist` (times the glass's size) beyond its exit, which is solved and
+/// checked.
+fn check_ray(sub: &Subject, eye: Vec3, dir: Vec3, dist: f64, t: &mut Tally) -> Result<(), TestCaseError> {
+    for b in branches(&sub.oracle, eye, dir, 4, 1e-6, Fresnel::Exact) {
+        t.count("branches");
+        if b.steps.is_empty() {
+            t.count("branches that miss the glass");
             continue;
         }
-        let point = b.origin + dist * b.direction;
-        if !accept(point, dir, &b.key) {
+        if !b.escaped {
+            t.count("branches cut at 4 events");
             continue;
         }
-        let s = solve(eye, point, &b.key);
-        prop_assert_eq!(
-            s.status,
-            Status::Solved,
-            "class {:?} eye {:?} point {:?}",
-            set.find(&b.key).unwrap().label,
-            eye,
-            point
-        );
-        tally.solved += 1;
-        // On the finite primitive, or else on its surfaces extended (a curved class can have
-        // another image, beyond the finite walls, nearer the line of sight).
-        let f = follow(glass, &b.key, eye, s.direction, FresnelModel::Exact).or_else(|e| match extended {
-            Some(g) => follow(g, &b.key, eye, s.direction, FresnelModel::Exact),
-            None => Err(e),
-        });
-        if s.images > 1 {
-            tally.multiple += 1;
-        }
-        let f = f.map_err(|e| {
-            TestCaseError::fail(format!(
-                "{} does not follow: {e}",
-                set.find(&b.key).unwrap().label
-            ))
-        })?;
-        let miss = f.traced.relative_miss(point, eye);
-        tally.worst_miss = tally.worst_miss.max(miss);
-        // Backward stability: where the glass amplifies a 1-ulp change of the eye ray by A (curved
-        // mirrors inside a cup do), no rounded ray meets 1e-10; the bound is then 8 ulp times A.
-        let amplification = {
-            let dd = 1e-9;
-            let (e1, e2) = s.direction.any_orthonormal_pair();
-            [e1, e2]
-                .iter()
-                .filter_map(|e| {
-                    follow(
-                        extended.unwrap_or(glass),
-                        &b.key,
-                        eye,
-                        (s.direction + dd * *e).normalize(),
-                        FresnelModel::Off,
-                    )
-                    .ok()
-                })
-                .map(|t| t.traced.relative_miss(point, eye) / dd)
-                .fold(0.0f64, f64::max)
+        let key = key_of(&b.steps).expect("at most 4 events");
+        let Some(info) = sub.set.find(&key) else {
+            t.count("branches of unlisted classes");
+            continue;
         };
-        // And of a 1-ulp change of the glass itself (its size scaled by 1 + 1e-9): near grazing
-        // incidence a rounded normal turns the refracted ray by far more than an ulp.
-        let geometry = perturbed
+        // The listing's bound holds for every ray of the class, and no class a ray takes is
+        // pruned as unseen or impossible.
+        prop_assert!(
+            b.weight <= info.max_weight * (1.0 + 1e-12),
+            "{}: a ray of weight {} over the bound {}",
+            info.label,
+            b.weight,
+            info.max_weight
+        );
+        match info.pruned {
+            None => {}
+            Some(Pruned::Unsupported) => {
+                t.count("branches of unsupported classes");
+                continue;
+            }
+            Some(p) => {
+                return Err(TestCaseError::fail(format!(
+                    "{}: taken with weight {} but pruned: {p}",
+                    info.label, b.weight
+                )));
+            }
+        }
+        let point = b.origin + dist * sub.size * b.direction;
+        // The solver models the class on its extended surfaces: the same ray must take the class
+        // there too, and reach the point (the finite glass can give a route the extension lacks:
+        // under a drinking glass's inner wall through its solid bottom).
+        let model = (sub.model)(&key);
+        if let Model::Glass(_) = model {
+            let there = model.follow(&sub.oracle, &b.steps, eye, dir, Fresnel::Off);
+            if !there.is_ok_and(|f| f.reaches(point, eye, 1e-9)) {
+                t.count("branches outside the solver's model");
+                continue;
+            }
+        }
+        check_instance(sub, &model, &b.steps, &key, eye, point, b.direction, t)
+            .map_err(|e| TestCaseError::fail(format!("{}: {e}", info.label)))?;
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn check_instance(
+    sub: &Subject,
+    model: &Model,
+    steps: &[Step],
+    key: &ClassKey,
+    eye: Vec3,
+    point: Vec3,
+    exit: Vec3,
+    t: &mut Tally,
+) -> Result<(), TestCaseError> {
+    let s = (sub.solve)(eye, point, key);
+    prop_assert_eq!(s.status, Status::Solved, "eye {:?} point {:?}", eye, point);
+    t.count("solved");
+    // On the finite primitive, or else on the surfaces the solver extends (a curved class can
+    // have another image, beyond the finite walls, nearer the line of sight; a ray within
+    // rounding of a box's edge may meet the other face there).
+    let f = match follow(&sub.oracle, steps, eye, s.direction, Fresnel::Exact) {
+        Ok(f) => f,
+        Err(e) => {
+            t.count("solved on the extended surfaces");
+            model
+                .follow(&sub.oracle, steps, eye, s.direction, Fresnel::Exact)
+                .map_err(|_| {
+                    TestCaseError::fail(format!("the solved ray {e} (eye {eye:?} point {point:?})"))
+                })?
+        }
+    };
+    if s.images > 1 {
+        t.count("solved with several images");
+    }
+    let miss = f.miss(point, eye);
+    // Backward stability: where the glass amplifies a 1-ulp change of the eye ray by A (curved
+    // mirrors inside a cup, grazing exits), no rounded ray meets the bound; it is then 8 ulp
+    // times A. The same for a 1e-9 change of the glass itself (a rounded normal at grazing
+    // incidence turns the refracted ray by far more than an ulp).
+    let dd = 1e-9;
+    let (e1, e2) = s.direction.any_orthonormal_pair();
+    let turned: Vec<_> = [e1, e2]
+        .into_iter()
+        .filter_map(|e| {
+            let d = (s.direction + dd * e).normalize();
+            model.follow(&sub.oracle, steps, eye, d, Fresnel::Exact).ok()
+        })
+        .collect();
+    // And the weight's: a reflection near grazing changes fast with the angle.
+    let weight_slope = turned
+        .iter()
+        .map(|g| (g.weight - f.weight).abs() / dd)
+        .fold(0.0f64, f64::max);
+    let turned = turned.iter().map(|g| g.miss(point, eye) / dd);
+    let moved: Vec<f64> = (sub.perturbed)(key)
+        .iter()
+        .filter_map(|m| m.follow(&sub.oracle, steps, eye, s.direction, Fresnel::Off).ok())
+        .map(|g| g.miss(point, eye) / 1e-9)
+        .collect();
+    let amplification = turned.chain(moved).fold(0.0f64, f64::max);
+    let tol = sub.tol.max(8.0 * f64::EPSILON * amplification);
+    if tol == sub.tol {
+        t.worst("miss (at the fixed bound)", miss);
+    } else {
+        t.count("bound raised by the amplification");
+    }
+    prop_assert!(
+        f.reaches(point, eye, tol),
+        "miss {miss:e} over {tol:e} (amplification {amplification:.1}), eye {eye:?} point {point:?}"
+    );
+    // The solver's weight is the path's Fresnel weight (Fresnel's laws in the oracle, the
+    // impedance form in the core): to 1e-13 (the two weigh at hits whose normals agree to 4e-13,
+    // `hits.rs`; worst measured 3.3e-14 on 2026-12-16, a cylinder's two internal reflections) plus
+    // the weight's slope in the angle times 1024 ulp, the accuracy of the angle the stack solver
+    // weighs (its Newton stops at the rounding floor of tan(theta), not of the traced direction; a
+    // chain's or a curved solve's polished ray is weighed again).
+    let dw = (f.weight - s.weight).abs();
+    let w_tol = 1e-13 + 1024.0 * f64::EPSILON * weight_slope;
+    t.worst("weight (relative to its bound)", dw / w_tol);
+    prop_assert!(
+        dw <= w_tol,
+        "weight {} against the oracle's {} (slope {weight_slope:.2})",
+        s.weight,
+        f.weight
+    );
+    // V lies on the eye ray.
+    let v = s.virtual_vertex - eye;
+    let off = (v - v.dot(s.direction) * s.direction).length() / v.length().max(1.0);
+    t.worst("V off the eye ray", off);
+    prop_assert!(off <= 1e-14, "V {off:e} off the eye ray");
+    check_f32(sub, model, key, eye, point, exit, &s, amplification, t)
+}
+
+/// The f32 twin on the same instance. Wherever it claims a path, its eye ray must take the class
+/// and pass the point: no false solutions, anywhere.
+/// Where the problem is well conditioned it must find the path, and agree with f64 within
+/// `F32_TOL`: the answer's relative sensitivity kappa to the point, measured in f64, up to 30
+/// (within 1e-6 kappa beyond 10), a one-ulp change of the eye ray amplified less than to
+/// `F32_TOL`, a single image, the eye farther from the glass than 1e-4 of
+/// its distance from the point (nearer, the geometry is within a thousand f32 ulps of the scene,
+/// where the solvers' own tolerances lie: the f32 Fermat chain loses a box's path with the eye
+/// 1.4e-5 of the path from a face) and the point farther than 1e-5 (nearer, f32 may round it to
+/// the other side of the surface). Elsewhere it is counted by the reason it is not
+/// held.
+#[allow(clippy::too_many_arguments)]
+fn check_f32(
+    sub: &Subject,
+    model: &Model,
+    key: &ClassKey,
+    eye: Vec3,
+    point: Vec3,
+    exit: Vec3,
+    s: &Solution,
+    amplification: f64,
+    t: &mut Tally,
+) -> Result<(), TestCaseError> {
+    let a32 = (sub.solve32)(eye, point, key, s.direction);
+    if let Some(a) = &a32 {
+        // Its own eye ray, traced in f64 on the exact glass (or, where it does not take the class
+        // there, within f32 rounding of an edge, on the twin's own rounded glass), within 64 f32
+        // ulp times one plus the amplification of rounding at that ray: the f32 solver may find
+        // another image than f64, near a fold where rounding is amplified a million times.
+        let steps = steps(key);
+        let exact = |m: &Model, d: Vec3| {
+            m.follow(&sub.oracle, &steps, eye, d, Fresnel::Off)
+                .map_or(f64::INFINITY, |f| f.miss(point, eye))
+        };
+        let own = exact(model, a.d);
+        let dd = 1e-9;
+        let (e1, e2) = a.d.any_orthonormal_pair();
+        let turned = [e1, e2].map(|e| exact(model, (a.d + dd * e).normalize()));
+        let moved = (sub.perturbed)(key)
             .iter()
-            .filter_map(|g| follow(*g, &b.key, eye, s.direction, FresnelModel::Off).ok())
-            .map(|t| t.traced.relative_miss(point, eye) / 1e-9)
+            .map(|m| exact(m, a.d))
+            .collect::<Vec<_>>();
+        let amplification32 = turned
+            .iter()
+            .chain(&moved)
+            .filter(|m| m.is_finite())
+            .map(|m| (m - own).abs() / dd)
             .fold(0.0f64, f64::max);
-        let amplification = amplification.max(geometry);
-        let tol = F64_TOL.max(8.0 * f64::EPSILON * amplification);
-        prop_assert!(
-            f.reaches(point, eye, tol),
-            "{}: miss {miss:e}, eye {eye:?} point {point:?}",
-            set.find(&b.key).unwrap().label
-        );
-        prop_assert!(
-            (f.traced.weight - s.weight).abs() <= 1e-9,
-            "weight {} vs {}",
-            f.traced.weight,
-            s.weight
-        );
-        // V lies on the eye ray.
-        let v = s.virtual_vertex - eye;
-        prop_assert!((v - v.dot(s.direction) * s.direction).length() <= 1e-9 * v.length().max(1.0));
-        // The f32 twin is held to F32_TOL where the problem is well conditioned: the answer's
-        // relative sensitivity kappa to the point, measured in f64, up to 30 (within 1e-6 kappa
-        // beyond 10); not near a fold of the images (kappa > 30) nor where several images exist,
-        // where no rounded input can meet a fixed bound and the f32 solver may find another image.
-        let scale = (point - eye).length();
-        let delta = 1e-7 * scale * b.direction.any_orthonormal_vector();
-        let s2 = solve(eye, point + delta, &b.key);
-        let kappa = ((s2.direction - s.direction).length())
-            .max((s2.virtual_vertex - s.virtual_vertex).length() / scale)
-            / 1e-7;
-        if kappa > 30.0 || !s2.is_solved() || s.images > 1 {
-            tally.ill_conditioned += 1;
-        } else if let Some(a32) = solve32(eye, point, &b.key, s.direction) {
-            let (v32, d32) = (a32.v, a32.d);
-            // Relative to the scene: the path's length, or the primitive's size where the eye and
-            // the point are closer together than that (f32 resolves positions to 6e-8 of the
-            // coordinates' magnitude, whatever the path's length).
-            let len = (s.virtual_vertex - eye).length();
-            let scale = len.max(size);
-            let dev = ((v32 - s.virtual_vertex)
-                .length()
-                .max(len * (d32 - s.direction).length()))
-                / scale;
-            tally.worst_f32 = tally.worst_f32.max(dev);
-            // Rounding the inputs to f32 alone moves the answer by up to ~6e-8 kappa.
-            // And the f32 tracer's own floor: 8 f32 ulp times the glass's amplification of a
-            // change of the eye ray (curved mirrors: about 2 L / r).
-            let bound = F32_TOL
-                .max(1e-6 * kappa)
-                .max(8.0 * f32::EPSILON as f64 * amplification);
-            // Or, at the f32 floor of the geometry itself (a thin tilted cylinder far along its
-            // axis: the axis offset rounds to 1e-7 of the distance), as good in f32 as the f64
-            // answer rounded to f32: its f32-traced miss within that one's noise (4x, 8 ulp).
-            let at_floor = a32.own_miss.is_finite()
-                && a32.own_miss <= 4.0 * a32.reference_miss + 8.0 * f32::EPSILON as f64;
-            if dev > bound && at_floor {
-                tally.f32_floor += 1;
+        let bound = sub
+            .f32_miss
+            .max(64.0 * f32::EPSILON as f64 * (1.0 + amplification32));
+        // Rays two f32 ulps away (the f32 answer's own resolution).
+        let nearby = [e1, -e1, e2, -e2]
+            .into_iter()
+            .any(|e| exact(model, (a.d + 2.4e-7 * e).normalize()).is_finite());
+        if !own.is_finite() && (nearby || !exact(model, s.direction.as_vec3().as_dvec3()).is_finite()) {
+            // Its ray does not take the class, but a ray two f32 ulps from it does, or neither it
+            // nor the f64 answer rounded to f32 does: within f32 rounding of the class's edge (a
+            // critical angle, a box's edge, a tangent).
+            t.count("f32 answer not judged: within rounding of the class's edge");
+        } else {
+            if bound == sub.f32_miss {
+                t.worst("f32 own miss (at the fixed bound)", own);
             }
             prop_assert!(
-                dev <= bound || at_floor,
-                "{}: f32 deviation {dev:e} (kappa {kappa:.1}, amplification {amplification:.1}, f32 miss {:e} vs {:e})",
-                set.find(&b.key).unwrap().label,
-                a32.own_miss,
-                a32.reference_miss
+                own <= bound,
+                "the f32 answer misses by {own:e} (amplification {amplification32:.1}), eye {eye:?} point {point:?}"
             );
+        }
+    }
+    let scale = (point - eye).length();
+    let delta = 1e-7 * scale * exit.any_orthonormal_vector();
+    let s2 = (sub.solve)(eye, point + delta, key);
+    let kappa = ((s2.direction - s.direction).length())
+        .max((s2.virtual_vertex - s.virtual_vertex).length() / scale)
+        / 1e-7;
+    // Where a one-ulp change of the f32 eye ray alone moves it past `F32_TOL` (an entry within
+    // 2e-4 rad of the critical angle), no f32 answer can meet it.
+    if kappa > 30.0 || !s2.is_solved() || s.images > 1 || f32::EPSILON as f64 * amplification > F32_TOL {
+        t.count("f32 not held: ill-conditioned");
+        return Ok(());
+    }
+    if (sub.clearance)(eye) < 1e-4 * scale {
+        t.count("f32 not held: the eye within 1e-4 of the glass");
+        return Ok(());
+    }
+    if (sub.clearance)(point) < 1e-5 * scale {
+        t.count("f32 not held: the point within 1e-5 of the glass");
+        return Ok(());
+    }
+    let Some(a32) = a32 else {
+        return Err(TestCaseError::fail(format!(
+            "the f32 twin finds no path (kappa {kappa:.1}), eye {eye:?} point {point:?}"
+        )));
+    };
+    // Relative to the scene: the path's length, or the primitive's size where the eye and the
+    // point are closer together than that (f32 resolves positions to 6e-8 of the coordinates'
+    // magnitude, whatever the path's length).
+    let len = (s.virtual_vertex - eye).length();
+    let dev = (a32.v - s.virtual_vertex)
+        .length()
+        .max(len * (a32.d - s.direction).length())
+        / len.max(sub.size);
+    // Rounding the inputs to f32 alone moves the answer by up to ~6e-8 kappa, and a direction
+    // rounded to f32 misses by 8 f32 ulp times the glass's amplification.
+    let bound = F32_TOL
+        .max(1e-6 * kappa)
+        .max(8.0 * f32::EPSILON as f64 * amplification);
+    // Or, at the f32 floor of the geometry itself (a thin tilted cylinder far along its axis:
+    // the axis offset rounds to 1e-7 of the distance), as good on the twin's own rounded glass as
+    // the f64 answer rounded to f32.
+    let at_floor =
+        a32.own_miss.is_finite() && a32.own_miss <= 4.0 * a32.reference_miss + 8.0 * f32::EPSILON as f64;
+    if dev > bound {
+        prop_assert!(
+            at_floor,
+            "f32 deviation {dev:e} (kappa {kappa:.1}, amplification {amplification:.1}, f32 miss {:e} vs {:e}), eye {eye:?} point {point:?}",
+            a32.own_miss,
+            a32.reference_miss
+        );
+        t.count("f32 not held: at the f32 floor");
+    } else {
+        t.count("f32 held");
+        if bound == F32_TOL {
+            t.worst("f32 deviation (at the fixed bound)", dev);
         }
     }
     Ok(())
 }
 
-fn unit(a: f64, b: f64) -> Vec3 {
-    Vec3::new(a.sin() * b.cos(), a.sin() * b.sin(), a.cos())
-}
-
-/// A random eye ray that points at a random spot of a box around the primitive.
-fn aim(eye: Vec3, target: Vec3) -> Vec3 {
-    (target - eye).normalize()
-}
-
-/// An f32 answer, solved in coordinates relative to the eye (as the GPU does), back in f64.
+/// An f32 answer, solved in coordinates relative to the eye (as the GPU does), back in f64, with
+/// the misses of its own eye ray and of the f64 answer's rounded to f32, both traced in f32 by the
+/// twin's own tracer on its own glass `g`: the f32 arithmetic's noise floor, which physics (the
+/// oracle, in [`check_f32`]) does not see.
 fn solved32<G: vitreous_core::f32::glass::Glass>(
     g: &G,
     s: vitreous_core::f32::Solution,
@@ -223,121 +414,335 @@ fn rel32(e: Vec3, p: Vec3) -> (vitreous_core::f32::Vec3, vitreous_core::f32::Vec
     (vitreous_core::f32::Vec3::ZERO, (p - e).as_vec3())
 }
 
-proptest! {
-    // A fixed seed keeps CI reproducible; `PROPTEST_CASES=30000` explores further.
-    #![proptest_config(ProptestConfig {
-        cases: 1000,
-        rng_seed: proptest::test_runner::RngSeed::Fixed(2018),
-        .. ProptestConfig::default()
-    })]
+fn unit(a: f64, b: f64) -> Vec3 {
+    Vec3::new(a.sin() * b.cos(), a.sin() * b.sin(), a.cos())
+}
 
-    #[test]
-    fn cuboid_solves_follow_their_class(
-        hx in 0.2f64..3.0, hy in 0.2f64..3.0, hz in 0.2f64..3.0,
-        n in prop_oneof![Just(1.0f64), Just(1.33), Just(1.5), Just(2.42), 1.05f64..3.0],
-        rot_a in 0.0f64..3.1, rot_b in 0.0f64..6.2,
-        ea in 0.0f64..3.1, eb in 0.0f64..6.2, er in 1.5f64..20.0,
-        tx in -1.0f64..1.0, ty in -1.0f64..1.0, tz in -1.0f64..1.0,
-        dist in 0.01f64..10.0,
-    ) {
-        let a0 = unit(rot_a, rot_b);
+/// Indices of the glass: the chapter's, the range to 4, and within 5 % of the medium.
+fn n_glass() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        Just(1.0f64),
+        Just(1.33),
+        Just(1.5),
+        Just(2.42),
+        1.0001f64..1.05,
+        1.05f64..3.0,
+        3.0f64..4.0
+    ]
+}
+
+/// The surrounding medium: air, or up to 1.8 (often denser than the glass: water or oil around a
+/// thin glass, an air bubble's case).
+fn n_medium() -> impl Strategy<Value = f64> {
+    prop_oneof![3 => Just(1.0f64), 1 => 1.0f64..1.8]
+}
+
+/// `10^e` for `e` uniform in `[lo, hi]`.
+fn log10(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
+    (lo..hi).prop_map(|e| 10f64.powf(e))
+}
+
+const LISTING: ClassOptions = ClassOptions {
+    max_events: 4,
+    min_weight: 0.0,
+    inside: true,
+    fresnel: FresnelModel::Exact,
+};
+
+#[test]
+fn cuboid_solves_follow_their_class() {
+    let dims = (
+        (0.2f64..3.0, 0.2f64..3.0, 0.2f64..3.0),
+        (0.0f64..3.1, 0.0f64..6.2),
+        n_glass(),
+        n_medium(),
+    );
+    // The eye: in any direction, 1e-3 to 20 box sizes out; or 1e-6 to 1e-2 box sizes over a face.
+    let eye = (
+        0u8..4,
+        0.0f64..3.1,
+        0.0f64..6.2,
+        log10(-3.0, 1.3),
+        (0u8..6, -1.2f64..1.2, -1.2f64..1.2, log10(-6.0, -2.0)),
+    );
+    let aim = (
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+        prop_oneof![1 => log10(-6.0, -3.0), 3 => log10(-3.0, 1.0)],
+    );
+    let cases = common::cases(1500);
+    let t = common::run("cuboid", cases, (dims, eye, aim), |v, t| {
+        let (((hx, hy, hz), (ra, rb), n, nm), (mode, ea, eb, er, (f, fu, fv, fd)), ((tx, ty, tz), dist)) = v;
+        let a0 = unit(ra, rb);
         let (a1, a2) = a0.any_orthonormal_pair();
-        let cube = Cuboid::new(Vec3::new(0.1, -0.2, 0.3), [a0, a1, a2], [hx, hy, hz], n, 1.0).unwrap();
-        let eye = cube.center + er * (hx + hy + hz) * unit(ea, eb);
-        prop_assume!(!cube.contains(eye));
-        let set = cube.classes(eye, &ClassOptions { max_events: 4, min_weight: 0.0, inside: true, fresnel: FresnelModel::Exact }).unwrap();
+        let half = [hx, hy, hz];
+        let cube = Cuboid::new(Vec3::new(0.1, -0.2, 0.3), [a0, a1, a2], half, n, nm).unwrap();
+        let size = 2.0 * hx.max(hy).max(hz);
+        let eye = if mode == 0 {
+            let face = cube.face(f);
+            let (axis, _) = vitreous_core::f64::cuboid::face_axis(f);
+            let (u, w) = (cube.axes[(axis + 1) % 3], cube.axes[(axis + 2) % 3]);
+            face.point
+                + fd * size * face.normal
+                + fu * half[(axis + 1) % 3] * u
+                + fv * half[(axis + 2) % 3] * w
+        } else {
+            cube.center + (1.0 + er) * Vec3::from_array(half).length() * unit(ea, eb)
+        };
+        let set = cube.classes(eye, &LISTING).unwrap();
         let target = cube.center + tx * hx * a0 + ty * hy * a1 + tz * hz * a2;
-        let mut tally = Tally::default();
-        let big = Cuboid::new(cube.center, cube.axes, cube.half.map(|h| h * (1.0 + 1e-9)), n, 1.0).unwrap();
-        let moved = Cuboid { center: cube.center + 1e-9 * (cube.center - eye).length() * a1, ..cube };
+        let big = Cuboid::new(cube.center, cube.axes, cube.half.map(|h| h * (1.0 + 1e-9)), n, nm).unwrap();
+        let moved = Cuboid {
+            center: cube.center + 1e-9 * (cube.center - eye).length() * a1,
+            ..cube
+        };
         let (b0, b1) = ((a0 + 1e-9 * a1).normalize(), (a1 - 1e-9 * a0).normalize());
-        let turned = Cuboid { axes: [b0, b1, a2], ..cube };
-        check_ray(&cube, None, &[&big, &moved, &turned], &set, eye, aim(eye, target), dist, 2.0 * hx.max(hy).max(hz),
-            &|e, p, k| cube.solve(e, p, k, &OPTS),
-            &|e, p, k, d64| {
+        let turned = Cuboid {
+            axes: [b0, b1, a2],
+            ..cube
+        };
+        let planes = |c: &Cuboid, k: &ClassKey| {
+            let (p, n) = vitreous_oracle::convert::planes(&c.path(k).unwrap());
+            Model::Planes(p, n)
+        };
+        let sub = Subject {
+            set,
+            oracle: cube.oracle(),
+            model: &|k| planes(&cube, k),
+            perturbed: &|k| vec![planes(&big, k), planes(&moved, k), planes(&turned, k)],
+            size,
+            tol: BOX_TOL,
+            f32_miss: F32_MISS_BOX,
+            solve: &|e, p, k| cube.solve(e, p, k, &OPTS),
+            solve32: &|e, p, k, d64| {
                 let (e32, p32) = rel32(e, p);
                 let c = vitreous_core::twin::cuboid(&cube, e).unwrap();
                 solved32(&c, c.solve(e32, p32, k, &OPTS), e, k, p, d64)
             },
-            &|_, _, _| true,
-            &mut tally)?;
-    }
+            clearance: &|p| {
+                (0..6)
+                    .map(|f| cube.face(f).signed_distance(p))
+                    .fold(f64::MIN, f64::max)
+                    .abs()
+            },
+        };
+        check_ray(&sub, eye, (target - eye).normalize(), dist, t)
+    });
+    assert!(t.get("solved") >= cases as usize, "{} solved", t.get("solved"));
+    // A box lists every class to 4 events: nothing a ray takes is missing.
+    assert_eq!(t.get("branches of unlisted classes"), 0);
+    assert_eq!(t.get("branches of unsupported classes"), 0);
+    // The f32 answers not compared with f64 (each still traced: no false solutions), measured
+    // 2026-12-16: 1.7 % ill-conditioned, 6.9 % with the eye and 8.5 % with the point near the
+    // glass (a quarter of the eyes and of the points are placed within 1e-2 of it).
+    t.at_most("cuboid", "f32 not held: ill-conditioned", "solved", 0.03);
+    t.at_most(
+        "cuboid",
+        "f32 not held: the eye within 1e-4 of the glass",
+        "solved",
+        0.10,
+    );
+    t.at_most(
+        "cuboid",
+        "f32 not held: the point within 1e-5 of the glass",
+        "solved",
+        0.12,
+    );
+    t.at_most("cuboid", "f32 not held: at the f32 floor", "solved", 0.005);
+}
 
-    #[test]
-    fn cylinder_solves_follow_their_class(
-        r in 0.3f64..3.0, height in 0.3f64..6.0, wall in prop_oneof![Just(0.0f64), 0.05f64..0.6],
-        bottom in prop_oneof![Just(0.0f64), 0.05f64..0.4],
-        n in prop_oneof![Just(1.33f64), Just(1.5), Just(2.42), 1.05f64..3.0],
-        ax_a in 0.0f64..3.1, ax_b in 0.0f64..6.2,
-        ea in 0.3f64..2.8, eb in 0.0f64..6.2, er in 1.3f64..12.0,
-        tz in 0.0f64..1.0, tl in -1.0f64..1.0,
-        dist in 0.01f64..10.0,
-    ) {
+#[test]
+fn cylinder_solves_follow_their_class() {
+    let dims = (
+        (
+            0.3f64..3.0,
+            0.3f64..6.0,
+            prop_oneof![Just(0.0f64), 0.05f64..0.6],
+            prop_oneof![Just(0.0f64), 0.05f64..0.4],
+        ),
+        (0.0f64..3.1, 0.0f64..6.2),
+        n_glass(),
+        n_medium(),
+    );
+    // The eye outside the footprint, 1e-6 to 12 radii from the wall, at an elevation from the axis.
+    let eye = (
+        0.3f64..2.8,
+        0.0f64..6.2,
+        prop_oneof![1 => log10(-6.0, -2.0), 3 => log10(-2.0, 1.1)],
+    );
+    let aim = (
+        (0.0f64..1.0, -1.0f64..1.0),
+        prop_oneof![1 => log10(-6.0, -3.0), 3 => log10(-3.0, 1.0)],
+    );
+    let cases = common::cases(1500);
+    let t = common::run("cylinder", cases, (dims, eye, aim), |v, t| {
+        let (((r, height, wall, bottom), (ax_a, ax_b), n, nm), (ea, eb, er), ((tz, tl), dist)) = v;
         let axis = unit(ax_a, ax_b);
-        let wall = (wall > 0.0).then_some(Wall { thickness: wall * r, bottom: bottom * height });
-        let cyl = Cylinder::new(Vec3::new(0.2, 0.1, -0.3), axis, height, r, wall, n, 1.0).unwrap();
-        // An eye outside the footprint, at an elevation ea from the axis.
+        let wall = (wall > 0.0).then_some(Wall {
+            thickness: wall * r,
+            bottom: bottom * height,
+        });
+        let cyl = Cylinder::new(Vec3::new(0.2, 0.1, -0.3), axis, height, r, wall, n, nm).unwrap();
         let (u, v) = axis.any_orthonormal_pair();
         let side = u * eb.cos() + v * eb.sin();
-        let eye = cyl.base + axis * (0.5 * height + er * r * ea.cos()) + side * (r * (1.0 + er * ea.sin()));
-        prop_assume!(!cyl.encloses(eye));
-        let set = cyl.classes(eye, &ClassOptions { max_events: 4, min_weight: 0.0, inside: true, fresnel: FresnelModel::Exact }).unwrap();
+        let eye = cyl.base + axis * (0.5 * height + er * r * ea.cos() / ea.sin()) + side * (r * (1.0 + er));
+        let set = cyl.classes(eye, &LISTING).unwrap();
         let side_dir = axis.cross(side).normalize();
         let target = cyl.base + axis * (tz * height) + side_dir * (tl * r);
-        let tall = vitreous_core::f64::cylinder::Walls(&cyl);
         let grown = Cylinder {
             radius: r * (1.0 + 1e-9),
-            wall: wall.map(|w| Wall { thickness: w.thickness * (1.0 + 1e-9), ..w }),
+            wall: wall.map(|w| Wall {
+                thickness: w.thickness * (1.0 + 1e-9),
+                ..w
+            }),
             ..cyl
         };
-        let big = vitreous_core::f64::cylinder::Walls(&grown);
-        let shifted = Cylinder { base: cyl.base + 1e-9 * (cyl.base - eye).length() * side_dir, ..cyl };
-        let moved = vitreous_core::f64::cylinder::Walls(&shifted);
+        let shifted = Cylinder {
+            base: cyl.base + 1e-9 * (cyl.base - eye).length() * side_dir,
+            ..cyl
+        };
         // An axis turned by 1e-9 rad (f32 rounds a unit vector by 6e-8).
-        let turned_c = Cylinder { axis: (axis + 1e-9 * side_dir).normalize(), ..cyl };
-        let turned = vitreous_core::f64::cylinder::Walls(&turned_c);
-        let mut tally = Tally::default();
-        check_ray(&cyl, Some(&tall), &[&big, &moved, &turned], &set, eye, aim(eye, target), dist, r.max(height),
-            &|e, p, k| cyl.solve(e, p, k, &OPTS),
-            &|e, p, k, d64| {
+        let turned = Cylinder {
+            axis: (axis + 1e-9 * side_dir).normalize(),
+            ..cyl
+        };
+        let is_wall = |k: &ClassKey| k.events().all(|e| e.0 <= 1);
+        let model = |c: &Cylinder, k: &ClassKey| {
+            if is_wall(k) {
+                Model::Glass(Box::new(walls(c)))
+            } else {
+                let (p, n) = vitreous_oracle::convert::planes(&c.cap_path(k).unwrap());
+                Model::Planes(p, n)
+            }
+        };
+        let sub = Subject {
+            set,
+            oracle: cyl.oracle(),
+            model: &|k| model(&cyl, k),
+            perturbed: &|k| vec![model(&grown, k), model(&shifted, k), model(&turned, k)],
+            size: r.max(height),
+            tol: CYLINDER_TOL,
+            f32_miss: F32_MISS_CURVED,
+            solve: &|e, p, k| cyl.solve(e, p, k, &OPTS),
+            solve32: &|e, p, k, d64| {
                 let (e32, p32) = rel32(e, p);
                 let c = vitreous_core::twin::cylinder(&cyl, e).unwrap();
                 let s32 = c.solve(e32, p32, k, &OPTS);
-                if k.events().all(|e| e.0 <= 1) {
+                if is_wall(k) {
                     solved32(&vitreous_core::f32::cylinder::Walls(&c), s32, e, k, p, d64)
                 } else {
                     solved32(&c, s32, e, k, p, d64)
                 }
             },
-            // Where the wall solver models the instance (see Cylinder::walls_model).
-            &|p, d, k| cyl.walls_model(eye, d, k, p),
-            &mut tally)?;
-    }
+            // Conservative: the least distance from any of the surfaces' extensions.
+            clearance: &|p| {
+                let q = p - cyl.base;
+                let z = q.dot(axis);
+                let rho = (q - z * axis).length();
+                let outer = (rho - r).max((z - height).max(-z)).abs();
+                match cyl.wall {
+                    Some(w) => outer
+                        .min((rho - cyl.inner_radius()).abs())
+                        .min((z - w.bottom).abs()),
+                    None => outer,
+                }
+            },
+        };
+        check_ray(&sub, eye, (target - eye).normalize(), dist, t)
+    });
+    assert!(t.get("solved") >= cases as usize, "{} solved", t.get("solved"));
+    // Paths that mix the walls and the caps are not enumerated (the classifier calls them
+    // `other`: 9.8 % of the branches, measured 2026-12-16); the wall solver models infinite
+    // walls, which a finite glass's ray leaves (1.1 %).
+    t.at_most("cylinder", "branches of unlisted classes", "branches", 0.12);
+    t.at_most(
+        "cylinder",
+        "branches outside the solver's model",
+        "branches",
+        0.02,
+    );
+    assert_eq!(t.get("branches of unsupported classes"), 0);
+    // The f32 answers not compared with f64 (each still traced): 15 % ill-conditioned (most with
+    // several images), 10.7 % and 5.5 % with the eye or the point near the glass, measured then.
+    t.at_most("cylinder", "f32 not held: ill-conditioned", "solved", 0.20);
+    t.at_most(
+        "cylinder",
+        "f32 not held: the eye within 1e-4 of the glass",
+        "solved",
+        0.14,
+    );
+    t.at_most(
+        "cylinder",
+        "f32 not held: the point within 1e-5 of the glass",
+        "solved",
+        0.08,
+    );
+    t.at_most("cylinder", "f32 not held: at the f32 floor", "solved", 0.005);
+}
 
-    #[test]
-    fn sphere_solves_follow_their_class(
-        r in 0.1f64..5.0,
-        n in prop_oneof![Just(1.0f64), Just(1.33), Just(1.5), Just(2.42), 1.05f64..3.0],
-        ea in 0.0f64..3.1, eb in 0.0f64..6.2, er in 1.05f64..20.0,
-        ta in 0.0f64..3.1, tb in 0.0f64..6.2, tr in 0.0f64..1.0,
-        dist in 0.01f64..10.0,
-    ) {
-        let ball = Sphere::new(Vec3::new(-0.3, 0.2, 0.5), r, n, 1.0).unwrap();
-        let eye = ball.center + er * r * unit(ea, eb);
-        let set = ball.classes(eye, &ClassOptions { max_events: 4, min_weight: 0.0, inside: true, fresnel: FresnelModel::Exact }).unwrap();
+#[test]
+fn sphere_solves_follow_their_class() {
+    let dims = (0.1f64..5.0, n_glass(), n_medium());
+    // The eye 1e-6 to 20 radii from the surface.
+    let eye = (
+        0.0f64..3.1,
+        0.0f64..6.2,
+        prop_oneof![1 => log10(-6.0, -2.0), 3 => log10(-2.0, 1.3)],
+    );
+    let aim = (
+        (0.0f64..3.1, 0.0f64..6.2, 0.0f64..1.0),
+        prop_oneof![1 => log10(-6.0, -3.0), 3 => log10(-3.0, 1.0)],
+    );
+    let cases = common::cases(1500);
+    let t = common::run("sphere", cases, (dims, eye, aim), |v, t| {
+        let ((r, n, nm), (ea, eb, er), ((ta, tb, tr), dist)) = v;
+        let ball = Sphere::new(Vec3::new(-0.3, 0.2, 0.5), r, n, nm).unwrap();
+        let eye = ball.center + (1.0 + er) * r * unit(ea, eb);
+        let set = ball.classes(eye, &LISTING).unwrap();
         let target = ball.center + tr * r * unit(ta, tb);
-        let mut tally = Tally::default();
-        let big = Sphere::new(ball.center, r * (1.0 + 1e-9), n, 1.0).unwrap();
+        let big = Sphere::new(ball.center, r * (1.0 + 1e-9), n, nm).unwrap();
         let off = (ball.center - eye).any_orthonormal_vector();
-        let moved = Sphere::new(ball.center + 1e-9 * (ball.center - eye).length() * off, r, n, 1.0).unwrap();
-        check_ray(&ball, None, &[&big, &moved], &set, eye, aim(eye, target), dist * r, r,
-            &|e, p, k| ball.solve(e, p, k, &OPTS),
-            &|e, p, k, d64| {
+        let moved = Sphere::new(ball.center + 1e-9 * (ball.center - eye).length() * off, r, n, nm).unwrap();
+        let sub = Subject {
+            set,
+            oracle: ball.oracle(),
+            model: &|_| Model::Finite,
+            perturbed: &|_| {
+                vec![
+                    Model::Glass(Box::new(big.oracle())),
+                    Model::Glass(Box::new(moved.oracle())),
+                ]
+            },
+            size: r,
+            tol: BALL_TOL,
+            f32_miss: F32_MISS_CURVED,
+            solve: &|e, p, k| ball.solve(e, p, k, &OPTS),
+            solve32: &|e, p, k, d64| {
                 let b32 = vitreous_core::twin::sphere(&ball, e).unwrap();
                 let (e32, p32) = rel32(e, p);
                 solved32(&b32, b32.solve(e32, p32, k, &OPTS), e, k, p, d64)
             },
-            &|_, _, _| true,
-            &mut tally)?;
-    }
+            clearance: &|p| ((p - ball.center).length() - r).abs(),
+        };
+        check_ray(&sub, eye, (target - eye).normalize(), dist, t)
+    });
+    assert!(t.get("solved") >= cases as usize, "{} solved", t.get("solved"));
+    assert_eq!(t.get("branches of unlisted classes"), 0);
+    assert_eq!(t.get("branches of unsupported classes"), 0);
+    // The f32 answers not compared with f64 (each still traced): 25.6 % ill-conditioned (all but
+    // 11 of them with several images: a ball's reflection and transmission near their caustics),
+    // 9.4 % and 6.0 % with the eye or the point near the glass, measured 2026-12-16.
+    t.at_most("sphere", "f32 not held: ill-conditioned", "solved", 0.32);
+    t.at_most(
+        "sphere",
+        "f32 not held: the eye within 1e-4 of the glass",
+        "solved",
+        0.12,
+    );
+    t.at_most(
+        "sphere",
+        "f32 not held: the point within 1e-5 of the glass",
+        "solved",
+        0.08,
+    );
+    t.at_most("sphere", "f32 not held: at the f32 floor", "solved", 0.005);
 }

@@ -190,3 +190,18 @@ pub fn walls32(c: &vitreous_core::f32::Cylinder) -> Glass {
         c.n_medium as f64,
     )
 }
+
+/// An f32 twin's planar path, widened to f64.
+pub fn planes32(path: &vitreous_core::f32::Path) -> (Vec<PlaneEvent>, f64) {
+    let events = path
+        .events()
+        .iter()
+        .map(|e| PlaneEvent {
+            point: e.plane.point.as_dvec3(),
+            normal: e.plane.normal.as_dvec3().normalize(),
+            n_beyond: e.n_beyond as f64,
+            interaction: interaction(e.interaction),
+        })
+        .collect();
+    (events, path.n_eye() as f64)
+}

@@ -119,6 +119,8 @@ struct Part {
     extent: [f64; 3],
     /// The bounding radius about `origin`.
     bound: f64,
+    /// A cylinder without end, along its local `y` (the extended walls).
+    endless: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -184,16 +186,51 @@ impl Part {
     /// The interval of `o + t d` (unit `d`) inside the part, from parry's casts from far behind
     /// and far ahead, each end refined on its face.
     fn interval(&self, o: DVec3, d: DVec3) -> Option<(End, End)> {
-        let lo = self.local(o);
+        let mut lo = self.local(o);
         let ld = self.local_dir(d);
+        if self.endless {
+            // An endless cylinder: the finite one about the line's closest approach to the axis,
+            // long enough to hold its chord (GJK loses digits on a needle of a cylinder, so it is
+            // not made longer than that).
+            let across = ld.x.hypot(ld.z);
+            if across == 0.0 {
+                return None;
+            }
+            let r = self.extent[0];
+            let s = -(lo.x * ld.x + lo.z * ld.z) / (across * across);
+            lo.y = -s * ld.y;
+            let half = r * (1.0 + 4.0 * ld.y.abs() / across);
+            let part = Part {
+                shape: PartShape::Cylinder(Cylinder::new(half, r)),
+                extent: [r, half, r],
+                bound: r.hypot(half),
+                endless: false,
+                ..self.clone()
+            };
+            return part.interval_local(lo, ld);
+        }
+        self.interval_local(lo, ld)
+    }
+
+    fn interval_local(&self, lo: DVec3, ld: DVec3) -> Option<(End, End)> {
         let reach = lo.length() + 2.0 * self.bound + 1.0;
-        let from_behind = Ray::new(point(lo - reach * ld), vector(ld));
-        let from_ahead = Ray::new(point(lo + reach * ld), vector(-ld));
-        let (a, na) = self.cast(&from_behind, 2.0 * reach)?;
-        let (b, nb) = self.cast(&from_ahead, 2.0 * reach)?;
-        let enter = self.refine(lo, ld, a - reach, na)?;
-        let leave = self.refine(lo, ld, reach - b, nb)?;
+        let enter = self.cast_from(lo, ld, reach)?;
+        let leave = self.cast_from(lo, -ld, reach)?;
+        let enter = self.refine(lo, ld, enter.0, enter.1)?;
+        let leave = self.refine(lo, ld, -leave.0, leave.1)?;
         Some((enter, leave))
+    }
+
+    /// Where the line `lo + t ld` first enters the part coming along `ld` from far behind: `t`
+    /// and parry's normal. GJK's cast occasionally reports no hit for a line that crosses a
+    /// cylinder (seen once in 10^5 lines): it is asked again from two other distances before the
+    /// line is taken to miss.
+    fn cast_from(&self, lo: DVec3, ld: DVec3, reach: f64) -> Option<(f64, DVec3)> {
+        [1.0, 1.618, 2.5].into_iter().find_map(|k| {
+            let far = k * reach;
+            let ray = Ray::new(point(lo - far * ld), vector(ld));
+            self.cast(&ray, 2.0 * far).map(|(t, n)| (t - far, n))
+        })
     }
 
     /// The face nearest parry's normal `n` at `t`, refined by its own equation; where the refined
@@ -353,6 +390,7 @@ fn cylinder_part(base: DVec3, axis: DVec3, y0: f64, y1: f64, r: f64, faces: Vec<
         faces,
         extent: [r, half, r],
         bound: r.hypot(half),
+        endless: false,
     }
 }
 
@@ -399,6 +437,7 @@ impl Glass {
                     faces,
                     extent: half,
                     bound,
+                    endless: false,
                 };
                 (part, None, bound)
             }
@@ -410,6 +449,7 @@ impl Glass {
                     faces: vec![(Face::Sphere { r: radius }, 0)],
                     extent: [radius; 3],
                     bound: radius,
+                    endless: false,
                 };
                 (part, None, radius)
             }
@@ -473,26 +513,21 @@ impl Glass {
                 radius,
                 inner,
             } => {
-                let far = 1e3 * radius;
-                let outer = cylinder_part(
-                    base,
-                    axis,
-                    -far,
-                    far,
-                    radius,
-                    bore(OUTER, radius, -far, BEYOND, far, BEYOND),
-                );
-                let hole = (inner > 0.0).then(|| {
-                    let ends = 2.0 * far;
-                    cylinder_part(
-                        base,
-                        axis,
-                        -ends,
-                        ends,
-                        inner,
-                        bore(INNER, inner, -ends, BEYOND, ends, BEYOND),
-                    )
-                });
+                let endless = |r: f64, surface: u8| {
+                    let mut part = cylinder_part(base, axis, -r, r, r, vec![]);
+                    part.faces = vec![(
+                        Face::Wall {
+                            r,
+                            lo: f64::NEG_INFINITY,
+                            hi: f64::INFINITY,
+                        },
+                        surface,
+                    )];
+                    part.endless = true;
+                    part
+                };
+                let outer = endless(radius, OUTER);
+                let hole = (inner > 0.0).then(|| endless(inner, INNER));
                 (outer, hole, radius)
             }
         };

@@ -159,13 +159,23 @@ pub fn solve_chain(
     // where two planes meet), at which Newton can stall. Each stage minimises the smooth, strictly
     // convex `sqrt(l^2 + mu^2)` version, warm-starting the next with `mu` a thousand times smaller,
     // down to the exact function.
-    let mut mu: Real = 1e-2 * scale;
+    // Glass of the medium's own index bends nothing: the path is the straight line, whose
+    // optical length is flat along it (the iteration below has no curvature to stand on there).
+    let uniform = n.iter().all(|v| *v == n[0]);
+    if uniform {
+        for i in 0..k {
+            let t = planes[i].intersect(eye, point - eye).unwrap_or(0.0);
+            x[i] = eye + t * (point - eye);
+        }
+    }
+    let mut mu: Real = if uniform { 0.0 } else { 1e-2 * scale };
     let mut f_val = optical_length(eye, &x[..k], point, n, mu);
     let mut iterations = 0;
-    let mut converged = false;
+    let mut converged = uniform;
+    let mut stalled = 0u32;
     // Each smoothing stage takes a few Newton steps: the budget counts the exact stage's alone.
     let budget = opts.max_iterations.saturating_mul(4);
-    while iterations < budget {
+    while iterations < budget && !uniform {
         iterations += 1;
         // Segment lengths and directions.
         let mut t = [Vec3::ZERO; MAX_EVENTS + 1];
@@ -269,6 +279,7 @@ pub fn solve_chain(
         let mut alpha: Real = 1.0;
         let mut trial = x;
         let mut accepted = false;
+        let mut decreased = false;
         for _ in 0..40 {
             for i in 0..k {
                 trial[i] = x[i] + alpha * (delta[i][0] * b1[i] + delta[i][1] * b2[i]);
@@ -277,6 +288,7 @@ pub fn solve_chain(
             // Rounding slack: near the minimum the decrease is below the rounding of `f`, and
             // the full Newton step (quadratically convergent there) must still be taken.
             if ft <= f_val + 1e-4 * alpha * slope + 4.0 * Real::EPSILON * math::abs(f_val) {
+                decreased = ft < f_val;
                 f_val = ft;
                 accepted = true;
                 break;
@@ -288,7 +300,12 @@ pub fn solve_chain(
         }
         let moved = if accepted { alpha * step } else { 0.0 };
         if mu > 0.0 {
-            if !accepted || stage_done(moved) {
+            // A stage also ends where eight steps in a row no longer decrease the length at all
+            // (taken by the rounding slack alone): a smoothed stage of a chain through glass of
+            // the medium's own index wanders there for ever.
+            stalled = if decreased { 0 } else { stalled + 1 };
+            if !accepted || stalled >= 8 || stage_done(moved) {
+                stalled = 0;
                 mu = next_mu(mu, scale);
                 f_val = optical_length(eye, &x[..k], point, n, mu);
             }

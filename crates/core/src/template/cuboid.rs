@@ -1,6 +1,6 @@
 use alloc::vec::Vec;
 
-use super::fresnel::reflectance;
+use super::fresnel::{least_reflectance_cos, reflectance_bounds};
 use super::glass::{Glass, SurfaceHit, planar_path};
 use super::path::Path;
 use super::plane::Plane;
@@ -159,11 +159,15 @@ impl Cuboid {
         let keys = Self::enumerate(opts.max_events)
             .into_iter()
             .map(|k| (k, k.ends_in_glass()));
+        let least = [
+            least_reflectance_cos(opts.fresnel, self.n_medium, self.n_glass),
+            least_reflectance_cos(opts.fresnel, self.n_glass, self.n_medium),
+        ];
         Ok(ClassSet::enumerated(
             keys,
             |k| self.label(k),
             |key, inside| {
-                let (max_weight, pruned) = self.bound(eye, key, opts);
+                let (max_weight, pruned) = self.bound(eye, key, opts, least);
                 (max_weight, pruned.or(opts.prune(inside, max_weight)))
             },
         ))
@@ -205,10 +209,17 @@ impl Cuboid {
     }
 
     /// An upper bound of the weight of any ray of the class from `eye`, and a pruning reason when
-    /// the class cannot contribute at all. Every event's factor is monotonic in its cosine, so its
-    /// largest value over the class's range of cosines is at an end of that range.
+    /// the class cannot contribute at all. Every event's reflectance is unimodal in its cosine
+    /// (`least` holds where it is least, on the way in and on the way out), so over the class's
+    /// range of cosines its greatest value is at an end and its least at `least` clamped.
     #[allow(clippy::unnecessary_cast)]
-    fn bound(&self, eye: Vec3, key: &ClassKey, opts: &ClassOptions) -> (f64, Option<Pruned>) {
+    fn bound(
+        &self,
+        eye: Vec3,
+        key: &ClassKey,
+        opts: &ClassOptions,
+        least: [Real; 2],
+    ) -> (f64, Option<Pruned>) {
         let Some((f0, first)) = key.get(0) else {
             return (1.0, None);
         };
@@ -219,18 +230,20 @@ impl Cuboid {
         let (ng, nm) = (self.n_glass, self.n_medium);
         let (lo, hi) = self.incident_ranges(eye, f0);
         let (axis0, _) = face_axis(f0);
-        let r = |cos: Real, n1: Real, n2: Real| -> Real {
-            if model == FresnelModel::Off {
-                0.0
+        // The least and greatest reflectance over `[lo, hi]`, entering (`inward`) or leaving.
+        let r = |lo: Real, hi: Real, inward: bool| -> (Real, Real) {
+            let (n1, n2, c) = if inward {
+                (nm, ng, least[0])
             } else {
-                reflectance(model, cos, n1, n2)
-            }
+                (ng, nm, least[1])
+            };
+            reflectance_bounds(model, c, lo, hi, n1, n2)
         };
         if first == Interaction::Reflect {
             let w = if model == FresnelModel::Off {
                 1.0
             } else {
-                r(lo[axis0], nm, ng)
+                r(lo[axis0], hi[axis0], true).1
             };
             return (w as f64, None);
         }
@@ -254,25 +267,24 @@ impl Cuboid {
         if k > 1.0 && hi[axis0] <= math::sqrt((1.0 - 1.0 / (k * k)).max(0.0)) {
             return (0.0, Some(Pruned::ImpossibleForIor));
         }
-        let mut w: Real = 1.0 - r(hi[axis0], nm, ng);
+        let mut w: Real = 1.0 - r(lo[axis0], hi[axis0], true).0;
         let mut in_glass = true;
         let mut pruned = None;
         for (surface, interaction) in key.events().skip(1) {
             let (a, _) = face_axis(surface);
-            let (n1, n2) = if in_glass { (ng, nm) } else { (nm, ng) };
             match interaction {
                 Interaction::Reflect => {
                     w *= if model == FresnelModel::Off {
                         1.0
                     } else {
-                        r(ilo[a], n1, n2)
+                        r(ilo[a], ihi[a], !in_glass).1
                     }
                 }
                 Interaction::Refract => {
                     if in_glass && ihi[a] <= cos_crit {
                         pruned = Some(Pruned::ImpossibleForIor);
                     }
-                    w *= 1.0 - r(ihi[a], n1, n2);
+                    w *= 1.0 - r(ilo[a], ihi[a], !in_glass).0;
                     in_glass = !in_glass;
                 }
             }

@@ -5,7 +5,7 @@ use super::path::Path;
 use super::plane::Plane;
 use super::rings::{self, Rings, Step};
 use super::solution::Solution;
-use super::sphere::quadric_hit;
+use super::sphere::quadric_roots;
 use crate::classes::{ClassKey, ClassOptions, ClassSet, Pruned};
 use crate::{FresnelModel, Interaction, InvalidInput, MAX_EVENTS, NoPath, SolveOptions, Status};
 
@@ -213,7 +213,7 @@ impl Cylinder {
     }
 
     /// The classes from `eye`. The bound of a class is the product of its refractions' largest
-    /// transmittance (at normal incidence) and 1 per reflection.
+    /// transmittance over all angles ([`super::fresnel::least_reflectance_cos`]) and 1 per reflection.
     ///
     /// Errors: non-finite eye; [`NoPath::EyeInsideGlass`] inside the glass or the cup.
     #[allow(clippy::unnecessary_cast)]
@@ -229,7 +229,8 @@ impl Cylinder {
         let t = if opts.fresnel == FresnelModel::Off {
             1.0
         } else {
-            1.0 - super::fresnel::reflectance(opts.fresnel, 1.0, self.n_medium, self.n_glass)
+            let least = super::fresnel::least_reflectance_cos(opts.fresnel, self.n_medium, self.n_glass);
+            1.0 - super::fresnel::reflectance(opts.fresnel, least, self.n_medium, self.n_glass)
         };
         Ok(ClassSet::enumerated(
             self.enumerate(opts.max_events),
@@ -396,7 +397,12 @@ impl Cylinder {
         let (rho, psi) = (mh.length(), math::atan2(mh.dot(ey), mh.dot(ex)));
         let dz = zm - ze;
         let n = self.real_indices();
-        let n_cap = n[0].min(n[1]);
+        // The axial invariant `c = n sin(gamma)` is at most the least index of the layers the
+        // path crosses: a path that enters the glass, within both; a reflection off the outer
+        // wall stays in the medium, and a medium denser than the glass reflects rays steeper
+        // than any that could enter (total reflection at every aim).
+        let enters = key.events().any(|e| e.1 == Interaction::Refract);
+        let n_cap = if enters { n[0].min(n[1]) } else { n[0] };
         let u = point - eye;
         let uh = Vec2::new((point - eye).dot(ex), (point - eye).dot(ey));
         let b_direct = if uh.length() > 0.0 {
@@ -628,10 +634,21 @@ impl Cylinder {
         // The last digits by shooting through the infinite walls (the model the cross-section
         // solves): the nested solve is exact in theory, the polish in rounding.
         let walls = Walls(self);
-        let s = s.polished(eye, |d| {
+        let miss_of = |d| {
             let f = super::glass::follow(&walls, key, eye, d, FresnelModel::Off).ok()?;
             Some(f.traced.miss_vector(point))
-        });
+        };
+        let s = s
+            .polished(eye, miss_of)
+            .reweighed(|d| {
+                Some(
+                    super::glass::follow(&walls, key, eye, d, opts.fresnel)
+                        .ok()?
+                        .traced
+                        .weight,
+                )
+            })
+            .validated(eye, point, miss_of);
         let section = CrossSection {
             eye: Vec2::new(d, 0.0),
             hits: core::array::from_fn(|i| if i < w.events { w.hit(i) } else { Vec2::ZERO }),
@@ -688,11 +705,14 @@ impl Cylinder {
         // The walls.
         let walls: [(u8, Real, Real, Real); 2] = [(OUTER, self.radius, 0.0, 1.0), (INNER, ri, bottom, -1.0)];
         for &(s, r, z_lo, sign) in walls.iter().take(if self.wall.is_some() { 2 } else { 1 }) {
-            let Some(t) = quadric_hit(dh.dot(dh), oh.dot(dh), oh.dot(oh) - r * r, from == Some(s)) else {
-                continue;
-            };
-            let z = oz + t * dz;
-            if !bounded || (z >= z_lo - tol && z <= h + tol) {
+            // The first crossing of the wall's infinite surface that lies on the finite wall: a
+            // ray into a tube's open end crosses the inner wall's surface first above the rim,
+            // and meets the wall at the second crossing.
+            let on_wall = quadric_roots(oh, dh, r, from == Some(s))
+                .into_iter()
+                .flatten()
+                .find(|&t| !bounded || (oz + t * dz >= z_lo - tol && oz + t * dz <= h + tol));
+            if let Some(t) = on_wall {
                 let p = oh + t * dh;
                 consider(t, s, sign * p.normalize_or_zero());
             }

@@ -51,6 +51,70 @@ pub fn reflectance(model: FresnelModel, cos_i: Real, n1: Real, n2: Real) -> Real
     }
 }
 
+/// The cosine of incidence, from `n1` on `n2`, at which the reflectance of `model` is least.
+///
+/// Schlick's reflectance falls monotonically towards normal incidence (cosine 1). The exact
+/// reflectance of unpolarised light does not: `R_p` falls to 0 at Brewster's angle while `R_s`
+/// rises, and their mean dips below its normal-incidence value for glass more than about 2.6 times
+/// denser than its medium (by 5e-4 of it at n = 3.8, near 43 degrees), and inside the glass before
+/// it rises to total reflection. It is unimodal in the cosine over `[cos(critical), 1]`, so a
+/// golden-section search finds the minimum.
+pub fn least_reflectance_cos(model: FresnelModel, n1: Real, n2: Real) -> Real {
+    if model != FresnelModel::Exact || !(n1 > 0.0 && n2 > 0.0) || n1 == n2 {
+        return 1.0;
+    }
+    let mut lo: Real = if n1 > n2 {
+        math::sqrt(1.0 - (n2 / n1) * (n2 / n1))
+    } else {
+        0.0
+    };
+    let mut hi: Real = 1.0;
+    let g: Real = 0.618_034;
+    let r = |c: Real| reflectance_exact(c, n1, n2);
+    let (mut a, mut b) = (hi - g * (hi - lo), lo + g * (hi - lo));
+    let (mut ra, mut rb) = (r(a), r(b));
+    for _ in 0..64 {
+        if ra <= rb {
+            hi = b;
+            b = a;
+            rb = ra;
+            a = hi - g * (hi - lo);
+            ra = r(a);
+        } else {
+            lo = a;
+            a = b;
+            ra = rb;
+            b = lo + g * (hi - lo);
+            rb = r(b);
+        }
+    }
+    // The normal-incidence end, where the minimum lies for most glass.
+    if r(1.0) <= ra.min(rb) {
+        1.0
+    } else if ra <= rb {
+        a
+    } else {
+        b
+    }
+}
+
+/// The least and the greatest reflectance of `model` over cosines of incidence in `[lo, hi]`,
+/// given the cosine `least` where it is least over all angles ([`least_reflectance_cos`]): the
+/// reflectance is unimodal in the cosine, so its least value is at `least` clamped to the range
+/// and its greatest at an end.
+pub fn reflectance_bounds(
+    model: FresnelModel,
+    least: Real,
+    lo: Real,
+    hi: Real,
+    n1: Real,
+    n2: Real,
+) -> (Real, Real) {
+    let (a, b) = (reflectance(model, lo, n1, n2), reflectance(model, hi, n1, n2));
+    let c = reflectance(model, least.clamp(lo, hi), n1, n2);
+    (c.min(a).min(b), a.max(b))
+}
+
 /// The weight of one event of a path: the reflectance `R` for a reflection (1 for total internal
 /// reflection), the transmittance `1 - R` for a refraction (Eqs. 31-38: a path's weight is the
 /// product of its events' weights). With [`FresnelModel::Off`] every event weighs 1.
@@ -74,6 +138,30 @@ pub fn critical_sine(n1: Real, n2: Real) -> Option<Real> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_least_reflectance_of_dense_glass_is_not_at_normal_incidence() {
+        // n = 3.8: the minimum near 43 degrees, below the normal-incidence value.
+        let c = least_reflectance_cos(FresnelModel::Exact, 1.0, 3.8);
+        assert!(c < 0.8 && c > 0.7, "{c}");
+        assert!(reflectance_exact(c, 1.0, 3.8) < reflectance_exact(1.0, 1.0, 3.8));
+        // Ordinary glass: at normal incidence, where the reflectance is flat to fourth order.
+        let c = least_reflectance_cos(FresnelModel::Exact, 1.0, 1.5);
+        assert!((reflectance_exact(c, 1.0, 1.5) - reflectance_exact(1.0, 1.0, 1.5)).abs() < 1e-6);
+        assert_eq!(least_reflectance_cos(FresnelModel::Schlick, 1.0, 3.8), 1.0);
+        // No sampled cosine is lower than the one found.
+        for (n1, n2) in [(1.0, 3.8), (3.8, 1.0), (1.0, 1.33), (1.5, 1.0), (1.0, 2.42)] {
+            let c = least_reflectance_cos(FresnelModel::Exact, n1, n2);
+            let least = reflectance_exact(c, n1, n2);
+            for i in 0..=1000 {
+                let x = i as Real / 1000.0;
+                assert!(
+                    reflectance_exact(x, n1, n2) >= least * (1.0 - 1e-5),
+                    "{n1} {n2} {x}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn normal_incidence_is_f0_for_both_models() {

@@ -212,10 +212,13 @@ impl Path {
             Err(e) => return Solution::failed(e, eye, point, 0),
         };
         let chained = u.refractions > 0 && !u.is_parallel();
-        match self
-            .finish(&u, &route, opts)
-            .map(|s| if chained { self.polish(eye, point, s) } else { s })
-        {
+        match self.finish(&u, &route, opts).map(|s| {
+            if chained {
+                self.polish(eye, point, s, opts.fresnel)
+            } else {
+                s
+            }
+        }) {
             // The last guard of "never NaN": a non-finite answer is no answer.
             Ok(s)
                 if !(s.virtual_vertex.is_finite()
@@ -232,12 +235,18 @@ impl Path {
     }
 
     /// Polishes a Fermat-chain answer by shooting ([`Solution::polished`]): minimising the optical
-    /// length finds the ray only as well as the length's curvature allows.
-    fn polish(&self, eye: Vec3, point: Vec3, s: Solution) -> Solution {
-        s.polished(eye, |d| {
+    /// length finds the ray only as well as the length's curvature allows. The weight is then
+    /// that of the polished ray. A stationary point of the optical length need not be a path that
+    /// light takes (a segment run backwards, where rounding flattens the length: the eye within a
+    /// few ulps of the scene from a plane, in f32): [`Solution::validated`] refuses it.
+    fn polish(&self, eye: Vec3, point: Vec3, s: Solution, fresnel: crate::FresnelModel) -> Solution {
+        let miss_of = |d| {
             let t = super::trace::trace(self, eye, d, crate::FresnelModel::Off).ok()?;
             Some(t.miss_vector(point))
-        })
+        };
+        s.polished(eye, miss_of)
+            .reweighed(|d| Some(super::trace::trace(self, eye, d, fresnel).ok()?.weight))
+            .validated(eye, point, miss_of)
     }
 
     fn finish(&self, u: &Unfolded, route: &Route, opts: &SolveOptions) -> Result<Solution, NoPath> {

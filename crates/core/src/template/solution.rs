@@ -105,6 +105,32 @@ impl Solution {
         }
     }
 
+    /// The answer, if its own eye ray traced forward (`miss_of`, as for [`Solution::polished`])
+    /// takes the path and passes within `64 sqrt(eps)` (9.5e-7 in f64), at most 1e-3 (in f32), of
+    /// the point, relative to the path's length; else no answer ([`NoPath::NotConverged`]). An iteration can settle where rounding
+    /// flattens its equations (a stationary point of a Fermat chain whose segment runs backwards;
+    /// a ball's path within rounding of the critical angle, totally reflected once traced): such a
+    /// point is not a path.
+    pub fn validated(self, eye: Vec3, point: Vec3, miss_of: impl Fn(Vec3) -> Option<(Vec3, Real)>) -> Self {
+        if !self.is_solved() {
+            return self;
+        }
+        match miss_of(self.direction) {
+            Some((m, length)) if m.length() <= (64.0 * math::sqrt(Real::EPSILON)).min(1e-3) * length => self,
+            _ => Self::failed(NoPath::NotConverged, eye, point, self.iterations),
+        }
+    }
+
+    /// The weight of the answer's own eye ray, `weight_of(direction)` (the path's Fresnel weight
+    /// traced forward), where that traces: after a polish, the weight computed on the way is that
+    /// of the unpolished ray, off by its slope in the angle times the polish's step.
+    pub fn reweighed(self, weight_of: impl Fn(Vec3) -> Option<Real>) -> Self {
+        match self.is_solved().then(|| weight_of(self.direction)).flatten() {
+            Some(w) if w.is_finite() => Self { weight: w, ..self },
+            _ => self,
+        }
+    }
+
     /// The solution as a `Result`.
     pub fn into_result(self) -> Result<Self, NoPath> {
         match self.status {

@@ -90,9 +90,17 @@ impl Sphere {
             return 1.0;
         }
         let (ng, nm) = (self.n_glass, self.n_medium);
-        let mut best: Real = 0.0;
-        for i in 0..512 {
-            let theta = (i as Real + 0.5) / 512.0 * 0.5 * (core::f64::consts::PI as Real);
+        // Every event of a ball's path meets the surface at the same pair of angles: theta
+        // outside, phi inside. The weight is a function of theta alone, on `[0, theta_max)`
+        // (the critical angle of entry when the medium is denser), where it can peak steeply
+        // (internal reflections near total reflection): sampled densely towards the top of the
+        // range, then refined by golden-section search about the best sample.
+        let top: Real = if nm > ng {
+            math::atan2(ng / nm, math::sqrt((1.0 - (ng / nm) * (ng / nm)).max(0.0)))
+        } else {
+            0.5 * (core::f64::consts::PI as Real)
+        };
+        let weight = |theta: Real| -> Real {
             let (ci, si) = (math::cos(theta), math::sin(theta));
             let st = (si * nm / ng).min(1.0);
             let ct = math::sqrt(1.0 - st * st);
@@ -105,9 +113,33 @@ impl Sphere {
                     in_glass = !in_glass;
                 }
             }
-            best = best.max(w);
+            w
+        };
+        const SAMPLES: usize = 512;
+        let at = |i: usize| {
+            let u = i as Real / SAMPLES as Real;
+            top * (1.0 - (1.0 - u) * (1.0 - u))
+        };
+        let (mut best, mut best_i) = (0.0, 0);
+        for i in 0..=SAMPLES {
+            let w = weight(at(i));
+            if w > best {
+                (best, best_i) = (w, i);
+            }
         }
-        (best as f64 * 1.01).min(1.0)
+        let (mut lo, mut hi) = (at(best_i.saturating_sub(1)), at((best_i + 1).min(SAMPLES)));
+        let g: Real = 0.618_034;
+        for _ in 0..48 {
+            let (a, b) = (hi - g * (hi - lo), lo + g * (hi - lo));
+            let (wa, wb) = (weight(a), weight(b));
+            best = best.max(wa).max(wb);
+            if wa >= wb {
+                hi = b;
+            } else {
+                lo = a;
+            }
+        }
+        (best as f64 * (1.0 + 1e-6)).min(1.0)
     }
 
     /// The virtual vertex of `point` seen from `eye` through the class `key`: the path lies in the
@@ -172,10 +204,21 @@ impl Sphere {
             iterations: roots.evaluations,
             images: roots.count as u8,
         };
-        let s = s.polished(eye, |d| {
+        let miss_of = |d| {
             let f = super::glass::follow(self, key, eye, d, FresnelModel::Off).ok()?;
             Some(f.traced.miss_vector(point))
-        });
+        };
+        let s = s
+            .polished(eye, miss_of)
+            .reweighed(|d| {
+                Some(
+                    super::glass::follow(self, key, eye, d, opts.fresnel)
+                        .ok()?
+                        .traced
+                        .weight,
+                )
+            })
+            .validated(eye, point, miss_of);
         if s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite() {
             s
         } else {
@@ -195,12 +238,7 @@ impl Glass for Sphere {
 
     fn first_hit(&self, o: Vec3, d: Vec3, from: Option<u8>) -> Option<SurfaceHit> {
         let q = o - self.center;
-        let t = quadric_hit(
-            d.dot(d),
-            q.dot(d),
-            q.dot(q) - self.radius * self.radius,
-            from == Some(0),
-        )?;
+        let t = quadric_hit(q, d, self.radius, from == Some(0))?;
         let p = q + t * d;
         Some(SurfaceHit {
             t,
@@ -214,38 +252,46 @@ impl Glass for Sphere {
     }
 }
 
-/// The smallest positive root of `a t^2 + 2 h t + c = 0`; on the surface the ray starts from
-/// (`on_surface`), the root nearest zero is the start itself and is skipped.
-pub fn quadric_hit(a: Real, h: Real, c: Real, on_surface: bool) -> Option<Real> {
+/// The positive roots, in increasing order, of `|q + t d|^2 = r^2` (a ball of radius `r` about the
+/// origin, or a cylinder's wall with `q` and `d` taken perpendicular to its axis): `t` where the
+/// line `q + t d` crosses the surface ahead. On the surface the ray starts from (`on_surface`),
+/// the root nearest zero is the start itself and is dropped.
+///
+/// The discriminant is taken from the line's closest approach `l = |q - (q.d / d.d) d|` as
+/// `d.d (r - l)(r + l)`, not as `(q.d)^2 - d.d (q.q - r^2)`, which loses the digits of `r^2 - l^2`
+/// to cancellation when the origin is far (`|q| >> r`) and the line passes near the silhouette.
+pub fn quadric_roots(q: Vec3, d: Vec3, r: Real, on_surface: bool) -> [Option<Real>; 2] {
+    let a = d.dot(d);
     if !(a > 0.0) {
-        return None;
+        return [None, None];
     }
-    let disc = h * h - a * c;
+    let h = q.dot(d);
+    let l = (q - (h / a) * d).length();
+    let disc = a * (r - l) * (r + l);
     if !(disc >= 0.0) {
-        return None;
+        return [None, None];
     }
     let sq = math::sqrt(disc);
+    let c = q.dot(q) - r * r;
     // Cancellation-free roots.
     let qq = if h >= 0.0 { -(h + sq) } else { -h + sq };
     let (mut t1, mut t2) = if qq != 0.0 { (qq / a, c / qq) } else { (0.0, 0.0) };
     if t1 > t2 {
         core::mem::swap(&mut t1, &mut t2);
     }
+    let ahead = |t: Real| (t > 0.0).then_some(t);
     if on_surface {
         // Drop the root nearest zero.
-        let (near, far) = if math::abs(t1) <= math::abs(t2) {
-            (t1, t2)
-        } else {
-            (t2, t1)
-        };
-        let _ = near;
-        return (far > 0.0).then_some(far);
+        let far = if math::abs(t1) <= math::abs(t2) { t2 } else { t1 };
+        return [ahead(far), None];
     }
-    if t1 > 0.0 {
-        Some(t1)
-    } else if t2 > 0.0 {
-        Some(t2)
-    } else {
-        None
+    match (ahead(t1), ahead(t2)) {
+        (None, second) => [second, None],
+        both => [both.0, both.1],
     }
+}
+
+/// The nearest positive root of `|q + t d|^2 = r^2` (see [`quadric_roots`]).
+pub fn quadric_hit(q: Vec3, d: Vec3, r: Real, on_surface: bool) -> Option<Real> {
+    quadric_roots(q, d, r, on_surface)[0]
 }

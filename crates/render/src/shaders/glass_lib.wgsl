@@ -88,17 +88,24 @@ fn box_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
     return best;
 }
 
-// The positive root of a t^2 + 2 h t + c = 0 nearest zero (-1: none); on the surface, the root
-// nearest zero is the start and the other is taken (vitreous-core's `quadric_hit`).
-fn quadric_hit(a: f32, h: f32, c: f32, on_surface: bool) -> f32 {
+// The positive roots, in increasing order, of |q + t d|^2 = r^2 (-1: none); on the surface the
+// ray starts from, the root nearest zero is the start and is dropped (vitreous-core's
+// `quadric_roots`). The discriminant d.d (r - l)(r + l) comes from the line's closest approach l,
+// free of the cancellation of h^2 - a c for a far origin near the silhouette.
+fn quadric_roots(q: vec3<f32>, d: vec3<f32>, r: f32, on_surface: bool) -> vec2<f32> {
+    let none = vec2<f32>(-1.0, -1.0);
+    let a = dot(d, d);
     if !(a > 0.0) {
-        return -1.0;
+        return none;
     }
-    let disc = h * h - a * c;
+    let h = dot(q, d);
+    let l = length(q - (h / a) * d);
+    let disc = a * (r - l) * (r + l);
     if !(disc >= 0.0) {
-        return -1.0;
+        return none;
     }
     let sq = sqrt(disc);
+    let c = dot(q, q) - r * r;
     var qq = -h + sq;
     if h >= 0.0 { qq = -(h + sq); }
     var t1 = 0.0;
@@ -115,11 +122,10 @@ fn quadric_hit(a: f32, h: f32, c: f32, on_surface: bool) -> f32 {
     if on_surface {
         var far = t2;
         if abs(t1) > abs(t2) { far = t1; }
-        return select(-1.0, far, far > 0.0);
+        return vec2<f32>(select(-1.0, far, far > 0.0), -1.0);
     }
-    if t1 > 0.0 { return t1; }
-    if t2 > 0.0 { return t2; }
-    return -1.0;
+    if t1 > 0.0 { return vec2<f32>(t1, select(-1.0, t2, t2 > 0.0)); }
+    return vec2<f32>(select(-1.0, t2, t2 > 0.0), -1.0);
 }
 
 // A cylinder's surfaces: 0 outer wall, 1 inner wall, 2 top, 3 bottom, 4 the cup's floor.
@@ -149,15 +155,21 @@ fn cylinder_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
             z_lo = bottom;
             sign = -1.0;
         }
-        let t = quadric_hit(dot(dh, dh), dot(oh, dh), dot(oh, oh) - r * r, from_face == s);
-        if !(t > 0.0) || t >= best.t {
-            continue;
-        }
-        let z = oz + t * dz;
-        if z >= z_lo - tol && z <= height + tol {
-            best.t = t;
-            best.face = s;
-            best.normal = sign * normalize(oh + t * dh);
+        // The first crossing of the wall's surface that lies on the finite wall: a ray into a
+        // tube's open end crosses the inner wall's surface first above the rim.
+        let roots = quadric_roots(oh, dh, r, from_face == s);
+        for (var k = 0u; k < 2u; k++) {
+            let t = roots[k];
+            if !(t > 0.0) || t >= best.t {
+                break;
+            }
+            let z = oz + t * dz;
+            if z >= z_lo - tol && z <= height + tol {
+                best.t = t;
+                best.face = s;
+                best.normal = sign * normalize(oh + t * dh);
+                break;
+            }
         }
     }
     let tube = hollow && bottom == 0.0;
@@ -196,7 +208,7 @@ fn cylinder_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
 fn ball_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
     let q = o - p.center.xyz;
     let r = p.size.x;
-    let t = quadric_hit(dot(d, d), dot(q, d), dot(q, q) - r * r, from_face == 0u);
+    let t = quadric_roots(q, d, r, from_face == 0u).x;
     var h = no_hit();
     if t > 0.0 {
         h.t = t;
