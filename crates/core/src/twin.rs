@@ -3,13 +3,16 @@
 use crate::InvalidInput;
 use crate::{f32, f64};
 
-/// The twin of a path.
+/// The twin of a path. Each plane is anchored at the foot of the origin on it before rounding,
+/// so that its offset from the origin keeps f32's digits however far its own reference point lies
+/// (a thin film at 1e-3 of the eye, given by a point 0.5 away, was rounded by 8e-6 of the scene).
 pub fn path(p: &f64::Path, origin: f64::Vec3) -> f32::Path {
     let mut out = f32::Path::new(p.n_eye() as f32);
     for e in p.events() {
+        let foot = -e.plane.signed_distance(origin) * e.plane.normal / e.plane.normal.length_squared();
         out.push(f32::Event {
             plane: f32::Plane {
-                point: (e.plane.point - origin).as_vec3(),
+                point: foot.as_vec3(),
                 normal: e.plane.normal.as_vec3(),
             },
             interaction: e.interaction,

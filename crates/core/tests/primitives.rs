@@ -201,7 +201,7 @@ fn check_instance(
     // incidence turns the refracted ray by far more than an ulp).
     let dd = 1e-9;
     let (e1, e2) = s.direction.any_orthonormal_pair();
-    let turned: Vec<_> = [e1, e2]
+    let turned: Vec<_> = [e1, -e1, e2, -e2]
         .into_iter()
         .filter_map(|e| {
             let d = (s.direction + dd * e).normalize();
@@ -290,7 +290,7 @@ fn check_f32(
         let own = exact(model, a.d);
         let dd = 1e-9;
         let (e1, e2) = a.d.any_orthonormal_pair();
-        let turned = [e1, e2].map(|e| exact(model, (a.d + dd * e).normalize()));
+        let turned = [e1, -e1, e2, -e2].map(|e| exact(model, (a.d + dd * e).normalize()));
         let moved = (sub.perturbed)(key)
             .iter()
             .map(|m| exact(m, a.d))

@@ -5,19 +5,28 @@ use crate::{FresnelModel, Interaction};
 /// incidence (its sign is ignored):
 /// `rs = (n1 cos_i - n2 cos_t)/(n1 cos_i + n2 cos_t)`, `rp = (n1 cos_t - n2 cos_i)/(n1 cos_t + n2 cos_i)`.
 ///
+/// `cos_t^2 = 1 - eta^2 sin^2(i)` is taken as `(1 - eta)(1 + eta) + eta^2 cos_i^2`, which keeps
+/// its digits at grazing incidence (the first form cancels there: for `eta = 1` at a cosine of 1e-6
+/// it gave `R = 2.5e-11` where `R = 0`).
+///
 /// Domain: any positive indices and any angle; beyond the critical angle (total internal reflection)
 /// it is exactly 1. By reciprocity `R` is the same from either side of the interface.
 pub fn reflectance_exact(cos_i: Real, n1: Real, n2: Real) -> Real {
     let ci = math::abs(cos_i).min(1.0);
-    let eta = n1 / n2;
-    let sin2_t = eta * eta * (1.0 - ci * ci).max(0.0);
-    if sin2_t >= 1.0 {
+    let Some(ct) = cos_refracted(ci, n1 / n2) else {
         return 1.0;
-    }
-    let ct = math::sqrt(1.0 - sin2_t);
+    };
     let rs = (n1 * ci - n2 * ct) / (n1 * ci + n2 * ct);
     let rp = (n1 * ct - n2 * ci) / (n1 * ct + n2 * ci);
     (0.5 * (rs * rs + rp * rp)).clamp(0.0, 1.0)
+}
+
+/// The cosine of the refraction angle for the cosine `ci >= 0` of incidence and `eta = n1 / n2`:
+/// `sqrt((1 - eta)(1 + eta) + eta^2 ci^2)` (Snell's law, free of cancellation at grazing
+/// incidence); `None` at and beyond the critical angle, where it is not positive.
+pub fn cos_refracted(ci: Real, eta: Real) -> Option<Real> {
+    let cos2 = (1.0 - eta) * (1.0 + eta) + (eta * ci) * (eta * ci);
+    (cos2 > 0.0).then(|| math::sqrt(cos2))
 }
 
 /// Schlick's approximation `R = F0 + (1 - F0)(1 - c)^5`, `F0 = ((n1 - n2)/(n1 + n2))^2` (Eqs. 29-30 with
@@ -29,12 +38,10 @@ pub fn reflectance_schlick(cos_i: Real, n1: Real, n2: Real) -> Real {
     let c = if n1 <= n2 {
         ci
     } else {
-        let eta = n1 / n2;
-        let sin2_t = eta * eta * (1.0 - ci * ci).max(0.0);
-        if sin2_t >= 1.0 {
+        let Some(ct) = cos_refracted(ci, n1 / n2) else {
             return 1.0;
-        }
-        math::sqrt(1.0 - sin2_t)
+        };
+        ct
     };
     let f0 = ((n1 - n2) / (n1 + n2)) * ((n1 - n2) / (n1 + n2));
     let m = 1.0 - c;

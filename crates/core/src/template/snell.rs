@@ -8,7 +8,8 @@ pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
 /// medium of index `n1` into one of index `n2`, by the vector form of Snell's law
 /// `n1 sin(theta) = n2 sin(phi)` (Eq. 5):
 /// `t = eta d + (eta cos_i - cos_t) m`, `eta = n1/n2`, `m` the normal facing the incoming light,
-/// `cos_t = sqrt(1 - eta^2 (1 - cos_i^2))`.
+/// `cos_t = sqrt((1 - eta)(1 + eta) + eta^2 cos_i^2)` (`= sqrt(1 - eta^2 (1 - cos_i^2))`, written
+/// to keep its digits at grazing incidence).
 ///
 /// Returns `None` on total internal reflection (`eta^2 (1 - cos_i^2) > 1`).
 #[inline]
@@ -20,12 +21,11 @@ pub fn refract(d: Vec3, n: Vec3, n1: Real, n2: Real) -> Option<Vec3> {
         cos_i = -cos_i;
     }
     let eta = n1 / n2;
-    let sin2_i = (1.0 - cos_i * cos_i).max(0.0);
-    let sin2_t = eta * eta * sin2_i;
-    if sin2_t > 1.0 {
+    let cos2_t = (1.0 - eta) * (1.0 + eta) + (eta * cos_i) * (eta * cos_i);
+    if cos2_t < 0.0 {
         return None;
     }
-    let cos_t = math::sqrt(1.0 - sin2_t);
+    let cos_t = math::sqrt(cos2_t);
     Some(eta * d + (eta * cos_i - cos_t) * m)
 }
 

@@ -16,7 +16,7 @@ use crate::{MAX_EVENTS, NoPath, SolveOptions};
 ///
 /// an increasing, concave function of `tau >= 0`, bracketed by `X / sum_j h_j r_j <= tau <= X / H_m`
 /// (`H_m` the thickness of the layers of the smallest index: `X/(A + kH) <= tan(theta) <= X/A` for a
-/// slab in air). When `H_m = 0` (the eye or the point on a surface of the densest-limited layer) the
+/// slab in air), and from below also by `(X - sum_j h_j r_j / sqrt(c_j)) / H_m`. When `H_m = 0` (the eye or the point on a surface of the densest-limited layer) the
 /// reach is bounded, `X < sum_j h_j r_j / sqrt(c_j)`; beyond it there is no path.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Layers<'a> {
@@ -59,7 +59,15 @@ pub fn solve_tan(layers: &Layers<'_>, x: Real, max_iterations: u32) -> Result<(R
     if !(s > 0.0) {
         return Err(NoPath::Unreachable);
     }
-    let lo = x / s;
+    // A second lower bound: the layers of larger index reach at most `sup` laterally (their
+    // `tan` tends to `r_j / sqrt(c_j)`), so those of the smallest index carry at least the rest.
+    // Near grazing it is within a hair of the root, where Newton from `x / s` crawls up the
+    // saturating layers (111 steps with the eye 1e-8 from a face at 1e-6 rad from grazing).
+    let lo = if h_min > 0.0 && x > sup {
+        (x / s).max((x - sup) / h_min)
+    } else {
+        x / s
+    };
     let hi = if h_min > 0.0 {
         x / h_min
     } else {
@@ -109,7 +117,10 @@ pub fn solve_tan(layers: &Layers<'_>, x: Real, max_iterations: u32) -> Result<(R
             return Ok((t, iterations));
         }
         let step = g / dg;
-        if math::abs(step) <= 2.0 * Real::EPSILON * t {
+        // At the rounding floor of `g` (its terms sum to about `2 x`), or of `t`: where the
+        // layers of the smallest index are thin (the eye 1e-8 from a face near grazing) `dg` is
+        // tiny and the rounding of `g` alone moves `t` by many of its ulps a step.
+        if math::abs(step) <= 2.0 * Real::EPSILON * t || math::abs(g) <= 8.0 * Real::EPSILON * x {
             return Ok((t - step, iterations));
         }
         let mut next = t - step;

@@ -39,11 +39,12 @@ const CODES: u32 = 28561u;
 fn reflectance(cos_i: f32, n1: f32, n2: f32) -> f32 {
     let ci = min(abs(cos_i), 1.0);
     let eta = n1 / n2;
-    let sin2_t = eta * eta * max(1.0 - ci * ci, 0.0);
-    if sin2_t >= 1.0 {
+    // cos^2 of the refraction angle, free of cancellation at grazing incidence.
+    let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * ci * ci;
+    if cos2_t <= 0.0 {
         return 1.0;
     }
-    let ct = sqrt(1.0 - sin2_t);
+    let ct = sqrt(cos2_t);
     if FRESNEL == 1u {
         var c = ci;
         if n1 > n2 { c = ct; }
@@ -181,14 +182,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             ci = -ci;
         }
         let eta = n1 / n2;
-        let sin2_t = eta * eta * max(1.0 - ci * ci, 0.0);
+        let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * ci * ci;
         var r = 1.0;
         if FRESNEL == 2u {
             r = 1.0;
         } else {
             r = reflectance(cos_i, n1, n2);
         }
-        let tir = sin2_t > 1.0;
+        let tir = cos2_t < 0.0;
         var w_r = b.w * r;
         var w_t = b.w * (1.0 - r);
         if FRESNEL == 2u {
@@ -201,7 +202,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let refl_code = b.code + (2u * h.face + 2u) * pow13[b.len];
         let refr_code = b.code + (2u * h.face + 1u) * pow13[b.len];
         if !tir {
-            let t_dir = normalize(eta * b.d + (eta * ci - sqrt(1.0 - sin2_t)) * m);
+            let t_dir = normalize(eta * b.d + (eta * ci - sqrt(cos2_t)) * m);
             if w_t >= params.min_weight && w_t > 0.0 && top < 18u {
                 stack[top] = Branch(o, t_dir, w_t, refr_code, b.len + 1u, h.face, 1u - b.in_glass, hp);
                 top += 1u;

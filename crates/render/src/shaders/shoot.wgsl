@@ -73,11 +73,11 @@ fn follow(c: u32, d0: vec3<f32>, m: vec3<f32>) -> Followed {
                 ci = -ci;
             }
             let eta = n1 / n2;
-            let sin2_t = eta * eta * max(1.0 - ci * ci, 0.0);
-            if sin2_t > 1.0 {
+            let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * ci * ci;
+            if cos2_t < 0.0 {
                 return f;
             }
-            d = normalize(eta * d + (eta * ci - sqrt(1.0 - sin2_t)) * nrm);
+            d = normalize(eta * d + (eta * ci - sqrt(cos2_t)) * nrm);
             in_glass = !in_glass;
         }
         from_face = surface;
