@@ -17,10 +17,7 @@ use proptest::prelude::*;
 use vitreous_core::f64::{Cuboid, Cylinder, Solution, Sphere, Vec3, Wall};
 use vitreous_core::{ClassKey, ClassOptions, ClassSet, FresnelModel, Pruned, SolveOptions, Status};
 use vitreous_oracle::convert::{key as key_of, steps};
-use vitreous_oracle::{
-    Followed, Fresnel, Glass as OracleGlass, Oracle, PlaneEvent, Step, Stop, branches, follow, follow_planes,
-    walls,
-};
+use vitreous_oracle::{Extended, Fresnel, Glass as OracleGlass, Model, Oracle, Step, branches, follow};
 
 mod common;
 use common::Tally;
@@ -57,32 +54,6 @@ struct F32Answer {
     d: Vec3,
     own_miss: f64,
     reference_miss: f64,
-}
-
-/// Where the solver answers a class: on the finite glass (a ball), or on the glass's surfaces
-/// extended (a box's and a cylinder cap's planes, a cylinder's walls), where another image of a
-/// curved class may lie, and where a ray within rounding of an edge still takes its planes.
-enum Model {
-    Finite,
-    Glass(Box<OracleGlass>),
-    Planes(Vec<PlaneEvent>, f64),
-}
-
-impl Model {
-    fn follow(
-        &self,
-        finite: &OracleGlass,
-        steps: &[Step],
-        eye: Vec3,
-        d: Vec3,
-        fresnel: Fresnel,
-    ) -> Result<Followed, Stop> {
-        match self {
-            Model::Finite => follow(finite, steps, eye, d, fresnel),
-            Model::Glass(g) => follow(g, steps, eye, d, fresnel),
-            Model::Planes(p, n_eye) => follow_planes(p, *n_eye, eye, d, fresnel),
-        }
-    }
 }
 
 /// One primitive under test, with what checks it.
@@ -151,7 +122,7 @@ fn check_ray(sub: &Subject, eye: Vec3, dir: Vec3, dist: f64, t: &mut Tally) -> R
         // under a drinking glass's inner wall through its solid bottom).
         let model = (sub.model)(&key);
         if let Model::Glass(_) = model {
-            let there = model.follow(&sub.oracle, &b.steps, eye, dir, Fresnel::Off);
+            let there = model.follow(&b.steps, eye, dir, Fresnel::Off);
             if !there.is_ok_and(|f| f.reaches(point, eye, 1e-9)) {
                 t.count("branches outside the solver's model");
                 continue;
@@ -185,7 +156,7 @@ fn check_instance(
         Err(e) => {
             t.count("solved on the extended surfaces");
             model
-                .follow(&sub.oracle, steps, eye, s.direction, Fresnel::Exact)
+                .follow(steps, eye, s.direction, Fresnel::Exact)
                 .map_err(|_| {
                     TestCaseError::fail(format!("the solved ray {e} (eye {eye:?} point {point:?})"))
                 })?
@@ -205,7 +176,7 @@ fn check_instance(
         .into_iter()
         .filter_map(|e| {
             let d = (s.direction + dd * e).normalize();
-            model.follow(&sub.oracle, steps, eye, d, Fresnel::Exact).ok()
+            model.follow(steps, eye, d, Fresnel::Exact).ok()
         })
         .collect();
     // And the weight's: a reflection near grazing changes fast with the angle.
@@ -216,7 +187,7 @@ fn check_instance(
     let turned = turned.iter().map(|g| g.miss(point, eye) / dd);
     let moved: Vec<f64> = (sub.perturbed)(key)
         .iter()
-        .filter_map(|m| m.follow(&sub.oracle, steps, eye, s.direction, Fresnel::Off).ok())
+        .filter_map(|m| m.follow(steps, eye, s.direction, Fresnel::Off).ok())
         .map(|g| g.miss(point, eye) / 1e-9)
         .collect();
     let amplification = turned.chain(moved).fold(0.0f64, f64::max);
@@ -284,7 +255,7 @@ fn check_f32(
         // another image than f64, near a fold where rounding is amplified a million times.
         let steps = steps(key);
         let exact = |m: &Model, d: Vec3| {
-            m.follow(&sub.oracle, &steps, eye, d, Fresnel::Off)
+            m.follow(&steps, eye, d, Fresnel::Off)
                 .map_or(f64::INFINITY, |f| f.miss(point, eye))
         };
         let own = exact(model, a.d);
@@ -500,10 +471,7 @@ fn cuboid_solves_follow_their_class() {
             axes: [b0, b1, a2],
             ..cube
         };
-        let planes = |c: &Cuboid, k: &ClassKey| {
-            let (p, n) = vitreous_oracle::convert::planes(&c.path(k).unwrap());
-            Model::Planes(p, n)
-        };
+        let planes = |c: &Cuboid, k: &ClassKey| c.extended(k).unwrap();
         let sub = Subject {
             set,
             oracle: cube.oracle(),
@@ -606,14 +574,7 @@ fn cylinder_solves_follow_their_class() {
             ..cyl
         };
         let is_wall = |k: &ClassKey| k.events().all(|e| e.0 <= 1);
-        let model = |c: &Cylinder, k: &ClassKey| {
-            if is_wall(k) {
-                Model::Glass(Box::new(walls(c)))
-            } else {
-                let (p, n) = vitreous_oracle::convert::planes(&c.cap_path(k).unwrap());
-                Model::Planes(p, n)
-            }
-        };
+        let model = |c: &Cylinder, k: &ClassKey| c.extended(k).unwrap();
         let sub = Subject {
             set,
             oracle: cyl.oracle(),
@@ -705,7 +666,7 @@ fn sphere_solves_follow_their_class() {
         let sub = Subject {
             set,
             oracle: ball.oracle(),
-            model: &|_| Model::Finite,
+            model: &|k| ball.extended(k).unwrap(),
             perturbed: &|_| {
                 vec![
                     Model::Glass(Box::new(big.oracle())),

@@ -16,7 +16,7 @@ use proptest::prelude::*;
 use vitreous_core::f64::{Path, Plane, Slab, Vec3, solve_chain, solve_stack};
 use vitreous_core::{FresnelModel, SolveOptions, Status, quartic};
 use vitreous_oracle::convert::planes;
-use vitreous_oracle::{Fresnel, follow_planes};
+use vitreous_oracle::{Fresnel, follow_planes, judge_planes};
 
 mod common;
 use common::Tally;
@@ -83,58 +83,13 @@ prop_compose! {
 }
 
 /// The oracle's relative miss of the eye ray `d` through the slab's path, the path's amplification
-/// of rounding (a 1e-9 change of the ray after any of its events: a tracer's rounding at the exit
-/// of a grazing path is amplified where the eye ray's is not; and one over the least incidence
-/// cosine), and the path's Fresnel weight.
+/// of rounding ([`vitreous_oracle::judge`]), and the path's Fresnel weight with its slope.
 fn traced(path: &Path, eye: Vec3, point: Vec3, d: Vec3) -> (f64, f64, Option<(f64, f64)>) {
     let (p, n_eye) = planes(path);
-    let weight = follow_planes(&p, n_eye, eye, d, Fresnel::Exact)
-        .ok()
-        .map(|f| f.weight);
-    let mut weight_slope = 0.0f64;
-    let Ok(whole) = follow_planes(&p, n_eye, eye, d, Fresnel::Off) else {
-        return (f64::INFINITY, 0.0, weight.map(|w| (w, 0.0)));
-    };
-    let m = whole.miss(point, eye);
-    // A hit at incidence cosine c is placed along the ray to eps/c of its distance (the ray's
-    // normal component is rounded to eps), and the next refraction turns that into a miss: any
-    // tracer's floor at grazing incidence, which no change of the eye ray shows.
-    let mut o = eye;
-    let mut dir = d.normalize();
-    let mut n_here = n_eye;
-    let mut grazing = 1.0f64;
-    for e in &p {
-        grazing = grazing.min(dir.dot(e.normal).abs());
-        let Ok(step) = follow_planes(std::slice::from_ref(e), n_here, o, dir, Fresnel::Off) else {
-            break;
-        };
-        (o, dir, n_here) = (step.origin, step.direction, e.n_beyond);
+    match judge_planes(&p, n_eye, eye, d, point, Fresnel::Exact) {
+        Ok(j) => (j.miss, j.amplification, Some((j.followed.weight, j.weight_slope))),
+        Err(_) => (f64::INFINITY, 0.0, None),
     }
-    let mut amplification = 1.0 / grazing.max(f64::MIN_POSITIVE);
-    for k in 0..=p.len() {
-        // The ray after `k` events, turned by 1e-9, followed through the rest.
-        let Ok(head) = follow_planes(&p[..k], n_eye, eye, d, Fresnel::Off) else {
-            continue;
-        };
-        let n_here = if k == 0 { n_eye } else { p[k - 1].n_beyond };
-        let (e1, e2) = head.direction.any_orthonormal_pair();
-        for e in [e1, -e1, e2, -e2] {
-            let turned = (head.direction + 1e-9 * e).normalize();
-            if let Ok(tail) = follow_planes(&p[k..], n_here, head.origin, turned, Fresnel::Off) {
-                let v = point - tail.origin;
-                let s = v.dot(tail.direction).max(0.0);
-                let off = (v - s * tail.direction).length() / (head.length + tail.length + v.length());
-                amplification = amplification.max((off - m).abs() / 1e-9);
-            }
-            // The weight's: a grazing exit's cosine is a difference of nearly equal terms.
-            let heads = follow_planes(&p[..k], n_eye, eye, d, Fresnel::Exact).map(|f| f.weight);
-            let tails = follow_planes(&p[k..], n_here, head.origin, turned, Fresnel::Exact).map(|f| f.weight);
-            if let (Ok(wh), Ok(wt), Some(w)) = (heads, tails, weight) {
-                weight_slope = weight_slope.max((wh * wt - w).abs() / 1e-9);
-            }
-        }
-    }
-    (m, amplification, weight.map(|w| (w, weight_slope)))
 }
 
 fn run_slabs(name: &str, check: impl Fn(&Instance, &mut Tally) -> Result<(), TestCaseError>) -> Tally {

@@ -5,6 +5,7 @@ use vitreous_core::f64::{Cuboid, Cylinder, Path, Sphere};
 use vitreous_core::{ClassKey, FresnelModel};
 
 use crate::follow::{PlaneEvent, Step};
+use crate::judge::Model;
 use crate::optics::{Fresnel, Interaction};
 use crate::solid::{Glass, Shape};
 
@@ -12,6 +13,39 @@ use crate::solid::{Glass, Shape};
 pub trait Oracle {
     /// The oracle's glass of the same shape and indices.
     fn oracle(&self) -> Glass;
+}
+
+/// Where the core's solver answers a class of a primitive: on its surfaces extended (a box's
+/// faces and a cylinder's caps as planes, a cylinder's walls without end), or on the ball itself.
+/// Its answer is judged there where a ray within rounding of an edge leaves the finite glass, and
+/// a curved class may have another image beyond the finite walls.
+pub trait Extended {
+    /// The model of `key`, `None` for a key that is not the primitive's.
+    fn extended(&self, key: &ClassKey) -> Option<Model>;
+}
+
+impl Extended for Cuboid {
+    fn extended(&self, key: &ClassKey) -> Option<Model> {
+        let (p, n) = planes(&self.path(key).ok()?);
+        Some(Model::Planes(p, n))
+    }
+}
+
+impl Extended for Cylinder {
+    fn extended(&self, key: &ClassKey) -> Option<Model> {
+        if key.events().all(|e| e.0 <= 1) {
+            Some(Model::Glass(Box::new(walls(self))))
+        } else {
+            let (p, n) = planes(&self.cap_path(key).ok()?);
+            Some(Model::Planes(p, n))
+        }
+    }
+}
+
+impl Extended for Sphere {
+    fn extended(&self, _key: &ClassKey) -> Option<Model> {
+        Some(Model::Glass(Box::new(self.oracle())))
+    }
 }
 
 impl Oracle for Cuboid {

@@ -101,14 +101,28 @@ pub fn follow(
     dir: DVec3,
     fresnel: Fresnel,
 ) -> Result<Followed, Stop> {
-    if !eye.is_finite() || !dir.is_finite() || dir.length_squared() == 0.0 {
+    follow_from(glass, steps, eye, dir, fresnel, false).map(|(f, _)| f)
+}
+
+/// [`follow`] from `origin`, which lies on the surface it last left when `on_surface` (its own
+/// crossing there is skipped); also the least incidence cosine met.
+pub(crate) fn follow_from(
+    glass: &Glass,
+    steps: &[Step],
+    origin: DVec3,
+    dir: DVec3,
+    fresnel: Fresnel,
+    on_surface: bool,
+) -> Result<(Followed, f64), Stop> {
+    if !origin.is_finite() || !dir.is_finite() || dir.length_squared() == 0.0 {
         return Err(Stop::BadInput);
     }
-    let mut o = eye;
+    let mut o = origin;
     let mut d = dir.normalize();
     let mut weight = 1.0;
     let mut length = 0.0;
-    let mut after = 0.0;
+    let mut after = if on_surface { skip(glass) } else { 0.0 };
+    let mut grazing = 1.0f64;
     for (event, step) in steps.iter().enumerate() {
         let c = glass.next(o, d, after).ok_or(Stop::Missed { event })?;
         if c.surface != step.surface {
@@ -125,6 +139,7 @@ pub fn follow(
             (glass.n_glass, glass.n_medium)
         };
         let i = optics::incidence(d, c.normal);
+        grazing = grazing.min(i.0);
         weight *= optics::weight(fresnel, step.interaction, i, n1, n2);
         d = match step.interaction {
             Interaction::Refract => {
@@ -134,16 +149,17 @@ pub fn follow(
         };
         after = skip(glass);
     }
-    let next = glass
-        .next(o, d, if steps.is_empty() { 0.0 } else { after })
-        .map(|c| c.t);
-    Ok(Followed {
-        origin: o,
-        direction: d,
-        weight,
-        length,
-        next,
-    })
+    let next = glass.next(o, d, after).map(|c| c.t);
+    Ok((
+        Followed {
+            origin: o,
+            direction: d,
+            weight,
+            length,
+            next,
+        },
+        grazing,
+    ))
 }
 
 /// One branch of a ray split at every surface.

@@ -13,12 +13,14 @@
 
 pub mod convert;
 pub mod follow;
+pub mod judge;
 pub mod mesh;
 pub mod optics;
 pub mod solid;
 
-pub use convert::{Oracle, walls, walls32};
+pub use convert::{Extended, Oracle, walls, walls32};
 pub use follow::{Branch, Followed, PlaneEvent, Step, Stop, branches, follow, follow_planes};
+pub use judge::{Judged, Model, judge, judge_planes};
 pub use mesh::{MeshHit, Meshes};
 pub use optics::{Fresnel, Interaction};
 pub use solid::{Crossing, Glass, Shape};

@@ -88,7 +88,12 @@ fn stack_solve(c: u32, m: vec3<f32>, max_iterations: u32) -> vec4<f32> {
         if !(s_sum > 0.0) {
             return vec4<f32>(m, 5.0);
         }
-        let lo = x / s_sum;
+        // A second lower bound (vitreous-core's `solve_tan`): the layers of larger index reach
+        // at most `sup` laterally, those of the smallest carry the rest.
+        var lo = x / s_sum;
+        if h_min > 0.0 && x > sup {
+            lo = max(lo, (x - sup) / h_min);
+        }
         var hi: f32;
         if h_min > 0.0 {
             hi = x / h_min;
@@ -131,7 +136,8 @@ fn stack_solve(c: u32, m: vec3<f32>, max_iterations: u32) -> vec4<f32> {
                 break;
             }
             let step = g / dg;
-            if abs(step) <= 2.0 * EPS * t {
+            // At the rounding floor of g (its terms sum to about 2 x), or of t.
+            if abs(step) <= 2.0 * EPS * t || abs(g) <= 8.0 * EPS * x {
                 t = t - step;
                 done = true;
                 break;
