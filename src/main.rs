@@ -91,8 +91,18 @@ fn run_stability(json: bool, seed: u64) -> ExitCode {
     } else {
         eprint!("\r{:<60}\r", "");
         println!(
-            "{:<40} {:<11} {:>5} {:>11} {:>7} {:>11} {:>11} {:>5} {:>5}  result",
-            "case", "solver", "n", "miss f64", "bound", "miss f32", "dev f32", "iter", "fail"
+            "{:<40} {:<11} {:>5} {:>11} {:>7} {:>8} {:>5} {:>11} {:>11} {:>5} {:>5}  result",
+            "case",
+            "solver",
+            "n",
+            "miss f64",
+            "bound",
+            "of bound",
+            "ampl",
+            "miss f32",
+            "dev f32",
+            "iter",
+            "fail"
         );
         for r in &reports {
             let dev = if r.f32_checked {
@@ -101,12 +111,14 @@ fn run_stability(json: bool, seed: u64) -> ExitCode {
                 format!("({:.1e})", r.max_rel_dev_f32)
             };
             println!(
-                "{:<40} {:<11} {:>5} {:>11.2e} {:>7.0e} {:>11.2e} {:>11} {:>5} {:>5}  {}",
+                "{:<40} {:<11} {:>5} {:>11.2e} {:>7.0e} {:>8.3} {:>5} {:>11.2e} {:>11} {:>5} {:>5}  {}",
                 r.name,
                 r.solver,
                 r.instances,
                 r.max_rel_miss_f64,
                 r.f64_bound,
+                r.max_miss_of_bound,
+                r.amplified,
                 r.max_rel_miss_f32,
                 dev,
                 r.max_iterations,
@@ -115,7 +127,7 @@ fn run_stability(json: bool, seed: u64) -> ExitCode {
             );
         }
         println!(
-            "bounds: f64 relative miss <= the bound column; f32 deviation from f64 <= {:.0e} (in parentheses: not held, scene beyond f32)",
+            "bounds: f64 relative miss <= the bound column, or 32 ulp of the path's amplification of rounding for the 'ampl' instances (of bound: the worst miss over its bound); f32 deviation from f64 <= {:.0e} (in parentheses: not held, scene beyond f32); every answer traced by the independent oracle",
             stability::F32_BOUND
         );
         for r in reports.iter().filter(|r| !r.passed()) {

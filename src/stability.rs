@@ -5,24 +5,34 @@
 //! placing the point on the ray that comes out, so a solution exists by construction. Each instance
 //! is then solved from scratch in f64 and in f32 and checked:
 //!
-//! - f64: the returned eye ray, traced forward, passes within `1e-12` (relative to the path length)
-//!   of the point;
+//! - f64: the returned eye ray, traced forward by the independent oracle (`vitreous-oracle`: Snell
+//!   and Fresnel written out, parry3d's ray casts for the primitives), passes within the case's
+//!   bound (relative to the path length) of the point, or within 32 ulp of the path's measured
+//!   amplification of rounding where that is larger (grazing exits, the critical angle);
 //! - f32 (for scenes up to 1e4 units, coordinates relative to the eye): the virtual vertex and the
 //!   eye ray within `1e-5` (relative) of the f64 answer;
-//! - every field finite, whatever the status; instances with no path must report one.
+//! - every field finite, whatever the status; instances with no path must report one, in f64 and
+//!   (where the row holds f32) in f32.
+//!
+//! Instances are made with the oracle too: its plane tracer for the paths, its branching tracer
+//! for the primitives.
 
-use vitreous_core::f64::{Path, Plane, Slab, Solution, Vec3, trace};
-use vitreous_core::{ClassKey, FresnelModel, Interaction, NoPath, SolveOptions, Status};
+use vitreous_core::f64::{Path, Plane, Slab, Solution, Vec3};
+use vitreous_core::{ClassKey, Interaction, NoPath, SolveOptions, Status};
+use vitreous_oracle::convert::planes;
+use vitreous_oracle::{Fresnel, Judged, follow_planes, judge_planes};
 
 pub mod primitives;
 use primitives::*;
 
-/// The bound on the f64 relative miss.
+/// The default bound on the f64 relative miss, for rows whose instances all take their own
+/// (see [`cases`]: every row sets its own from what it measures).
 pub const F64_BOUND: f64 = 1e-12;
-/// The bound on the f64 relative miss of the glass primitives (curved walls and unfolded boxes
-/// through the exact classifier).
+/// The default bound of the primitives' rows without a solvable instance.
 pub const PRIM_BOUND: f64 = 1e-10;
-/// The bound on the f32 deviation from the f64 answer.
+/// The bound on the f32 deviation from the f64 answer: a requirement, not a measurement (1e-5 of
+/// the scene is 0.01 px across a 1000-pixel view, what the GPU's f32 solve must deliver); the
+/// rows that hold f32 measure 1.4e-7 to 7.7e-6 (2026-12-16).
 pub const F32_BOUND: f64 = 1e-5;
 
 /// What an instance expects.
@@ -135,6 +145,17 @@ pub struct CaseReport {
     /// sensitivity to the point over 30, or several images near a caustic), or at the f32 floor
     /// of the geometry (the f32 answer traces as well, in f32, as the f64 answer rounded).
     pub f32_exempt: usize,
+    /// The largest relative miss as a fraction of its instance's bound (at most 1 to pass).
+    pub max_miss_of_bound: f64,
+    /// The largest relative miss of the instances held to the case's own bound (not raised by
+    /// their amplification of rounding): what the case's bound is set from.
+    pub max_rel_miss_at_bound: f64,
+    /// Instances whose bound is 32 ulp of the path's amplification of rounding, not the case's.
+    pub amplified: usize,
+    /// Primitive instances judged on the solver's extended surfaces (a box's planes, a cylinder's
+    /// walls) because the answer's ray leaves the finite glass within rounding of an edge or the
+    /// solver found an image beyond the finite walls.
+    pub extended: usize,
 }
 
 impl CaseReport {
@@ -142,8 +163,37 @@ impl CaseReport {
     pub fn passed(&self) -> bool {
         self.failures == 0
             && self.false_solutions == 0
-            && self.max_rel_miss_f64 <= self.f64_bound
+            && self.max_miss_of_bound <= 1.0
             && (!self.f32_checked || self.max_rel_dev_f32 <= F32_BOUND)
+    }
+
+    /// Records a solved instance's relative miss against its bound (the case's, or raised by the
+    /// path's amplification of rounding), keeping the worst.
+    pub(crate) fn record_miss(
+        &mut self,
+        miss: f64,
+        bound: f64,
+        case_bound: f64,
+        inst: &Instance,
+        worst: &mut f64,
+    ) {
+        if miss > *worst && *worst < f64::INFINITY {
+            *worst = miss;
+            self.worst = format!(
+                "miss {miss:.3e} (bound {bound:.1e}) at eye {:?} point {:?}",
+                inst.eye, inst.point
+            );
+        }
+        self.max_rel_miss_f64 = self.max_rel_miss_f64.max(miss);
+        self.max_miss_of_bound = self.max_miss_of_bound.max(miss / bound);
+        if bound > case_bound {
+            self.amplified += 1;
+        } else {
+            self.max_rel_miss_at_bound = self.max_rel_miss_at_bound.max(miss);
+        }
+        if !(miss <= bound) {
+            self.failures += 1;
+        }
     }
 }
 
@@ -199,10 +249,24 @@ fn ray_at_angle(rng: &Rng, normal: Vec3, angle: f64) -> Vec3 {
     (-normal * angle.cos() + t * angle.sin()).normalize()
 }
 
-/// Traces `dir` from `eye` through `path` and places the point `dist` beyond the last event.
+/// Traces `dir` from `eye` through `path` with the oracle and places the point `dist` beyond the
+/// last event.
 fn point_along(path: &Path, eye: Vec3, dir: Vec3, dist: f64) -> Option<Vec3> {
-    let t = trace(path, eye, dir, FresnelModel::Exact).ok()?;
+    let (events, n_eye) = planes(path);
+    let t = follow_planes(&events, n_eye, eye, dir, Fresnel::Off).ok()?;
     Some(t.origin + dist * t.direction)
+}
+
+/// The oracle's judgement of the eye ray `d` through `path` against `point`.
+pub fn judge_path(path: &Path, eye: Vec3, point: Vec3, d: Vec3) -> Option<Judged> {
+    let (events, n_eye) = planes(path);
+    judge_planes(&events, n_eye, eye, d, point, Fresnel::Exact).ok()
+}
+
+/// The bound on one instance's relative miss: the case's, or 32 ulp of the path's amplification of
+/// rounding where that is larger.
+pub fn miss_bound(case_bound: f64, amplification: f64) -> f64 {
+    case_bound.max(32.0 * f64::EPSILON * amplification)
 }
 
 /// A solvable instance: `dir` traced from `eye` through `path`, the point `dist` beyond the last
@@ -540,36 +604,18 @@ fn random_box(rng: &Rng, dims: [f64; 3]) -> [Plane; 6] {
 }
 
 /// Whether the traced path's event points all lie within the cube (so the infinite-plane path
-/// is also the real cube's path).
+/// is also the real cube's path), traced by the oracle.
 fn inside_cube(path: &Path, eye: Vec3, dir: Vec3, cube: &[Plane; 6]) -> bool {
-    let mut o = eye;
-    let mut d = dir;
-    let mut n_here = path.n_eye();
-    for e in path.events() {
-        let Some(t) = e.plane.intersect(o, d) else {
-            return false;
-        };
-        if t < 0.0 {
-            return false;
-        }
-        o += t * d;
-        let tol = 1e-9 * (1.0 + o.length());
-        if cube.iter().any(|f| f.signed_distance(o) > tol) {
-            return false;
-        }
-        match e.interaction {
-            Interaction::Refract => {
-                let Some(nd) = vitreous_core::f64::snell::refract(d, e.plane.normal, n_here, e.n_beyond)
-                else {
-                    return false;
-                };
-                d = nd.normalize();
-                n_here = e.n_beyond;
+    let (events, n_eye) = planes(path);
+    (1..=events.len()).all(
+        |k| match follow_planes(&events[..k], n_eye, eye, dir, Fresnel::Off) {
+            Ok(f) => {
+                let tol = 1e-9 * (1.0 + f.origin.length());
+                cube.iter().all(|face| face.signed_distance(f.origin) <= tol)
             }
-            Interaction::Reflect => d = vitreous_core::f64::snell::reflect(d, e.plane.normal),
-        }
-    }
-    true
+            Err(_) => false,
+        },
+    )
 }
 
 fn build_side_tir(rng: &Rng, reflections: usize) -> Vec<Instance> {
@@ -631,7 +677,8 @@ fn build_prism(rng: &Rng) -> Vec<Instance> {
         if f1.signed_distance(eye) <= 0.0 || f2.signed_distance(eye) > 0.0 {
             continue;
         }
-        let Ok(t) = trace(&path, eye, dir, FresnelModel::Exact) else {
+        let (events, n_eye) = planes(&path);
+        let Ok(t) = follow_planes(&events, n_eye, eye, dir, Fresnel::Off) else {
             continue;
         };
         // The ray must meet the second face after the first, inside the glass.
@@ -697,15 +744,6 @@ fn build_mirror(rng: &Rng) -> Vec<Instance> {
 /// The table, in order.
 pub fn cases() -> Vec<Case> {
     macro_rules! case {
-        ($name:expr, $solver:expr, $f32:expr, $build:ident) => {
-            Case {
-                name: $name,
-                solver: $solver,
-                f64_bound: F64_BOUND,
-                f32_checked: $f32,
-                build: $build,
-            }
-        };
         ($name:expr, $solver:expr, $f32:expr, $build:ident, $bound:expr) => {
             Case {
                 name: $name,
@@ -716,195 +754,244 @@ pub fn cases() -> Vec<Case> {
             }
         };
     }
+    // Each row's bound is about five times the worst relative miss measured on 2026-12-16 (seed
+    // 2018) over its instances held to it, by the oracle; an instance whose path amplifies
+    // rounding more (grazing hits, exits near the critical angle) is held to 32 ulp times its
+    // amplification instead (the table's `ampl` column). Rows without a solvable instance held to
+    // a fixed bound keep the defaults.
     vec![
-        case!("random_slab", "slab", true, build_random_slab),
+        case!("random_slab", "slab", true, build_random_slab, 8e-14), // worst 1.4e-14
         case!(
             "normal_incidence_on_the_normal",
             "slab",
             true,
-            build_normal_incidence
-        ),
-        case!("grazing_incidence_89_9999_deg", "slab", false, build_grazing),
-        case!("ior_1_0_identity", "slab", true, build_ior_1_0),
-        case!("ior_1_0001", "slab", true, build_ior_1_0001),
-        case!("ior_1_33", "slab", true, build_ior_1_33),
-        case!("ior_1_5", "slab", true, build_ior_1_5),
-        case!("ior_2_14", "slab", true, build_ior_2_14),
-        case!("ior_2_42", "slab", true, build_ior_2_42),
-        case!("ior_4_0", "slab", true, build_ior_4_0),
-        case!("eye_under_water_n1_gt_n2", "stack", true, build_under_water),
-        case!("slab_1e-9_thin_distances_1e-3_to_1e8", "slab", false, build_thin),
-        case!("slab_1e6_thick_distances_1e-3_to_1e8", "slab", false, build_thick),
-        case!("far_point_1e8", "slab", false, build_far_point),
-        case!("point_on_back_surface", "slab", true, build_point_on_back),
+            build_normal_incidence,
+            2e-14
+        ), // worst 2.6e-15
+        case!(
+            "grazing_incidence_89_9999_deg",
+            "slab",
+            false,
+            build_grazing,
+            F64_BOUND
+        ), // no instance held to it (amplified, or no path)
+        case!("ior_1_0_identity", "slab", true, build_ior_1_0, 3e-15), // worst 5.4e-16
+        case!("ior_1_0001", "slab", true, build_ior_1_0001, 4e-15),   // worst 6.5e-16
+        case!("ior_1_33", "slab", true, build_ior_1_33, 8e-15),       // worst 1.6e-15
+        case!("ior_1_5", "slab", true, build_ior_1_5, 3e-14),         // worst 4.9e-15
+        case!("ior_2_14", "slab", true, build_ior_2_14, 3e-14),       // worst 4.4e-15
+        case!("ior_2_42", "slab", true, build_ior_2_42, 2e-13),       // worst 2.1e-14
+        case!("ior_4_0", "slab", true, build_ior_4_0, 7e-14),         // worst 1.3e-14
+        case!(
+            "eye_under_water_n1_gt_n2",
+            "stack",
+            true,
+            build_under_water,
+            5e-15
+        ), // worst 9.8e-16
+        case!(
+            "slab_1e-9_thin_distances_1e-3_to_1e8",
+            "slab",
+            false,
+            build_thin,
+            6e-15
+        ), // worst 1.1e-15
+        case!(
+            "slab_1e6_thick_distances_1e-3_to_1e8",
+            "slab",
+            false,
+            build_thick,
+            4e-15
+        ), // worst 6.1e-16
+        case!("far_point_1e8", "slab", false, build_far_point, 8e-14), // worst 1.5e-14
+        case!("point_on_back_surface", "slab", true, build_point_on_back, 3e-15), // worst 5.9e-16
         case!(
             "point_on_front_surface",
             "slab+mirror",
             true,
-            build_point_on_front
-        ),
-        case!("beyond_reach_no_solution", "slab", true, build_beyond_reach),
-        // The exit ray leaves 5e-5 rad from grazing: the exit direction amplifies the 1-ulp rounding
-        // of the eye ray by n cos(theta)/cos(phi), about 2e4, so no rounded direction meets 1e-12.
+            build_point_on_front,
+            3e-15
+        ), // worst 4.1e-16
+        case!(
+            "beyond_reach_no_solution",
+            "slab",
+            true,
+            build_beyond_reach,
+            F64_BOUND
+        ), // no instance held to it (amplified, or no path)
         case!(
             "critical_angle_minus_1e-9_refract",
             "stack",
             false,
             build_crit_refract_below,
-            1e-10
-        ),
+            2e-11
+        ), // worst 3.0e-12
         case!(
             "critical_angle_plus_1e-9_refract",
             "stack",
             false,
-            build_crit_refract_above
-        ),
+            build_crit_refract_above,
+            F64_BOUND
+        ), // no instance held to it (amplified, or no path)
         case!(
             "critical_angle_minus_1e-9_reflect",
             "mirror",
             false,
-            build_crit_reflect_below
-        ),
+            build_crit_reflect_below,
+            3e-15
+        ), // worst 5.8e-16
         case!(
             "critical_angle_plus_1e-9_reflect",
             "mirror",
             false,
-            build_crit_reflect_above
-        ),
-        case!("nan_and_infinite_inputs", "slab", true, build_non_finite),
-        case!("internal_round_trips_k1", "unfolded", true, build_round_trips_1),
-        case!("internal_round_trips_k3", "unfolded", true, build_round_trips_3),
-        case!("side_face_tir_once", "unfolded", true, build_side_tir_1),
-        case!("side_face_tir_twice", "unfolded", true, build_side_tir_2),
-        case!("side_face_tir_three_times", "unfolded", true, build_side_tir_3),
-        case!("prism_chain", "chain", true, build_prism),
-        case!("water_cube_adjacent_faces", "chain", true, build_water_cube),
-        case!("mirror_reflection", "mirror", true, build_mirror),
-        // The primitives. Geometry 1e-6 from a face or a silhouette is finer than f32 resolves.
-        case!("cube_random", "cuboid", true, build_cube_random, PRIM_BOUND),
-        case!("cube_ior_1_0", "cuboid", true, build_cube_ior_1_0, PRIM_BOUND),
+            build_crit_reflect_above,
+            5e-15
+        ), // worst 9.1e-16
         case!(
-            "cube_ior_1_33_water",
-            "cuboid",
+            "nan_and_infinite_inputs",
+            "slab",
             true,
-            build_cube_ior_1_33,
-            PRIM_BOUND
-        ),
-        case!("cube_ior_2_42", "cuboid", true, build_cube_ior_2_42, PRIM_BOUND),
+            build_non_finite,
+            F64_BOUND
+        ), // no instance held to it (amplified, or no path)
+        case!(
+            "internal_round_trips_k1",
+            "unfolded",
+            true,
+            build_round_trips_1,
+            4e-14
+        ), // worst 6.4e-15
+        case!(
+            "internal_round_trips_k3",
+            "unfolded",
+            true,
+            build_round_trips_3,
+            7e-14
+        ), // worst 1.3e-14
+        case!("side_face_tir_once", "unfolded", true, build_side_tir_1, 3e-14), // worst 5.8e-15
+        case!("side_face_tir_twice", "unfolded", true, build_side_tir_2, 3e-14), // worst 5.0e-15
+        case!(
+            "side_face_tir_three_times",
+            "unfolded",
+            true,
+            build_side_tir_3,
+            2e-14
+        ), // worst 2.8e-15
+        case!("prism_chain", "chain", true, build_prism, 2e-14),      // worst 3.1e-15
+        case!(
+            "water_cube_adjacent_faces",
+            "chain",
+            true,
+            build_water_cube,
+            6e-15
+        ), // worst 1.1e-15
+        case!("mirror_reflection", "mirror", true, build_mirror, 5e-15), // worst 9.2e-16
+        case!("cube_random", "cuboid", true, build_cube_random, 6e-14), // worst 1.1e-14
+        case!("cube_ior_1_0", "cuboid", true, build_cube_ior_1_0, 2e-15), // worst 3.1e-16
+        case!("cube_ior_1_33_water", "cuboid", true, build_cube_ior_1_33, 7e-15), // worst 1.2e-15
+        case!("cube_ior_2_42", "cuboid", true, build_cube_ior_2_42, 5e-14), // worst 9.9e-15
         case!(
             "cube_eye_1e-6_from_a_face",
             "cuboid",
             false,
             build_cube_eye_near_face,
-            PRIM_BOUND
-        ),
+            7e-13
+        ), // worst 1.2e-13
         case!(
             "cube_grazing_89_9_deg_each_face",
             "cuboid",
             true,
             build_cube_grazing,
-            PRIM_BOUND
-        ),
+            5e-12
+        ), // worst 9.0e-13
         case!(
             "cube_points_on_edges_and_corners",
             "cuboid",
             true,
             build_cube_edges_corners,
-            PRIM_BOUND
-        ),
+            5e-16
+        ), // worst 9.9e-17
         case!(
             "cube_points_inside_the_glass",
             "cuboid",
             true,
             build_cube_inside,
-            PRIM_BOUND
-        ),
+            2e-14
+        ), // worst 2.3e-15
         case!(
             "cube_point_in_front_no_solution",
             "cuboid",
             true,
             build_cube_no_solution,
             PRIM_BOUND
-        ),
-        case!(
-            "cylinder_random",
-            "cylinder",
-            true,
-            build_cylinder_random,
-            PRIM_BOUND
-        ),
+        ), // no instance held to it (amplified, or no path)
+        case!("cylinder_random", "cylinder", true, build_cylinder_random, 3e-13), // worst 5.9e-14
         case!(
             "cylinder_ior_1_0",
             "cylinder",
             true,
             build_cylinder_ior_1_0,
-            PRIM_BOUND
-        ),
+            2e-15
+        ), // worst 2.9e-16
         case!(
             "cylinder_ior_1_33",
             "cylinder",
             true,
             build_cylinder_ior_1_33,
-            PRIM_BOUND
-        ),
+            3e-14
+        ), // worst 4.6e-15
         case!(
             "cylinder_ior_2_42",
             "cylinder",
             true,
             build_cylinder_ior_2_42,
-            PRIM_BOUND
-        ),
+            2e-13
+        ), // worst 2.7e-14
         case!(
             "cylinder_four_refractions",
             "cylinder",
             true,
             build_cylinder_four_refractions,
-            PRIM_BOUND
-        ),
+            2e-13
+        ), // worst 2.6e-14
         case!(
             "cylinder_point_on_axis",
             "cylinder",
             true,
             build_cylinder_point_on_axis,
-            PRIM_BOUND
-        ),
+            2e-15
+        ), // worst 3.0e-16
         case!(
             "cylinder_silhouette_1e-6",
             "cylinder",
             false,
             build_cylinder_silhouette,
-            PRIM_BOUND
-        ),
+            1e-11
+        ), // worst 1.9e-12
         case!(
             "cylinder_points_inside_the_glass",
             "cylinder",
             true,
             build_cylinder_inside,
-            PRIM_BOUND
-        ),
-        case!("sphere_random", "sphere", true, build_sphere_random, PRIM_BOUND),
-        case!("sphere_ior_1_0", "sphere", true, build_sphere_ior_1_0, PRIM_BOUND),
+            2e-13
+        ), // worst 3.0e-14
+        case!("sphere_random", "sphere", true, build_sphere_random, 3e-13), // worst 5.7e-14
+        case!("sphere_ior_1_0", "sphere", true, build_sphere_ior_1_0, 2e-15), // worst 2.9e-16
         case!(
             "sphere_grazing_1e-6",
             "sphere",
             false,
             build_sphere_grazing,
-            PRIM_BOUND
-        ),
-        case!(
-            "sphere_points_inside",
-            "sphere",
-            true,
-            build_sphere_inside,
-            PRIM_BOUND
-        ),
+            4e-12
+        ), // worst 7.2e-13
+        case!("sphere_points_inside", "sphere", true, build_sphere_inside, 4e-15), // worst 7.2e-16
         case!(
             "sphere_point_in_front_no_solution",
             "sphere",
             true,
             build_sphere_no_solution,
             PRIM_BOUND
-        ),
+        ), // no instance held to it (amplified, or no path)
     ]
 }
 
@@ -940,6 +1027,10 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
         false_solutions: 0,
         worst: String::new(),
         f32_exempt: 0,
+        max_miss_of_bound: 0.0,
+        max_rel_miss_at_bound: 0.0,
+        amplified: 0,
+        extended: 0,
     };
     let mut worst_miss = -1.0;
     for inst in &instances {
@@ -969,7 +1060,16 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
                 r.false_solutions += 1;
                 r.worst = format!("claimed a path at eye {:?} point {:?}", inst.eye, inst.point);
             }
-            (Expect::NoPath, Status::NoPath(_)) => {}
+            (Expect::NoPath, Status::NoPath(_)) => {
+                // The f32 twin must not claim one either, where the row holds f32.
+                if s32.is_solved() && case.f32_checked {
+                    r.false_solutions += 1;
+                    r.worst = format!(
+                        "the f32 twin claimed a path at eye {:?} point {:?}",
+                        inst.eye, inst.point
+                    );
+                }
+            }
             (Expect::Solvable, Status::NoPath(reason)) => {
                 r.failures += 1;
                 if r.worst.is_empty() || worst_miss < f64::INFINITY {
@@ -978,18 +1078,11 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
                 }
             }
             (Expect::Solvable, Status::Solved) => {
-                let miss = match trace(&path, inst.eye, s.direction, FresnelModel::Exact) {
-                    Ok(t) => t.relative_miss(inst.point, inst.eye),
-                    Err(_) => f64::INFINITY,
+                let (miss, bound) = match judge_path(&path, inst.eye, inst.point, s.direction) {
+                    Some(j) => (j.miss, miss_bound(case.f64_bound, j.amplification)),
+                    None => (f64::INFINITY, case.f64_bound),
                 };
-                if miss > worst_miss && worst_miss < f64::INFINITY {
-                    worst_miss = miss;
-                    r.worst = format!("miss {miss:.3e} at eye {:?} point {:?}", inst.eye, inst.point);
-                }
-                r.max_rel_miss_f64 = r.max_rel_miss_f64.max(miss);
-                if miss > case.f64_bound {
-                    r.failures += 1;
-                }
+                r.record_miss(miss, bound, case.f64_bound, inst, &mut worst_miss);
                 if !s32.is_solved() {
                     if case.f32_checked {
                         r.failures += 1;
@@ -997,10 +1090,7 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
                     continue;
                 }
                 let d32 = s32.direction.as_dvec3();
-                let miss32 = match trace(&path, inst.eye, d32, FresnelModel::Exact) {
-                    Ok(t) => t.relative_miss(inst.point, inst.eye),
-                    Err(_) => f64::INFINITY,
-                };
+                let miss32 = judge_path(&path, inst.eye, inst.point, d32).map_or(f64::INFINITY, |j| j.miss);
                 r.max_rel_miss_f32 = r.max_rel_miss_f32.max(miss32);
                 let scale = (inst.point - inst.eye).length().max(f64::MIN_POSITIVE);
                 let v32 = s32.virtual_vertex.as_dvec3() + inst.eye;
@@ -1061,11 +1151,7 @@ pub fn attempt(inst: &Instance, opts: &SolveOptions) -> Option<Attempt> {
     match inst.subject {
         Subject::Path(path) => {
             let s = path.solve(inst.eye, inst.point, opts);
-            let traced = |d: Vec3| {
-                trace(&path, inst.eye, d, FresnelModel::Exact)
-                    .ok()
-                    .map(|t| t.relative_miss(inst.point, inst.eye))
-            };
+            let traced = |d: Vec3| judge_path(&path, inst.eye, inst.point, d).map(|j| j.miss);
             let s32 = vitreous_core::twin::path(&path, inst.eye).solve(
                 vitreous_core::f32::Vec3::ZERO,
                 (inst.point - inst.eye).as_vec3(),

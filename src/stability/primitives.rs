@@ -1,11 +1,13 @@
 //! The glass primitives' rows of the stability table: cuboid, cylinder and sphere on random
-//! geometry and on their extreme cases. Instances come from eye rays classified exactly and
-//! followed forward, so a path of the class exists by construction; the check follows the solved
-//! eye ray through the primitive with the same exact tracer.
-use vitreous_core::f64::cylinder::Walls;
-use vitreous_core::f64::glass::{ClassifyLimits, Glass, classify, follow};
+//! geometry and on their extreme cases. Instances come from eye rays split at every surface by the
+//! independent oracle (`vitreous-oracle`), so a path of the class exists by construction; the
+//! check follows the solved eye ray through the primitive with the oracle (on the finite glass, or
+//! where the ray leaves it within rounding of an edge, on the surfaces the solver extends, which
+//! the row counts).
 use vitreous_core::f64::{Cuboid, Cylinder, Solution, Sphere, Vec3, Wall};
 use vitreous_core::{ClassKey, ClassOptions, ClassSet, FresnelModel, Interaction, SolveOptions};
+use vitreous_oracle::convert::{key as key_of, steps};
+use vitreous_oracle::{Extended, Fresnel, Judged, Model, Oracle, branches, judge};
 
 use super::{Expect, Instance, Rng};
 
@@ -86,26 +88,45 @@ impl Prim {
         }
     }
 
-    /// The relative miss of the eye ray `d` followed through the class: on the finite primitive,
-    /// or for a cylinder's wall class on its infinite walls (another image, beyond the finite
-    /// walls, may lie nearer the line of sight).
+    /// The oracle's judgement of the eye ray `d` through the class against `point`: on the finite
+    /// primitive, or else on the surfaces the solver extends (`true` then).
+    pub fn judged(&self, key: &ClassKey, eye: Vec3, point: Vec3, d: Vec3) -> Option<(Judged, bool)> {
+        let steps = steps(key);
+        let finite = judge(&self.oracle(), &steps, eye, d, point, Fresnel::Exact)
+            .ok()
+            .filter(|j| j.followed.reaches(point, eye, 1e-3));
+        finite.map(|j| (j, false)).or_else(|| {
+            let j = self
+                .extended(key)?
+                .judge(&steps, eye, d, point, Fresnel::Exact)
+                .ok()?;
+            Some((j, true))
+        })
+    }
+
+    /// The relative miss of the eye ray `d` through the class ([`Prim::judged`]; infinite where
+    /// it does not take the class).
     pub fn miss(&self, key: &ClassKey, eye: Vec3, point: Vec3, d: Vec3) -> f64 {
-        let on = |g: &dyn Glass| {
-            follow(g, key, eye, d, FresnelModel::Off)
-                .ok()
-                .filter(|f| f.reaches(point, eye, 1e-3))
-                .map(|f| f.traced.relative_miss(point, eye))
-        };
-        let r = match self {
-            // On the faces' planes where a ray meets an edge exactly (a tie between two faces).
-            Prim::Cuboid(c) => on(c).or_else(|| {
-                let t = vitreous_core::f64::trace(&c.path(key).ok()?, eye, d, FresnelModel::Off).ok()?;
-                Some(t.relative_miss(point, eye))
-            }),
-            Prim::Sphere(s) => on(s),
-            Prim::Cylinder(c) => on(c).or_else(|| if is_wall_class(key) { on(&Walls(c)) } else { None }),
-        };
-        r.unwrap_or(f64::INFINITY)
+        self.judged(key, eye, point, d)
+            .map_or(f64::INFINITY, |(j, _)| j.miss)
+    }
+
+    /// The oracle's glass.
+    pub fn oracle(&self) -> vitreous_oracle::Glass {
+        match self {
+            Prim::Cuboid(c) => c.oracle(),
+            Prim::Cylinder(c) => c.oracle(),
+            Prim::Sphere(s) => s.oracle(),
+        }
+    }
+
+    /// Where the solver answers a class (see [`Extended`]).
+    pub fn extended(&self, key: &ClassKey) -> Option<Model> {
+        match self {
+            Prim::Cuboid(c) => c.extended(key),
+            Prim::Cylinder(c) => c.extended(key),
+            Prim::Sphere(s) => s.extended(key),
+        }
     }
 
     /// The primitive's size (the f32 deviation's scale where the path is shorter).
@@ -129,61 +150,48 @@ impl Prim {
             Prim::Sphere(s) => s.classes(eye, &opts).ok(),
         }
     }
-
-    fn glass(&self) -> &dyn Glass {
-        match self {
-            Prim::Cuboid(c) => c,
-            Prim::Cylinder(c) => c,
-            Prim::Sphere(s) => s,
-        }
-    }
 }
 
 fn is_wall_class(key: &ClassKey) -> bool {
     key.events().all(|e| e.0 <= 1)
 }
 
-/// Instances from the eye rays `dirs`: every branch that leaves the primitive gives one, with the
-/// point a random distance beyond the exit; with `inside`, points inside the glass on the way too.
+/// Instances from the eye rays `dirs`, split by the oracle: every branch that leaves the
+/// primitive gives one, with the point a random distance beyond the exit; with `inside`, points
+/// inside the glass on the way too. A wall class of a cylinder gives one where the solver's model
+/// (the walls without end) takes the ray to the point too.
 fn from_rays(rng: &Rng, prim: Prim, eye: Vec3, dirs: &[Vec3], inside: bool, out: &mut Vec<Instance>) {
     let Some(set) = prim.classes(eye) else {
         return;
     };
-    let limits = ClassifyLimits {
-        max_events: 4,
-        min_weight: 0.0,
-        fresnel: FresnelModel::Exact,
-    };
     let size = prim.size();
+    let glass = prim.oracle();
     for &dir in dirs {
-        let Ok(branches) = classify(prim.glass(), eye, dir, &limits) else {
-            continue;
-        };
-        for b in branches.as_slice() {
-            if b.key.is_empty() || set.find(&b.key).is_none() {
+        for b in branches(&glass, eye, dir, 4, 0.0, Fresnel::Exact) {
+            let Some(key) = key_of(&b.steps).filter(|k| !k.is_empty() && set.find(k).is_some()) else {
                 continue;
-            }
+            };
             let mut push = |key: ClassKey, point: Vec3| {
-                if let Prim::Cylinder(c) = prim {
-                    if !c.walls_model(eye, dir, &key, point) {
+                if let (Prim::Cylinder(_), true) = (prim, is_wall_class(&key)) {
+                    let modelled = prim
+                        .extended(&key)
+                        .and_then(|m| m.follow(&steps(&key), eye, dir, Fresnel::Off).ok());
+                    if !modelled.is_some_and(|f| f.reaches(point, eye, 1e-9)) {
                         return;
                     }
                 }
                 out.push(Instance::primitive(prim, key, eye, point, Expect::Solvable));
             };
             if b.escaped {
-                push(b.key, b.origin + rng.log_range(1e-3, 10.0) * size * b.direction);
+                push(key, b.origin + rng.log_range(1e-3, 10.0) * size * b.direction);
             }
             if inside {
                 // The same ray inside the glass, just after its first refraction.
-                let first = ClassKey::EMPTY.with(b.key.get(0).unwrap().0, b.key.get(0).unwrap().1);
-                if let Some(k) = first.filter(|k| k.ends_in_glass()) {
-                    if let Ok(f) = follow(prim.glass(), &k, eye, dir, FresnelModel::Off) {
-                        if let Some(t) = f.next_hit {
-                            push(
-                                k,
-                                f.traced.origin + rng.range(0.05, 0.95) * t * f.traced.direction,
-                            );
+                let first = key_of(&b.steps[..1]).filter(|k| k.ends_in_glass());
+                if let Some(k) = first {
+                    if let Ok(f) = vitreous_oracle::follow(&glass, &b.steps[..1], eye, dir, Fresnel::Off) {
+                        if let Some(t) = f.next {
+                            push(k, f.origin + rng.range(0.05, 0.95) * t * f.direction);
                         }
                     }
                 }
@@ -220,7 +228,7 @@ fn cubes(rng: &Rng, n: impl Fn(&Rng) -> f64, inside: bool) -> Vec<Instance> {
         let c = random_cube(rng, n(rng));
         let r = c.half.iter().fold(0.0f64, |a, &h| a.max(h));
         let eye = c.center + rng.unit_vector() * r * rng.range(2.0, 20.0);
-        if c.contains(eye) {
+        if c.oracle().contains(eye) {
             continue;
         }
         let dirs = aims(rng, eye, c.center, r, 8);
@@ -378,7 +386,7 @@ fn cylinders(rng: &Rng, n: impl Fn(&Rng) -> f64, inside: bool) -> Vec<Instance> 
     for i in 0..60 {
         let c = random_cylinder(rng, n(rng), i % 2 == 1);
         let eye = cylinder_eye(rng, &c, 1.2, 12.0);
-        if c.encloses(eye) {
+        if c.oracle().encloses(eye) {
             continue;
         }
         let dirs = aims(
@@ -450,7 +458,7 @@ pub(super) fn build_cylinder_point_on_axis(rng: &Rng) -> Vec<Instance> {
         // one in the plane of the eye and the axis.
         let (u, _) = c.axis.any_orthonormal_pair();
         let eye = point + u * c.radius * rng.range(1.5, 10.0) + c.axis * rng.range(-0.2, 0.2) * c.height;
-        if c.encloses(eye) {
+        if c.oracle().encloses(eye) {
             continue;
         }
         // Known to exist: the ray in the plane of the eye and the axis, refracted at normal
@@ -577,15 +585,14 @@ pub(super) fn check(
             }
         }
         (Expect::Solvable, true) => {
-            let miss = prim.miss(key, eye, point, s.direction);
-            if miss > *worst_miss && *worst_miss < f64::INFINITY {
-                *worst_miss = miss;
-                r.worst = format!("miss {miss:.3e} at eye {eye:?} point {point:?}");
-            }
-            r.max_rel_miss_f64 = r.max_rel_miss_f64.max(miss);
-            if miss > case.f64_bound {
-                r.failures += 1;
-            }
+            let (miss, bound) = match prim.judged(key, eye, point, s.direction) {
+                Some((j, extended)) => {
+                    r.extended += usize::from(extended);
+                    (j.miss, super::miss_bound(case.f64_bound, j.amplification))
+                }
+                None => (f64::INFINITY, case.f64_bound),
+            };
+            r.record_miss(miss, bound, case.f64_bound, inst, worst_miss);
             // The f32 twin, held to the bound where the problem is well conditioned.
             let scale = (point - eye).length();
             let delta = 1e-7 * scale * s.direction.any_orthonormal_vector();

@@ -98,7 +98,11 @@ pub fn judge_planes(
             amplification =
                 amplification.max(1.0 / head.direction.dot(e.normal).abs().max(f64::MIN_POSITIVE));
         }
-        let n_here = if k == 0 { n_eye } else { events[k - 1].n_beyond };
+        // The index the ray is in after `k` events: a mirror's `n_beyond` is the medium behind it.
+        let n_here = events[..k]
+            .iter()
+            .rfind(|e| e.interaction == crate::Interaction::Refract)
+            .map_or(n_eye, |e| e.n_beyond);
         let (e1, e2) = head.direction.any_orthonormal_pair();
         for e in [e1, -e1, e2, -e2] {
             let turned = (head.direction + TURN * e).normalize();
