@@ -191,7 +191,7 @@ impl CaseReport {
         } else {
             self.max_rel_miss_at_bound = self.max_rel_miss_at_bound.max(miss);
         }
-        if !(miss <= bound) {
+        if miss.is_nan() || miss > bound {
             self.failures += 1;
         }
     }
