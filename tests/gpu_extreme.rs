@@ -14,8 +14,8 @@
 //! adapter the test says so loudly, and fails when `CI` is set.
 use vitreous::render::gpu::solve::{StackClass, StackSolver};
 use vitreous::stability::{self, Expect, Subject};
-use vitreous_core::f64::{Path, Plane, Vec3};
-use vitreous_core::{Interaction, SolveOptions};
+use vitreous_core::SolveOptions;
+use vitreous_core::f64::{Path, Vec3};
 
 mod common;
 use common::gpu;
@@ -25,21 +25,9 @@ use common::gpu;
 const F32_MISS: f64 = 1.9e-6;
 
 /// The path as the GPU sees it: each plane anchored at the eye's foot and rounded to f32, back in
-/// f64 (the f32 twin's planes, widened).
+/// f64.
 fn rounded(path: &Path, eye: Vec3) -> Path {
-    let twin = vitreous_core::twin::path(path, eye);
-    let mut out = Path::new(twin.n_eye() as f64);
-    for e in twin.events() {
-        let plane = Plane {
-            point: e.plane.point.as_dvec3() + eye,
-            normal: e.plane.normal.as_dvec3(),
-        };
-        out = match e.interaction {
-            Interaction::Refract => out.refract(plane, e.n_beyond as f64),
-            Interaction::Reflect => out.reflect(plane, e.n_beyond as f64),
-        };
-    }
-    out
+    vitreous_core::twin::widened(&vitreous_core::twin::path(path, eye), eye)
 }
 
 #[test]

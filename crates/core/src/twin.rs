@@ -22,6 +22,24 @@ pub fn path(p: &f64::Path, origin: f64::Vec3) -> f32::Path {
     out
 }
 
+/// The path an f32 twin solves, widened back to f64 (planes at `origin` plus their rounded
+/// offsets): the scene as the f32 solver and the GPU see it, for judging their answers where the
+/// exact scene differs from it within rounding (a path that only the rounded scene has).
+pub fn widened(p: &f32::Path, origin: f64::Vec3) -> f64::Path {
+    let mut out = f64::Path::new(p.n_eye() as f64);
+    for e in p.events() {
+        let plane = f64::Plane {
+            point: e.plane.point.as_dvec3() + origin,
+            normal: e.plane.normal.as_dvec3(),
+        };
+        out = match e.interaction {
+            crate::Interaction::Refract => out.refract(plane, e.n_beyond as f64),
+            crate::Interaction::Reflect => out.reflect(plane, e.n_beyond as f64),
+        };
+    }
+    out
+}
+
 /// The twin of a box. Errors: what [`f32::Cuboid::new`] refuses (a frame orthonormal in f64 may
 /// round past its check only for degenerate input).
 pub fn cuboid(c: &f64::Cuboid, origin: f64::Vec3) -> Result<f32::Cuboid, InvalidInput> {

@@ -85,6 +85,35 @@ pub fn class_agreement(a: &[u8], b: &[u8], width: u32, height: u32) -> Result<f6
     Ok(same as f64 / n as f64)
 }
 
+/// The pixels where glass is: every pixel whose class in `classes` (the reference tracer's, row
+/// major) is not [`crate::reference::DIRECT`], and their neighbours within one pixel (the glass's
+/// silhouette). Mean FLIP over a whole image hides the glass where most pixels never see it.
+pub fn glass_mask(classes: &[u32], width: u32, height: u32) -> Vec<bool> {
+    let (w, h) = (width as usize, height as usize);
+    let glass = |x: usize, y: usize| {
+        classes
+            .get(y * w + x)
+            .is_some_and(|c| *c != crate::reference::DIRECT)
+    };
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            (x.saturating_sub(1)..(x + 2).min(w))
+                .any(|xx| (y.saturating_sub(1)..(y + 2).min(h)).any(|yy| glass(xx, yy)))
+        })
+        .collect()
+}
+
+/// The mean of `values` over the pixels of `mask` (`None` where it holds none).
+pub fn masked_mean(values: &[f32], mask: &[bool]) -> Option<f64> {
+    let (sum, n) = values
+        .iter()
+        .zip(mask)
+        .filter(|(_, m)| **m)
+        .fold((0.0f64, 0usize), |(s, n), (v, _)| (s + *v as f64, n + 1));
+    (n > 0).then(|| sum / n as f64)
+}
+
 /// The FLIP error map as an RGBA heat map (magma).
 pub fn heatmap(values: &[f32], width: u32, height: u32) -> Vec<u8> {
     let img = nv_flip::FlipImageFloat::with_data(width, height, values);

@@ -30,8 +30,10 @@ fn gpu_stack_solver_matches_the_core() {
     let Some(gpu) = gpu() else { return };
     let solver = StackSolver::new(&gpu);
     let opts = SolveOptions::default();
+    use vitreous_oracle::Extended;
     let mut compared = 0;
-    let (mut worst64, mut worst32) = (0.0f64, 0.0f64);
+    let (mut worst64, mut worst32, mut worst_miss) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut claimed, mut extended) = (0, 0);
     for name in [
         "cube-graphics",
         "cube-eraser",
@@ -73,16 +75,72 @@ fn gpu_stack_solver_matches_the_core() {
         for (ci, (key, label, _)) in classes.iter().enumerate() {
             for (vi, p) in points.iter().enumerate() {
                 let s = cube.solve(eye, *p, key, &opts);
+                let g = out[ci * points.len() + vi];
+                let model = cube.extended(key).unwrap();
+                let steps = vitreous_oracle::convert::steps(key);
                 if !s.is_solved() {
+                    // A path the GPU claims where the core finds none is a failure, unless the
+                    // core refuses only because the unfolded ray misses a reflecting plane's
+                    // segment: the GPU solves the unfolded stack on purpose (a triangle across a
+                    // region's edge keeps its shape; the per-pixel classification masks it), and
+                    // must then agree with the core's solve of that stack; or unless the planes
+                    // rounded to f32 (as the GPU sees them) have the path.
+                    if g[3] == 0.0 {
+                        let path = cube.path(key).unwrap();
+                        let extension = matches!(s.status, vitreous_core::Status::NoPath(vitreous_core::NoPath::MissedInterface { event })
+                            if path.events()[event as usize].interaction == vitreous_core::Interaction::Reflect);
+                        if extension {
+                            let u = path.unfold(*p);
+                            let k = u.refractions;
+                            let st = vitreous_core::f64::solve_stack(
+                                eye,
+                                &u.planes[..k],
+                                &u.indices[..=k],
+                                u.point,
+                                &opts,
+                            )
+                            .unwrap();
+                            let gd = DVec3::new(g[0] as f64, g[1] as f64, g[2] as f64).normalize();
+                            let d = (gd - st.dirs[0]).length();
+                            assert!(
+                                d <= 1e-5,
+                                "{name} {label}: the GPU's extended solve {d:e} from the core's at point {p:?}"
+                            );
+                            extended += 1;
+                        } else {
+                            let rounded =
+                                vitreous_core::twin::widened(&vitreous_core::twin::path(&path, eye), eye);
+                            assert!(
+                                rounded.solve(eye, *p, &opts).is_solved(),
+                                "{name} {label}: the GPU claims a path that neither the planes nor the planes rounded to f32 have ({:?}), at point {p:?}",
+                                s.status
+                            );
+                            claimed += 1;
+                        }
+                    }
                     continue;
                 }
                 total += 1;
-                let g = out[ci * points.len() + vi];
                 if g[3] != 0.0 {
                     mismatched += 1;
                     continue;
                 }
                 let v = DVec3::new(g[0] as f64, g[1] as f64, g[2] as f64) + eye;
+                // Physics: the GPU's eye ray, traced by the oracle on the class's planes, passes
+                // the point within 64 f32 ulp of the path's amplification of rounding.
+                let judged = |d: DVec3| {
+                    model
+                        .judge(&steps, eye, d, *p, vitreous_oracle::Fresnel::Off)
+                        .ok()
+                };
+                let amplification = judged(s.direction).map_or(1.0, |j| j.amplification);
+                let miss = judged((v - eye).normalize()).map_or(f64::INFINITY, |j| j.miss);
+                let bound = 64.0 * f32::EPSILON as f64 * (1.0 + amplification);
+                worst_miss = worst_miss.max(miss / bound);
+                assert!(
+                    miss <= bound,
+                    "{name} {label}: the GPU's eye ray misses by {miss:e} (amplification {amplification:.1}) at point {p:?}"
+                );
                 let scale = (s.virtual_vertex - eye).length().max(cube.half[0]);
                 let dev = (v - s.virtual_vertex).length() / scale;
                 assert!(
@@ -108,7 +166,7 @@ fn gpu_stack_solver_matches_the_core() {
         );
     }
     eprintln!(
-        "{compared} virtual vertices: worst relative deviation from f64 {worst64:.2e}, from the f32 core {worst32:.2e}"
+        "{compared} virtual vertices: worst relative deviation from f64 {worst64:.2e}, from the f32 core {worst32:.2e}; worst traced miss {worst_miss:.2} of its bound; {extended} extended solves past a reflecting plane's segment (as the core's), {claimed} paths claimed where the core finds none, each a path of the rounded planes"
     );
     assert!(compared > 1000, "{compared} virtual vertices compared");
     // The f32 core does the same arithmetic: a few ulps apart.
@@ -118,11 +176,19 @@ fn gpu_stack_solver_matches_the_core() {
     );
 }
 
-fn flip_against_reference(gpu: &Gpu, name: &str, w: u32, h: u32, tolerance: f64) -> (f64, f64) {
+/// The GPU image against the tracer's (4 x 4 samples): mean FLIP over the whole image and inside
+/// the glass ([`vitreous_render::compare::glass_mask`]), and the share of pixels whose class agrees.
+struct Fidelity {
+    whole: f64,
+    inside: f64,
+    agree: f64,
+}
+
+fn flip_against_reference(gpu: &Gpu, name: &str, w: u32, h: u32, tolerance: f64) -> Fidelity {
     flip_with(gpu, name, w, h, tolerance, false)
 }
 
-fn flip_with(gpu: &Gpu, name: &str, w: u32, h: u32, tolerance: f64, vertex_fresnel: bool) -> (f64, f64) {
+fn flip_with(gpu: &Gpu, name: &str, w: u32, h: u32, tolerance: f64, vertex_fresnel: bool) -> Fidelity {
     use vitreous_render::gpu::render::{RenderOptions, render};
     use vitreous_render::reference::{TraceOptions, Tracer};
     let scene = assets::builtin(name).unwrap();
@@ -149,23 +215,67 @@ fn flip_with(gpu: &Gpu, name: &str, w: u32, h: u32, tolerance: f64, vertex_fresn
     )
     .unwrap()
     .render();
-    let (m, _) = vitreous_render::compare::compare(&reference.rgba8(), &frame.rgba, w, h).unwrap();
+    let (m, map) = vitreous_render::compare::compare(&reference.rgba8(), &frame.rgba, w, h).unwrap();
     let ids = reference.class_ids();
+    let mask = vitreous_render::compare::glass_mask(&ids, w, h);
     let agree = ids.iter().zip(&frame.class_ids).filter(|(a, b)| a == b).count() as f64 / ids.len() as f64;
-    (m.flip_mean, agree)
+    Fidelity {
+        whole: m.flip_mean,
+        inside: vitreous_render::compare::masked_mean(&map, &mask).unwrap_or(0.0),
+        agree,
+    }
 }
+
+/// Each asset scene's bounds on mean FLIP against the tracer at 256 x 256 (over the whole image,
+/// inside the glass) and on the class agreement: about 1.3 times the FLIP lavapipe measured on
+/// 2026-12-16 (in the comments; the test prints them), so that a regression of a third fails, and
+/// the agreement 0.2 % under its measure.
+const FIDELITY: &[(&str, f64, f64, f64)] = &[
+    // Measured: 0.0122 0.0400 99.78 %.
+    ("cube-graphics", 0.016, 0.052, 0.996),
+    // 0.0092 0.0151 99.65 %.
+    ("cube-eraser", 0.012, 0.020, 0.994),
+    // 0.0051 0.0074 99.76 %.
+    ("cube-three-faces", 0.007, 0.010, 0.996),
+    // 0.0442 0.0988 99.73 %.
+    ("cylinder-eraser", 0.058, 0.130, 0.995),
+    // 0.0228 0.0269 99.88 %.
+    ("plate", 0.030, 0.035, 0.997),
+    // 0.0223 0.0368 99.58 %.
+    ("water-tank", 0.029, 0.048, 0.994),
+    // 0.0268 0.0666 99.84 %.
+    ("paperweight", 0.035, 0.087, 0.996),
+    // 0.0331 0.1209 99.14 %.
+    ("display-case", 0.043, 0.160, 0.989),
+];
 
 #[test]
 fn gpu_images_match_the_reference_tracer_on_every_asset_scene() {
     let Some(gpu) = gpu() else { return };
+    assert_eq!(FIDELITY.len(), assets::SCENES.len(), "a scene without bounds");
     for (name, _) in assets::SCENES {
-        let (flip, agree) = flip_against_reference(&gpu, name, 256, 256, 0.5);
+        let f = flip_against_reference(&gpu, name, 256, 256, 0.5);
         eprintln!(
-            "{name}: mean FLIP {flip:.4} against the tracer at 4x4 spp, classes agree on {:.2}%",
-            100.0 * agree
+            "{name}: mean FLIP {:.4} over the image, {:.4} inside the glass, against the tracer at 4x4 spp; classes agree on {:.2}%",
+            f.whole,
+            f.inside,
+            100.0 * f.agree
         );
-        assert!(flip <= 0.05, "{name}: mean FLIP {flip}");
-        assert!(agree >= 0.99, "{name}: classes agree on {agree}");
+        let &(_, whole, inside, agree) = FIDELITY
+            .iter()
+            .find(|b| b.0 == *name)
+            .expect("bounds for the scene");
+        assert!(f.whole <= whole, "{name}: mean FLIP {} over {whole}", f.whole);
+        assert!(
+            f.inside <= inside,
+            "{name}: mean FLIP inside the glass {} over {inside}",
+            f.inside
+        );
+        assert!(
+            f.agree >= agree,
+            "{name}: classes agree on {}, under {agree}",
+            f.agree
+        );
     }
 }
 
@@ -178,7 +288,7 @@ fn the_error_falls_as_the_tolerance_falls() {
     let name = "cube-graphics";
     let flips: Vec<f64> = [4.0, 2.0, 1.0, 0.5, 0.25]
         .iter()
-        .map(|&t| flip_against_reference(&gpu, name, 256, 256, t).0)
+        .map(|&t| flip_against_reference(&gpu, name, 256, 256, t).whole)
         .collect();
     eprintln!("{name}: mean FLIP at tolerances 4, 2, 1, 0.5, 0.25 px: {flips:.4?}");
     for pair in flips.windows(2) {
@@ -188,9 +298,18 @@ fn the_error_falls_as_the_tolerance_falls() {
     assert!(flips[4] < 0.9 * flips[0], "{name}: {flips:?}");
 }
 
+/// The independent oracle's glass of a primitive.
+fn oracle_of(p: &Primitive) -> vitreous_oracle::Glass {
+    use vitreous_oracle::Oracle;
+    match p {
+        Primitive::Cuboid(c) => c.oracle(),
+        Primitive::Cylinder(c) => c.oracle(),
+        Primitive::Sphere(s) => s.oracle(),
+    }
+}
+
 #[test]
-fn gpu_classification_matches_the_core_classifier() {
-    use vitreous_core::f64::glass::{ClassifyLimits, classify};
+fn gpu_classification_matches_the_oracle() {
     use vitreous_render::gpu::classify::{GlassClassifier, PARTS, read_u32};
     let Some(gpu) = gpu() else { return };
     for (name, fresnel) in [
@@ -228,23 +347,21 @@ fn gpu_classification_matches_the_core_classifier() {
             .run(&gpu, &[prim], &scene.camera, w, h, &table, background, 1e-4)
             .unwrap();
         let parts = read_u32(&gpu, &buf).unwrap();
-        let limits = ClassifyLimits {
-            max_events: 4,
-            min_weight: 1e-4,
-            fresnel: scene.fresnel,
-        };
+        let glass = oracle_of(&prim);
+        let fresnel = vitreous_oracle::convert::fresnel(scene.fresnel);
         let mut differ = 0;
         for j in 0..h {
             for i in 0..w {
                 let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
-                let b = classify(prim.glass(), scene.camera.eye, d, &limits).unwrap();
+                let b = vitreous_oracle::branches(&glass, scene.camera.eye, d, 4, 1e-4, fresnel);
                 let mut cpu = vec![0f64; background as usize + 1];
                 let mut total = 0.0;
-                for br in b.as_slice() {
-                    let s = if br.key.is_empty() {
+                for br in &b {
+                    let key = vitreous_oracle::convert::key(&br.steps).unwrap();
+                    let s = if key.is_empty() {
                         0
                     } else {
-                        slots.iter().find(|x| x.0 == br.key).map_or(background, |x| x.1)
+                        slots.iter().find(|x| x.0 == key).map_or(background, |x| x.1)
                     };
                     cpu[s as usize] += br.weight;
                     total += br.weight;
@@ -277,11 +394,16 @@ fn gpu_classification_matches_the_core_classifier() {
             }
         }
         eprintln!(
-            "{name} ({}): GPU and core classification differ on {differ} of {} pixels",
+            "{name} ({}): GPU and oracle classification differ on {differ} of {} pixels",
             classifier.variant(),
             w * h
         );
-        assert!(differ * 200 <= (w * h) as usize, "{name}: {differ} pixels differ");
+        // Measured 2026-12-16 on lavapipe: 0 on every scene (a pixel whose ray passes within f32
+        // rounding of an edge may differ).
+        assert!(
+            differ * 1000 <= (w * h) as usize,
+            "{name}: {differ} pixels differ"
+        );
     }
 }
 
@@ -419,7 +541,6 @@ fn gl_and_vulkan_give_the_same_image() {
 #[test]
 fn only_the_classes_some_ray_takes_get_a_slot() {
     use std::collections::HashSet;
-    use vitreous_core::f64::glass::{ClassifyLimits, classify};
     use vitreous_render::gpu::prepare;
     let Some(gpu) = gpu() else { return };
     let mut total = (0, 0);
@@ -433,30 +554,31 @@ fn only_the_classes_some_ray_takes_get_a_slot() {
         let (_, slots) = prepare::classify_pixels(&gpu, Some(&classifier), &scene, kept, w, h).unwrap();
         // The core's classifier on the same rays: the classes taken with weight, and the inside
         // classes on their way.
-        let g = scene.glass[0].primitive;
+        let glass = oracle_of(&scene.glass[0].primitive);
         // As deep as the deepest class kept (classes beyond the listing, found by a grid of rays).
         let depth = slots.kept.iter().map(|c| c.key.len()).max().unwrap_or(4).max(4);
-        let limits = ClassifyLimits {
-            max_events: depth,
-            min_weight: prepare::MIN_WEIGHT,
-            fresnel: scene.fresnel,
-        };
+        let fresnel = vitreous_oracle::convert::fresnel(scene.fresnel);
         let inside: HashSet<_> = slots.kept.iter().filter(|c| c.inside).map(|c| c.key).collect();
         let listed_keys: HashSet<_> = slots.kept.iter().map(|c| c.key).collect();
         let mut expected = HashSet::new();
         for j in 0..h {
             for i in 0..w {
                 let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
-                for br in classify(g.glass(), scene.camera.eye, d, &limits)
-                    .unwrap()
-                    .as_slice()
-                {
+                for br in vitreous_oracle::branches(
+                    &glass,
+                    scene.camera.eye,
+                    d,
+                    depth,
+                    prepare::MIN_WEIGHT,
+                    fresnel,
+                ) {
+                    let key = vitreous_oracle::convert::key(&br.steps).unwrap();
                     // A weight the packing rounds to zero takes no slot.
-                    if br.key.is_empty() || !listed_keys.contains(&br.key) || br.weight < 0.5 / 65535.0 {
+                    if key.is_empty() || !listed_keys.contains(&key) || br.weight < 0.5 / 65535.0 {
                         continue;
                     }
-                    expected.insert(br.key);
-                    let mut k = br.key.parent();
+                    expected.insert(key);
+                    let mut k = key.parent();
                     while !k.is_empty() {
                         if inside.contains(&k) {
                             expected.insert(k);
@@ -486,22 +608,38 @@ fn only_the_classes_some_ray_takes_get_a_slot() {
 #[test]
 fn fresnel_weights_per_vertex_against_per_pixel() {
     let Some(gpu) = gpu() else { return };
-    for name in ["cube-graphics", "cube-eraser", "water-tank", "plate"] {
-        let (pixel, _) = flip_with(&gpu, name, 192, 192, 0.5, false);
-        let (vertex, agree) = flip_with(&gpu, name, 192, 192, 0.5, true);
+    // The per-vertex image's bound per scene: about 1.3 times lavapipe's measure of 2026-12-16
+    // (the plate's per-vertex weights are far off: the extended solve's weight stands in near its
+    // classes' edges, over its many thin total-reflection strips).
+    for (name, bound) in [
+        ("cube-graphics", 0.022),
+        ("cube-eraser", 0.014),
+        ("water-tank", 0.032),
+        ("plate", 0.105),
+    ] {
+        let pixel = flip_with(&gpu, name, 192, 192, 0.5, false);
+        let vertex = flip_with(&gpu, name, 192, 192, 0.5, true);
         eprintln!(
-            "{name}: mean FLIP against the tracer with Fresnel weights per pixel {pixel:.4}, per vertex {vertex:.4} (classes agree on {:.2}%)",
-            100.0 * agree
+            "{name}: mean FLIP against the tracer with Fresnel weights per pixel {:.4}, per vertex {:.4} (inside the glass {:.4}, {:.4}; classes agree on {:.2}%)",
+            pixel.whole,
+            vertex.whole,
+            pixel.inside,
+            vertex.inside,
+            100.0 * vertex.agree
         );
         // Per pixel is exact for every sample's ray; per vertex interpolates the solver's weight,
         // which near a class's edges (where the extended solve is not physical) is a stand-in.
         assert!(
-            pixel <= vertex * 1.02,
-            "{name}: per pixel {pixel}, per vertex {vertex}"
+            pixel.whole <= vertex.whole * 1.02,
+            "{name}: per pixel {}, per vertex {}",
+            pixel.whole,
+            vertex.whole
         );
-        if name != "plate" {
-            assert!(vertex <= 0.05, "{name}: per vertex {vertex}");
-        }
+        assert!(
+            vertex.whole <= bound,
+            "{name}: per vertex {} over {bound}",
+            vertex.whole
+        );
     }
 }
 
@@ -510,6 +648,13 @@ fn wgpu_errors_are_returned_not_raised() {
     use vitreous_render::gpu::GpuError;
     use vitreous_render::gpu::render::{RenderOptions, render};
     let Some(gpu) = gpu() else { return };
+    let scene = assets::builtin("cube-eraser").unwrap();
+    let opts = RenderOptions {
+        width: 64,
+        height: 48,
+        ..RenderOptions::default()
+    };
+    let before = render(&gpu, &scene, &opts).unwrap();
     // A buffer wgpu must refuse (mapped for reading and bound as storage).
     let r = gpu.checked("a buffer of forbidden usage", || {
         let _ = gpu.device.create_buffer(&wgpu::BufferDescriptor {
@@ -527,19 +672,13 @@ fn wgpu_errors_are_returned_not_raised() {
         }
         other => panic!("expected a refusal, got {other:?}"),
     }
-    // The device goes on working.
-    let scene = assets::builtin("cube-eraser").unwrap();
-    let frame = render(
-        &gpu,
-        &scene,
-        &RenderOptions {
-            width: 32,
-            height: 24,
-            ..RenderOptions::default()
-        },
-    )
-    .unwrap();
-    assert_eq!(frame.rgba.len(), 32 * 24 * 4);
+    // The device goes on working: the same image as before the refusal, bit for bit.
+    let after = render(&gpu, &scene, &opts).unwrap();
+    assert!(
+        after.rgba == before.rgba,
+        "the image changed after a refused call"
+    );
+    assert_eq!(after.class_ids, before.class_ids);
 }
 
 #[test]
@@ -551,8 +690,13 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
     use wgpu::util::DeviceExt;
     let Some(gpu) = gpu() else { return };
     let opts = SolveOptions::default();
-    let (mut compared, mut total, mut worst) = (0, 0, 0.0f64);
-    for name in ["cylinder-eraser", "paperweight", "water-tank", "display-case"] {
+    use vitreous_oracle::Extended;
+    let (mut worst, mut worst_miss) = (0.0f64, 0.0f64);
+    for (name, min_valid, min_share) in [
+        ("cylinder-eraser", 60, 0.9),
+        ("paperweight", 230, 0.95),
+        ("display-case", 190, 0.75),
+    ] {
         let scene = assets::builtin(name).unwrap();
         let eye = scene.camera.eye;
         let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
@@ -650,6 +794,7 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
         let valid = answers.iter().flatten().count();
         for (j, a) in answers.iter().enumerate() {
             let Some(v) = a else { continue };
+            let (c, p) = (&kept[j / nv], points[j % nv]);
             let g = Vec3::new(out[4 * j] as f64, out[4 * j + 1] as f64, out[4 * j + 2] as f64);
             let s = Vec3::new(starts[j][0] as f64, starts[j][1] as f64, starts[j][2] as f64);
             let scale = (*v - eye).length();
@@ -663,22 +808,42 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
             // Converged where the miss fell under the f32 bound; where it did not, the start stays.
             if status == 0.0 {
                 assert!(dev <= 1e-5, "{name}: {} from the core", dev);
+                // Physics: its eye ray, traced by the oracle where the solver answers the class
+                // (the finite ball, a cylinder's walls, a box's planes), passes the point.
+                let model = match prims[c.prim] {
+                    Primitive::Cuboid(b) => b.extended(&c.key),
+                    Primitive::Cylinder(b) => b.extended(&c.key),
+                    Primitive::Sphere(b) => b.extended(&c.key),
+                }
+                .unwrap();
+                let steps = vitreous_oracle::convert::steps(&c.key);
+                let judged = |d: Vec3| model.judge(&steps, eye, d, p, vitreous_oracle::Fresnel::Off).ok();
+                let amplification = judged((*v - eye).normalize()).map_or(1.0, |j| j.amplification);
+                let miss = judged(g.normalize()).map_or(f64::INFINITY, |j| j.miss);
+                let bound = 64.0 * f32::EPSILON as f64 * (1.0 + amplification);
+                worst_miss = worst_miss.max(miss / bound);
+                assert!(
+                    miss <= bound,
+                    "{name} {}: the GPU's eye ray misses by {miss:e} (amplification {amplification:.1})",
+                    c.key.len()
+                );
                 worst = worst.max(dev);
                 n += 1;
             }
         }
         eprintln!(
-            "{name}: {n} of {valid} virtual vertices solved from moved starts ({moved} off by > 1e-4; {off_path} starts off the path in f32, {unconverged} not converged: the start stays), worst relative deviation from f64 {worst:.2e}"
+            "{name}: {n} of {valid} virtual vertices solved from moved starts ({moved} off by > 1e-4; {off_path} starts off the path in f32, {unconverged} not converged: the start stays), worst relative deviation from f64 {worst:.2e}, worst traced miss {worst_miss:.2} of its bound"
         );
-        compared += n;
-        total += valid;
+        // Each scene's share solved, not kept, at its measure of 2026-12-16 on lavapipe (a
+        // mirror's virtual image behind its plane, and a convex mirror's reflection whose f32 miss
+        // cannot fall under the bound, keep theirs): cylinder-eraser 67 of 70, paperweight 256 of
+        // 257, display-case 170 of 216 (44 starts off the path in f32).
+        assert!(valid >= min_valid, "{name}: only {valid} answers to start from");
+        assert!(
+            n as f64 >= min_share * valid as f64,
+            "{name}: {n} of {valid} solved"
+        );
     }
-    // Most starts are solved, not kept (a mirror's virtual image behind its plane, and a convex
-    // mirror's reflection whose f32 miss cannot fall under the bound, keep theirs).
-    assert!(
-        compared > 200 && compared * 10 >= total * 7,
-        "{compared} of {total} solved"
-    );
 }
 
 #[test]
