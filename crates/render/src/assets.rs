@@ -387,9 +387,12 @@ fn display_case() -> Scene {
     let floor = floor("floor", 0.0, 5.0, 1, 5.0);
     let ftex = checker(8, 16, [235, 235, 235, 255], [70, 110, 70, 255]);
     let glass = vec![
+        // 2 mm above the floor, as the card under cube-graphics: a face coplanar with the floor
+        // leaves which of the two a ray meets first to rounding (the tracer drew the sky below
+        // the floor through the cube's bottom on 2 % of the pixels).
         Glass {
             name: "cube".into(),
-            primitive: cube(DVec3::new(-1.1, 0.6, 0.0), 0.6, 1.5, 1.0),
+            primitive: cube(DVec3::new(-1.1, 0.602, 0.0), 0.6, 1.5, 1.0),
         },
         Glass {
             name: "ball".into(),

@@ -326,6 +326,8 @@ impl<'a> Tracer<'a> {
             in_glass: bool,
             from: Option<u8>,
             other: bool,
+            /// Glass events so far (a path across primitives has no key beyond the first's).
+            depth: usize,
         }
         let mut rays = 0u64;
         let mut stack = vec![Seg {
@@ -337,6 +339,7 @@ impl<'a> Tracer<'a> {
             in_glass: false,
             from: None,
             other: false,
+            depth: 0,
         }];
         let nm = self.scene.medium_ior;
         while let Some(s) = stack.pop() {
@@ -387,7 +390,7 @@ impl<'a> Tracer<'a> {
             let t_w = event_weight(model, Interaction::Refract, cos, n1, n2);
             // A path that meets a second primitive is not one primitive's class.
             let other = s.other || (s.prim.is_some_and(|q| q != p) && !s.key.is_empty());
-            let depth_left = s.key.len() < self.opts.max_depth;
+            let depth_left = s.depth < self.opts.max_depth;
             let mut children = Vec::with_capacity(2);
             if let Some(t) = refracted {
                 children.push((Interaction::Refract, t.normalize(), s.w * t_w, !s.in_glass));
@@ -430,6 +433,7 @@ impl<'a> Tracer<'a> {
                     in_glass,
                     from: Some(h.surface),
                     other: other || deeper,
+                    depth: s.depth + 1,
                 });
             }
         }

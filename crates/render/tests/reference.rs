@@ -1,8 +1,8 @@
 //! The reference tracer checked by properties: glass of index 1 vanishes, the class layers sum to
-//! the image, every pixel's classes and weights are those of `vitreous-core`'s exact classifier, and
-//! the image does not depend on the number of threads.
-use vitreous_core::f64::glass::{ClassifyLimits, classify};
-use vitreous_core::{ClassKey, FresnelModel};
+//! the image, every pixel's classes and weights and every pixel's colour are those of the
+//! independent oracle (`vitreous-oracle`: parry's ray casts for the glass and the meshes, Snell and
+//! Fresnel written out), and the image does not depend on the number of threads.
+use vitreous_core::ClassKey;
 use vitreous_render::reference::{DIRECT, OTHER, TraceOptions, Traced, Tracer};
 use vitreous_render::{Primitive, Scene, assets};
 
@@ -77,8 +77,20 @@ fn layers_sum_to_the_image_and_weights_to_one() {
     }
 }
 
+/// The independent oracle's glass of a primitive.
+fn oracle_of(p: &Primitive) -> vitreous_oracle::Glass {
+    use vitreous_oracle::Oracle;
+    match p {
+        Primitive::Cuboid(c) => c.oracle(),
+        Primitive::Cylinder(c) => c.oracle(),
+        Primitive::Sphere(s) => s.oracle(),
+    }
+}
+
 #[test]
-fn pixel_classes_and_weights_are_the_core_classifiers() {
+fn pixel_classes_and_weights_are_the_oracles() {
+    // Every class a pixel's ray takes, with its weight, is one of the independent oracle's
+    // branches of that ray, with the same weight.
     let scene = assets::builtin("cube-graphics").unwrap();
     let opts = small(80, 60);
     let tracer = Tracer::new(&scene, opts).unwrap();
@@ -96,18 +108,21 @@ fn pixel_classes_and_weights_are_the_core_classifiers() {
             },
         )
         .unwrap();
-    let limits = ClassifyLimits {
-        max_events: 4,
-        min_weight: 1e-4,
-        fresnel: FresnelModel::Exact,
-    };
+    let glass = oracle_of(&scene.glass[0].primitive);
     let mut checked = 0;
     for j in 0..opts.height {
         for i in 0..opts.width {
             let d = scene
                 .camera
                 .ray(i as f64 + 0.5, j as f64 + 0.5, opts.width, opts.height);
-            let branches = classify(&cube, scene.camera.eye, d, &limits).unwrap();
+            let branches = vitreous_oracle::branches(
+                &glass,
+                scene.camera.eye,
+                d,
+                4,
+                1e-4,
+                vitreous_oracle::Fresnel::Exact,
+            );
             let p = &img.pixels[(j * opts.width + i) as usize];
             for (id, _, w) in &p.parts {
                 if *id == DIRECT || *id == OTHER || *w < 1e-3 {
@@ -115,8 +130,9 @@ fn pixel_classes_and_weights_are_the_core_classifiers() {
                 }
                 let key: ClassKey = set.get(*id as u16).unwrap().key;
                 let b = branches
-                    .find(&key)
-                    .unwrap_or_else(|| panic!("pixel ({i}, {j}): the classifier has no {}", img.label(*id)));
+                    .iter()
+                    .find(|b| vitreous_oracle::convert::key(&b.steps) == Some(key))
+                    .unwrap_or_else(|| panic!("pixel ({i}, {j}): the oracle has no {}", img.label(*id)));
                 assert!(
                     (b.weight as f32 - w).abs() <= 1e-5,
                     "pixel ({i}, {j}) {}: {w} vs {}",
@@ -126,12 +142,202 @@ fn pixel_classes_and_weights_are_the_core_classifiers() {
                 checked += 1;
             }
             // A ray that meets no glass is direct in both.
-            if branches.as_slice().iter().all(|b| b.key.is_empty()) {
+            if branches.iter().all(|b| b.steps.is_empty()) {
                 assert_eq!(p.class, DIRECT);
             }
         }
     }
     assert!(checked > 1000, "{checked} classes checked");
+}
+
+/// The oracle's image of a scene: its glass and meshes (parry's ray casts, not the tracer's
+/// obvhs and core), Snell and Fresnel written out, split at every surface down to the tracer's
+/// depth and weight, the dropped light continuing as the background as the tracer's does; the
+/// textures sampled by the scene's own sampler (not what is tested here).
+struct OracleImage<'a> {
+    scene: &'a Scene,
+    glass: Vec<vitreous_oracle::Glass>,
+    meshes: vitreous_oracle::Meshes,
+    scale: f64,
+}
+
+impl<'a> OracleImage<'a> {
+    fn new(scene: &'a Scene) -> Self {
+        let meshes = vitreous_oracle::Meshes::new(
+            scene
+                .meshes
+                .iter()
+                .map(|m| (m.positions.as_slice(), m.indices.as_slice())),
+        );
+        let scale = scene
+            .meshes
+            .iter()
+            .flat_map(|m| m.positions.iter())
+            .fold(1.0f64, |a, p| a.max((*p - scene.camera.eye).length()));
+        Self {
+            scene,
+            glass: scene.glass.iter().map(|g| oracle_of(&g.primitive)).collect(),
+            meshes,
+            scale,
+        }
+    }
+
+    /// The linear colour the ray `d` from the eye brings.
+    fn color(&self, d: glam::DVec3, opts: &TraceOptions) -> [f64; 3] {
+        use vitreous_oracle::optics::{self, Interaction};
+        let fresnel = vitreous_oracle::convert::fresnel(self.scene.fresnel);
+        let mut out = [0.0; 3];
+        let mut add = |c: [f64; 3], w: f64| (0..3).for_each(|k| out[k] += w * c[k]);
+        // (origin, direction, weight, events, the primitive the ray is in or left last).
+        let mut todo = vec![(self.scene.camera.eye, d, 1.0f64, 0usize, None::<(usize, bool)>)];
+        while let Some((o, d, w, depth, at)) = todo.pop() {
+            // The nearest glass crossing: only the primitive it is in while inside glass.
+            let mut hit: Option<(usize, vitreous_oracle::Crossing)> = None;
+            for (p, g) in self.glass.iter().enumerate() {
+                if at.is_some_and(|(q, inside)| inside && q != p) {
+                    continue;
+                }
+                let after = if at.is_some_and(|(q, _)| q == p) {
+                    1e-9 * g.scale()
+                } else {
+                    0.0
+                };
+                if let Some(c) = g.next(o, d, after) {
+                    if hit.is_none_or(|(_, b)| c.t < b.t) {
+                        hit = Some((p, c));
+                    }
+                }
+            }
+            let t_max = hit.map_or(f64::INFINITY, |(_, c)| c.t);
+            if let Some(m) = self.meshes.hit(o, d, 1e-6 * self.scale, t_max) {
+                let mesh = &self.scene.meshes[m.mesh];
+                let idx = mesh.indices[m.triangle];
+                let uv = |k: usize| mesh.uvs[idx[k] as usize];
+                let (u, v) = (0..3).fold((0.0, 0.0), |(u, v), k| {
+                    (u + m.barycentric[k] * uv(k)[0], v + m.barycentric[k] * uv(k)[1])
+                });
+                let tex = self.scene.textures[mesh.texture].sample(u, v);
+                add(
+                    [
+                        tex[0] * mesh.factor[0],
+                        tex[1] * mesh.factor[1],
+                        tex[2] * mesh.factor[2],
+                    ],
+                    w,
+                );
+                continue;
+            }
+            let Some((p, c)) = hit else {
+                add(self.scene.background, w);
+                continue;
+            };
+            let g = &self.glass[p];
+            let (n1, n2) = if c.entering {
+                (g.n_medium, g.n_glass)
+            } else {
+                (g.n_glass, g.n_medium)
+            };
+            let x = o + c.t * d;
+            let i = optics::incidence(d, c.normal);
+            let mut children = vec![(
+                optics::reflect(d, c.normal),
+                match optics::refract(d, c.normal, n1, n2) {
+                    Some(_) => optics::weight(fresnel, Interaction::Reflect, i, n1, n2),
+                    None => 1.0,
+                },
+                !c.entering,
+            )];
+            if let Some(t) = optics::refract(d, c.normal, n1, n2) {
+                children.push((
+                    t,
+                    optics::weight(fresnel, Interaction::Refract, i, n1, n2),
+                    c.entering,
+                ));
+            }
+            for (nd, f, inside) in children {
+                let nw = w * f;
+                if !(nw >= opts.min_weight) || depth + 1 > opts.max_depth {
+                    if nw > 0.0 {
+                        add(self.scene.background, nw);
+                    }
+                    continue;
+                }
+                todo.push((x, nd, nw, depth + 1, Some((p, inside))));
+            }
+        }
+        out
+    }
+}
+
+/// The tracer's colour of every pixel centre against the oracle's: the number of pixels that
+/// differ by more than 2e-3 in linear light (a ray within rounding of an edge may fall on either
+/// side), and the number of pixels.
+fn against_the_oracle(scene: &Scene, w: u32, h: u32) -> (usize, usize) {
+    let opts = small(w, h);
+    let tracer = Tracer::new(scene, opts).unwrap();
+    let oracle = OracleImage::new(scene);
+    let mut differ = 0;
+    for j in 0..h {
+        for i in 0..w {
+            let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
+            let (parts, _) = tracer.trace_ray(d);
+            let ours = parts
+                .iter()
+                .fold([0.0; 3], |a, p| [a[0] + p.1[0], a[1] + p.1[1], a[2] + p.1[2]]);
+            let theirs = oracle.color(d, &opts);
+            if (0..3).any(|k| (ours[k] - theirs[k]).abs() > 2e-3) {
+                differ += 1;
+            }
+        }
+    }
+    (differ, (w * h) as usize)
+}
+
+#[test]
+fn the_tracer_draws_what_the_oracle_sees_on_every_asset_scene() {
+    for (name, _) in assets::SCENES {
+        let scene = assets::builtin(name).unwrap();
+        let (differ, n) = against_the_oracle(&scene, 96, 72);
+        eprintln!("{name}: the tracer and the oracle differ on {differ} of {n} pixels");
+        // Measured 2026-12-16: see the output (rays within rounding of an edge, a texel's edge).
+        // Measured 2026-12-16: 0 on every scene; a ray within rounding of an edge may fall on
+        // the other side in another build, so 0.1 % may differ.
+        assert!(differ * 1000 <= n, "{name}: {differ} of {n} pixels differ");
+    }
+}
+
+#[test]
+fn the_tracer_sees_into_a_tube_through_its_open_end() {
+    // A tube open at both ends on a checkered floor, seen from above at a slant: rays over the
+    // rim meet the inner wall from the bore. The tracer once drew the bore as if no glass were
+    // there (the core's hit missed the wall's far crossing), which this test found.
+    let mut scene = assets::builtin("plate").unwrap();
+    let tube = vitreous_core::f64::Cylinder::new(
+        glam::DVec3::new(0.0, 0.2, 0.0),
+        glam::DVec3::Y,
+        1.5,
+        1.0,
+        Some(vitreous_core::f64::Wall {
+            thickness: 0.15,
+            bottom: 0.0,
+        }),
+        1.5,
+        1.0,
+    )
+    .unwrap();
+    scene.glass = vec![vitreous_render::Glass {
+        name: "tube".into(),
+        primitive: Primitive::Cylinder(tube),
+    }];
+    scene.camera = vitreous_render::Camera::look_at(
+        glam::DVec3::new(1.2, 4.0, 2.2),
+        glam::DVec3::new(0.0, 0.6, 0.0),
+        glam::DVec3::Y,
+        40f64.to_radians(),
+    );
+    let (differ, n) = against_the_oracle(&scene, 96, 72);
+    eprintln!("tube: the tracer and the oracle differ on {differ} of {n} pixels");
+    assert!(differ * 1000 <= n, "tube: {differ} of {n} pixels differ");
 }
 
 #[test]
