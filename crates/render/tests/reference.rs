@@ -256,7 +256,7 @@ impl<'a> OracleImage<'a> {
             }
             for (nd, f, inside) in children {
                 let nw = w * f;
-                if !(nw >= opts.min_weight) || depth + 1 > opts.max_depth {
+                if nw.is_nan() || nw < opts.min_weight || depth + 1 > opts.max_depth {
                     if nw > 0.0 {
                         add(self.scene.background, nw);
                     }
