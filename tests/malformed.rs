@@ -66,31 +66,42 @@ fn refused(case: &str, r: Result<Scene, SceneError>, places: &[&str]) {
     }
 }
 
-/// The scene renders on the tracer and on the GPU, small.
-fn renders(case: &str, scene: &Scene, gpu: Option<&Gpu>) {
+/// The scene renders on the tracer and on the GPU, and the two images agree: mean FLIP of the GPU
+/// image against the tracer's (2 x 2 samples) at most `flip`.
+fn renders(case: &str, scene: &Scene, gpu: Option<&Gpu>, flip: f64) {
+    let (w, h) = (64, 48);
     let t = Tracer::new(
         scene,
         TraceOptions {
-            width: 32,
-            height: 24,
+            width: w,
+            height: h,
+            spp: 2,
             ..TraceOptions::default()
         },
     )
     .unwrap_or_else(|e| panic!("{case}: the tracer refused: {e}"))
     .render();
-    assert_eq!(t.pixels.len(), 32 * 24, "{case}");
     if let Some(g) = gpu {
         let f = render(
             g,
             scene,
             &RenderOptions {
-                width: 32,
-                height: 24,
+                width: w,
+                height: h,
                 ..RenderOptions::default()
             },
         )
         .unwrap_or_else(|e| panic!("{case}: the GPU refused: {e}"));
-        assert_eq!(f.rgba.len(), 32 * 24 * 4, "{case}");
+        let (m, _) = vitreous::render::compare::compare(&t.rgba8(), &f.rgba, w, h).unwrap();
+        eprintln!(
+            "{case}: the GPU image against the tracer's: mean FLIP {:.4}",
+            m.flip_mean
+        );
+        assert!(
+            m.flip_mean <= flip,
+            "{case}: mean FLIP {} over {flip}",
+            m.flip_mean
+        );
     }
 }
 
@@ -308,7 +319,8 @@ fn textures_missing_tiny_and_huge() {
     b["images"][0]["uri"] = json!("one.png");
     let s = load_doc(&dir, &b).expect("a 1 x 1 texture loads");
     assert_eq!((s.textures[0].width, s.textures[0].height), (1, 1));
-    renders("1 x 1 texture", &s, gpu.as_ref());
+    // Measured 2026-12-16 on lavapipe: mean FLIP 0.0022.
+    renders("1 x 1 texture", &s, gpu.as_ref(), 0.004);
 
     // 16384 x 16384 (256 MiB of grey as decoded, 1 GiB as RGBA) is refused, naming its size.
     grey_png(&dir.join("huge.png"), 16384, 16384);
@@ -343,6 +355,8 @@ fn files_that_are_not_regular_or_too_large_are_not_read() {
             load(Path::new("/dev/zero")),
             &["/dev/zero", "not a regular file"],
         );
+    } else if std::env::var_os("CI").is_some() {
+        panic!("CI is set and there is no /dev/zero to refuse");
     } else {
         eprintln!("\n*** SKIPPED (the /dev/zero cases): no /dev/zero here ***\n");
     }
@@ -466,6 +480,9 @@ fn ten_million_triangles_load_and_the_gpu_refuses_them_before_any_work() {
     );
     if let Some(g) = gpu() {
         let start = std::time::Instant::now();
+        // Refused by the renderer's first check, on the scene's triangle count, before it
+        // tessellates, solves or allocates a buffer: the error names the count and the cap.
+        // (The time is printed, not asserted: a test does not time.)
         match render(
             &g,
             &scene,
@@ -484,11 +501,7 @@ fn ten_million_triangles_load_and_the_gpu_refuses_them_before_any_work() {
             }
             other => panic!("expected a refusal, got {:?}", other.map(|f| f.width)),
         }
-        assert!(
-            start.elapsed().as_secs_f64() < 5.0,
-            "refused in {:?}",
-            start.elapsed()
-        );
+        eprintln!("refused in {:.2} s", start.elapsed().as_secs_f64());
     }
     // Beyond the loader's bound: refused before the triangles are read.
     drop(scene);

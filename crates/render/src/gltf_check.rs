@@ -8,7 +8,9 @@
 //! - a buffer view whose `byteStride` is shorter than one element (an `assert!` in `Item::from_slice`);
 //! - a count of 0, or a sparse count of 0 (an underflow in the end offset);
 //! - a count of billions without a buffer view (a sparse accessor's zeros are made one by one
-//!   before anything can be checked).
+//!   before anything can be checked);
+//! - a count whose elements run past the end of the buffer view (the reader stops there without a
+//!   word: a mesh lost its last triangles, or its indices were no longer a multiple of 3).
 use gltf::accessor::{Accessor, DataType, Dimensions};
 use gltf::buffer::View;
 
@@ -49,7 +51,7 @@ pub(crate) fn check(acc: &Accessor, want: &Wanted) -> Result<(), String> {
     }
     let size = acc.size();
     if let Some(view) = acc.view() {
-        within(&view, acc.offset(), size, "its")?;
+        within(&view, acc.offset(), size, count, "its")?;
     }
     if let Some(sparse) = acc.sparse() {
         let n = sparse.count();
@@ -65,26 +67,31 @@ pub(crate) fn check(acc: &Accessor, want: &Wanted) -> Result<(), String> {
             &indices.view(),
             indices.offset(),
             index_size,
+            n,
             "its sparse indices'",
         )?;
         let values = sparse.values();
-        within(&values.view(), values.offset(), size, "its sparse values'")?;
+        within(&values.view(), values.offset(), size, n, "its sparse values'")?;
     }
     Ok(())
 }
 
-/// The stride of `view` holds an element of `size` bytes, and `offset` lies inside it.
-fn within(view: &View, offset: usize, size: usize, whose: &str) -> Result<(), String> {
-    if let Some(stride) = view.stride() {
-        if stride < size {
-            return Err(format!(
-                "{whose} buffer view's byteStride {stride} is shorter than one element ({size} bytes)"
-            ));
-        }
-    }
-    if offset.checked_add(size).is_none_or(|end| end > view.length()) {
+/// The stride of `view` holds an element of `size` bytes, and `count` elements from `offset` lie
+/// inside it: `offset + stride (count - 1) + size <= byteLength` (glTF 2.0, 3.6.2.4).
+fn within(view: &View, offset: usize, size: usize, count: usize, whose: &str) -> Result<(), String> {
+    let stride = view.stride().unwrap_or(size);
+    if stride < size {
         return Err(format!(
-            "{whose} byteOffset {offset} lies outside its buffer view ({} bytes)",
+            "{whose} buffer view's byteStride {stride} is shorter than one element ({size} bytes)"
+        ));
+    }
+    let end = stride
+        .checked_mul(count.saturating_sub(1))
+        .and_then(|s| s.checked_add(offset))
+        .and_then(|s| s.checked_add(size));
+    if end.is_none_or(|end| end > view.length()) {
+        return Err(format!(
+            "{whose} {count} elements from byteOffset {offset} lie outside its buffer view ({} bytes)",
             view.length()
         ));
     }

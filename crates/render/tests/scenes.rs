@@ -44,15 +44,27 @@ fn builtin_scenes_round_trip_through_gltf() {
                         assert!((x.half[k] - y.half[k]).abs() < 1e-6);
                         assert!(x.axes[k].cross(y.axes[k]).length() < 1e-6);
                     }
-                    assert!((x.n_glass - y.n_glass).abs() < 1e-12);
+                    assert!((x.n_glass - y.n_glass).abs() < 1e-12, "{name}");
+                    assert!((x.n_medium - y.n_medium).abs() < 1e-12, "{name}");
                 }
                 (Primitive::Cylinder(x), Primitive::Cylinder(y)) => {
                     assert!((x.base - y.base).length() < 1e-6 && (x.axis - y.axis).length() < 1e-6);
                     assert!((x.radius - y.radius).abs() < 1e-6 && (x.height - y.height).abs() < 1e-6);
-                    assert_eq!(x.wall.is_some(), y.wall.is_some());
+                    match (x.wall, y.wall) {
+                        (None, None) => {}
+                        (Some(a), Some(b)) => {
+                            assert!((a.thickness - b.thickness).abs() < 1e-6, "{name} wall");
+                            assert!((a.bottom - b.bottom).abs() < 1e-6, "{name} bottom");
+                        }
+                        _ => panic!("{name}: the wall changed"),
+                    }
+                    assert!((x.n_glass - y.n_glass).abs() < 1e-12, "{name}");
+                    assert!((x.n_medium - y.n_medium).abs() < 1e-12, "{name}");
                 }
                 (Primitive::Sphere(x), Primitive::Sphere(y)) => {
                     assert!((x.center - y.center).length() < 1e-6 && (x.radius - y.radius).abs() < 1e-6);
+                    assert!((x.n_glass - y.n_glass).abs() < 1e-12, "{name}");
+                    assert!((x.n_medium - y.n_medium).abs() < 1e-12, "{name}");
                 }
                 _ => panic!("{name}: the primitive changed kind"),
             }
@@ -141,13 +153,20 @@ fn bad_files_name_the_node_and_the_field() {
     // A zero field of view.
     let mut v = base.clone();
     v["cameras"][0]["perspective"]["yfov"] = Value::from(0.0);
-    assert!(load_doc(&dir, &v).is_err());
-
-    // An index out of range: the last index points past the vertices.
-    let mut v = base.clone();
-    v["accessors"][2]["count"] = Value::from(1_000_000);
     let e = load_doc(&dir, &v).unwrap_err().to_string();
-    assert!(!e.is_empty());
+    assert!(e.contains("field of view") || e.contains("yfov"), "{e}");
+
+    // The indices' count past their data (a multiple of 3), and not a multiple of 3.
+    let mut v = base.clone();
+    v["accessors"][2]["count"] = Value::from(999_999);
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(
+        e.contains("card") && e.contains("indices") && e.contains("outside"),
+        "{e}"
+    );
+    v["accessors"][2]["count"] = Value::from(5);
+    let e = load_doc(&dir, &v).unwrap_err().to_string();
+    assert!(e.contains("card") && e.contains("not a multiple of 3"), "{e}");
 
     // Bad scene settings.
     let mut v = base.clone();
