@@ -1,12 +1,109 @@
 //! The chapter's cube figures reproduced by exact classification, the pruning checked against the
-//! classifier, the boundary-line search of Section 4.1 measured against the exact boundary, and the
-//! cylinder construction of Section 5.1.
-use vitreous_core::f64::glass::{Branch, ClassifyLimits, Glass, classify, follow};
+//! rays, the boundary-line search of Section 4.1 measured against the exact boundary, and the
+//! cylinder construction of Section 5.1. Every ray here is traced by the independent oracle
+//! (`vitreous-oracle`), not by the core's `glass` module.
+use oracle::{Branch, classify, follow};
+use vitreous_core::f64::glass::{ClassifyLimits, Glass};
 use vitreous_core::f64::snell::refract;
 use vitreous_core::f64::{Cuboid, Cylinder, Sphere, Vec2, Vec3, Wall, rings};
 use vitreous_core::{
     ClassKey, ClassOptions, ClassSet, FresnelModel, Interaction, Pruned, SolveOptions, Status,
 };
+
+/// The oracle in the shapes the core's classifier and follower return, for the figures.
+mod oracle {
+    use vitreous_core::f64::Vec3;
+    use vitreous_core::f64::glass::ClassifyLimits;
+    use vitreous_core::{ClassKey, FresnelModel};
+    use vitreous_oracle::Oracle;
+    use vitreous_oracle::convert::{fresnel, key, steps};
+
+    /// One branch of a ray.
+    #[derive(Clone, Copy, Debug)]
+    pub struct Branch {
+        pub key: ClassKey,
+        pub weight: f64,
+        pub origin: Vec3,
+        pub direction: Vec3,
+        pub escaped: bool,
+    }
+
+    /// The branches of a ray.
+    pub struct Branches(Vec<Branch>);
+
+    impl Branches {
+        pub fn as_slice(&self) -> &[Branch] {
+            &self.0
+        }
+        pub fn find(&self, k: &ClassKey) -> Option<&Branch> {
+            self.0.iter().find(|b| b.key == *k)
+        }
+    }
+
+    /// The oracle's branches of `eye + t dir`, to the limits.
+    pub fn classify<G: Oracle>(g: &G, eye: Vec3, dir: Vec3, limits: &ClassifyLimits) -> Result<Branches, ()> {
+        let b = vitreous_oracle::branches(
+            &g.oracle(),
+            eye,
+            dir,
+            limits.max_events,
+            limits.min_weight,
+            fresnel(limits.fresnel),
+        );
+        Ok(Branches(
+            b.into_iter()
+                .filter_map(|b| {
+                    Some(Branch {
+                        key: key(&b.steps)?,
+                        weight: b.weight,
+                        origin: b.origin,
+                        direction: b.direction,
+                        escaped: b.escaped,
+                    })
+                })
+                .collect(),
+        ))
+    }
+
+    /// The ray after a class's events.
+    pub struct Traced(vitreous_oracle::Followed);
+
+    impl Traced {
+        pub fn relative_miss(&self, point: Vec3, eye: Vec3) -> f64 {
+            self.0.miss(point, eye)
+        }
+    }
+
+    impl std::ops::Deref for Traced {
+        type Target = vitreous_oracle::Followed;
+        fn deref(&self) -> &Self::Target {
+            &self.0
+        }
+    }
+
+    /// A followed ray.
+    pub struct Followed {
+        pub traced: Traced,
+    }
+
+    impl Followed {
+        pub fn reaches(&self, point: Vec3, eye: Vec3, tol: f64) -> bool {
+            self.traced.0.reaches(point, eye, tol)
+        }
+    }
+
+    /// The oracle's ray `eye + t dir` through the events of `k`.
+    pub fn follow<G: Oracle>(
+        g: &G,
+        k: &ClassKey,
+        eye: Vec3,
+        dir: Vec3,
+        model: FresnelModel,
+    ) -> Result<Followed, vitreous_oracle::Stop> {
+        let f = vitreous_oracle::follow(&g.oracle(), &steps(k), eye, dir, fresnel(model))?;
+        Ok(Followed { traced: Traced(f) })
+    }
+}
 
 fn cube(n: f64) -> Cuboid {
     Cuboid::axis_aligned(Vec3::ZERO, [1.0, 1.0, 1.0], n, 1.0).unwrap()
@@ -385,8 +482,9 @@ fn section_4_1_boundary_bisection_against_the_exact_boundary() {
     eprintln!(
         "Section 4.1 boundary line: largest deviation from the exact boundary {worst:.4} (face width 2)"
     );
-    assert!(worst > 1e-3, "the exact boundary is curved, the line straight");
-    assert!(worst < 0.5);
+    // The chapter's line is 0.0463 of the face's width 2 from the exact boundary (measured
+    // 2026-12-16): a curve, by that much.
+    assert!(worst > 0.04 && worst < 0.05, "{worst}");
 }
 
 #[test]

@@ -123,8 +123,15 @@ pub(crate) fn follow_from(
     let mut length = 0.0;
     let mut after = if on_surface { skip(glass) } else { 0.0 };
     let mut grazing = 1.0f64;
+    // The surface the ray starts on: the last one it met (for a start on a surface the caller
+    // does not name, any within `after`).
+    let mut from = None;
+    let next = |o, d, from: Option<u8>, after: f64| match from {
+        Some(_) => glass.next_from(o, d, from, after),
+        None => glass.next(o, d, after),
+    };
     for (event, step) in steps.iter().enumerate() {
-        let c = glass.next(o, d, after).ok_or(Stop::Missed { event })?;
+        let c = next(o, d, from, after).ok_or(Stop::Missed { event })?;
         if c.surface != step.surface {
             return Err(Stop::Elsewhere {
                 event,
@@ -148,8 +155,9 @@ pub(crate) fn follow_from(
             Interaction::Reflect => optics::reflect(d, c.normal),
         };
         after = skip(glass);
+        from = Some(c.surface);
     }
-    let next = glass.next(o, d, after).map(|c| c.t);
+    let next = next(o, d, from, after).map(|c| c.t);
     Ok((
         Followed {
             origin: o,
@@ -192,16 +200,22 @@ pub fn branches(
     if !eye.is_finite() || !dir.is_finite() || dir.length_squared() == 0.0 {
         return out;
     }
-    let mut todo = vec![(Vec::new(), eye, dir.normalize(), 1.0f64)];
-    while let Some((steps, o, d, w)) = todo.pop() {
-        let after = if steps.is_empty() { 0.0 } else { skip(glass) };
-        let Some(c) = glass.next(o, d, after) else {
+    // (steps, origin, direction, weight, the surface it starts on, inside the glass).
+    let mut todo = vec![(Vec::new(), eye, dir.normalize(), 1.0f64, None, false)];
+    while let Some((steps, o, d, w, from, inside)) = todo.pop() {
+        let next = match from {
+            Some(_) => glass.next_from(o, d, from, skip(glass)),
+            None => glass.next(o, d, 0.0),
+        };
+        let Some(c) = next else {
+            // A ray inside the glass always meets its boundary: none found is a cut, not an
+            // escape.
             out.push(Branch {
                 steps,
                 weight: w,
                 origin: o,
                 direction: d,
-                escaped: true,
+                escaped: !inside,
             });
             continue;
         };
@@ -222,30 +236,39 @@ pub fn branches(
             (glass.n_glass, glass.n_medium)
         };
         let i = optics::incidence(d, c.normal);
-        let mut push = |interaction, nd: DVec3, nw: f64| {
+        let mut push = |interaction, nd: DVec3, nw: f64, now_inside: bool| {
             if nw >= min_weight && nw > 0.0 {
                 let mut s = steps.clone();
                 s.push(Step {
                     surface: c.surface,
                     interaction,
                 });
-                todo.push((s, p, nd, w * nw));
+                todo.push((s, p, nd, w * nw, Some(c.surface), now_inside));
             }
         };
+        // Reflected: stays on its side; refracted: crosses.
+        let reflected_inside = !c.entering;
         match optics::refract(d, c.normal, n1, n2) {
             Some(t) => {
                 push(
                     Interaction::Refract,
                     t,
                     optics::weight(fresnel, Interaction::Refract, i, n1, n2),
+                    c.entering,
                 );
                 push(
                     Interaction::Reflect,
                     optics::reflect(d, c.normal),
                     optics::weight(fresnel, Interaction::Reflect, i, n1, n2),
+                    reflected_inside,
                 );
             }
-            None => push(Interaction::Reflect, optics::reflect(d, c.normal), 1.0),
+            None => push(
+                Interaction::Reflect,
+                optics::reflect(d, c.normal),
+                1.0,
+                reflected_inside,
+            ),
         }
     }
     out

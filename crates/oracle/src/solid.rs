@@ -600,6 +600,15 @@ impl Glass {
     pub fn next(&self, o: DVec3, d: DVec3, after: f64) -> Option<Crossing> {
         self.crossings(o, d).into_iter().find(|c| c.t > after)
     }
+
+    /// The first crossing of `o + t d` ahead of a ray that starts on the surface `from`: that
+    /// surface's own crossing within `after` of the start is the start itself; any other surface
+    /// counts from `t > 0` (a ray leaving a face near an edge meets the next face at once).
+    pub fn next_from(&self, o: DVec3, d: DVec3, from: Option<u8>, after: f64) -> Option<Crossing> {
+        self.crossings(o, d)
+            .into_iter()
+            .find(|c| c.t > 0.0 && !(Some(c.surface) == from && c.t <= after))
+    }
 }
 
 #[cfg(test)]
