@@ -155,6 +155,16 @@ pub struct CompareArgs {
     /// Two class maps (reference, candidate) to measure their agreement.
     #[arg(long, num_args = 2, value_names = ["REF_MAP", "CAND_MAP"])]
     pub classes: Option<Vec<PathBuf>>,
+    /// The reference's class map (`vitreous trace --classes`): also measure mean FLIP inside the
+    /// glass (every pixel whose class is not direct, and its neighbours).
+    #[arg(long, value_name = "REF_MAP")]
+    pub glass: Option<PathBuf>,
+    /// Fail (exit 1) when the mean FLIP over the image exceeds this.
+    #[arg(long, value_name = "FLIP")]
+    pub max_flip: Option<f64>,
+    /// Fail when the mean FLIP inside the glass exceeds this (needs `--glass`).
+    #[arg(long, value_name = "FLIP", requires = "glass")]
+    pub max_flip_glass: Option<f64>,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -184,20 +194,57 @@ pub fn compare(a: &CompareArgs) -> Result<(), Failure> {
         }
         m.class_agreement = Some(cmp::class_agreement(&ra, &ca, w, h)?);
     }
+    let inside = match &a.glass {
+        Some(map) => {
+            let (rgba, mw, mh) = read_rgba(map)?;
+            if mw != w || mh < h {
+                return Err(Failure(
+                    "the class map must be as wide as the images and at least as high".into(),
+                ));
+            }
+            let direct = classmap::color(vitreous::render::reference::DIRECT);
+            let ids: Vec<u32> = rgba[..4 * (w * h) as usize]
+                .chunks_exact(4)
+                .map(|p| u32::from(p != direct.as_slice()))
+                .collect();
+            cmp::masked_mean(&values, &cmp::glass_mask(&ids, w, h))
+        }
+        None => None,
+    };
     if let Some(path) = &a.heatmap {
         save_png(path, &cmp::heatmap(&values, w, h), w, h)?;
     }
     if a.json {
-        println!("{}", serde_json::to_string(&m).expect("serialisable"));
+        let mut v = serde_json::to_value(&m).expect("serialisable");
+        if let Some(g) = inside {
+            v["flip_mean_glass"] = serde_json::json!(g);
+        }
+        println!("{v}");
     } else {
         println!(
-            "mean FLIP {:.4}, PSNR {:.2} dB, {:.2}% of pixels over FLIP 0.1{}",
+            "mean FLIP {:.4}{}, PSNR {:.2} dB, {:.2}% of pixels over FLIP 0.1{}",
             m.flip_mean,
+            inside.map_or(String::new(), |g| format!(" ({g:.4} inside the glass)")),
             m.psnr_db,
             100.0 * m.frac_flip_over_0_1,
             m.class_agreement
                 .map_or(String::new(), |c| format!(", classes agree on {:.2}%", 100.0 * c))
         );
+    }
+    if let Some(max) = a.max_flip {
+        if m.flip_mean.is_nan() || m.flip_mean > max {
+            return Err(Failure(format!(
+                "mean FLIP {:.4} is over the bound {max}",
+                m.flip_mean
+            )));
+        }
+    }
+    if let (Some(max), Some(g)) = (a.max_flip_glass, inside) {
+        if g.is_nan() || g > max {
+            return Err(Failure(format!(
+                "mean FLIP inside the glass {g:.4} is over the bound {max}"
+            )));
+        }
     }
     Ok(())
 }

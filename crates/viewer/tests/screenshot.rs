@@ -1,13 +1,15 @@
 //! The viewer in a real window: `vitreous-viewer --screenshot` under Xvfb on the machine's
-//! adapter (lavapipe here). The screenshot must not be blank, and its scene area must match
-//! `vitreous render` of the same view within a FLIP bound. Without `xvfb-run` or an adapter
-//! the test says so loudly, and fails when `CI` is set.
+//! adapter (lavapipe here). The screenshot must not be blank, its scene area must match
+//! `vitreous render` of the same view, and it must match the reference tracer's image of the view
+//! as closely as the renderer's own image does. Without `xvfb-run` or an adapter the test says so
+//! loudly, and fails when `CI` is set.
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
 use vitreous_render::gpu::render::{RenderOptions, render};
 use vitreous_render::gpu::{Backend, Gpu};
+use vitreous_render::reference::{TraceOptions, Tracer};
 use vitreous_render::{assets, compare};
 
 fn skip(why: &str) {
@@ -146,5 +148,33 @@ fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
         "viewer screenshot against vitreous render at {w} x {h}: FLIP {:.5}, PSNR {:.1} dB",
         c.flip_mean, c.psnr_db
     );
-    assert!(c.flip_mean < 0.01, "FLIP {}", c.flip_mean);
+    // Measured 2026-12-16: FLIP 0.00000, PSNR 104.9 dB (the same passes; the presentation
+    // rounds a level).
+    assert!(c.flip_mean <= 1e-4, "FLIP {}", c.flip_mean);
+    // And against the tracer (2 x 2 samples): the window shows the scene as exactly as the
+    // renderer does.
+    let traced = Tracer::new(
+        &scene,
+        TraceOptions {
+            width: w,
+            height: h,
+            spp: 2,
+            ..TraceOptions::default()
+        },
+    )
+    .unwrap()
+    .render();
+    let (t, _) = compare::compare(&traced.rgba8(), &crop, w, h).unwrap();
+    let (r, _) = compare::compare(&traced.rgba8(), &ours.rgba, w, h).unwrap();
+    eprintln!(
+        "viewer screenshot against the tracer: FLIP {:.5} (vitreous render's image: {:.5})",
+        t.flip_mean, r.flip_mean
+    );
+    assert!(
+        t.flip_mean <= r.flip_mean + 1e-4,
+        "FLIP {} against the tracer",
+        t.flip_mean
+    );
+    // Measured 2026-12-16 at 580 x 550 on lavapipe: FLIP 0.00576; about 1.3 times it.
+    assert!(t.flip_mean <= 0.0075, "FLIP {} against the tracer", t.flip_mean);
 }
