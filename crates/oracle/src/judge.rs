@@ -42,6 +42,40 @@ fn miss_after(f: &Followed, before: f64, point: DVec3, eye: DVec3) -> f64 {
     if scale > 0.0 { off / scale } else { 0.0 }
 }
 
+/// The judgement of `whole` (the ray through all `events` of a path) against `point`: `head(k)`
+/// follows the ray through the first `k` events, `tail(k, origin, dir)` through the rest from a
+/// start on the `k`-th event's surface; `grazing` is the least incidence cosine met.
+fn judged(
+    whole: Followed,
+    events: usize,
+    grazing: f64,
+    point: DVec3,
+    eye: DVec3,
+    head: impl Fn(usize) -> Option<Followed>,
+    tail: impl Fn(usize, DVec3, DVec3) -> Option<Followed>,
+) -> Judged {
+    let miss = whole.miss(point, eye);
+    let mut amplification = 1.0 / grazing.max(f64::MIN_POSITIVE);
+    let mut weight_slope = 0.0f64;
+    for k in 0..=events {
+        let Some(head) = head(k) else { continue };
+        let (e1, e2) = head.direction.any_orthonormal_pair();
+        for e in [e1, -e1, e2, -e2] {
+            if let Some(tail) = tail(k, head.origin, (head.direction + TURN * e).normalize()) {
+                let m = miss_after(&tail, head.length, point, eye);
+                amplification = amplification.max((m - miss).abs() / TURN);
+                weight_slope = weight_slope.max((head.weight * tail.weight - whole.weight).abs() / TURN);
+            }
+        }
+    }
+    Judged {
+        followed: whole,
+        miss,
+        amplification,
+        weight_slope,
+    }
+}
+
 /// Judges `eye + s dir` on `glass` through `steps` against `point`.
 pub fn judge(
     glass: &Glass,
@@ -52,29 +86,23 @@ pub fn judge(
     fresnel: Fresnel,
 ) -> Result<Judged, Stop> {
     let (whole, grazing) = follow_from(glass, steps, eye, dir, fresnel, false)?;
-    let miss = whole.miss(point, eye);
-    let mut amplification = 1.0 / grazing.max(f64::MIN_POSITIVE);
-    let mut weight_slope = 0.0f64;
-    for k in 0..=steps.len() {
-        let Ok((head, _)) = follow_from(glass, &steps[..k], eye, dir, fresnel, false) else {
-            continue;
-        };
-        let (e1, e2) = head.direction.any_orthonormal_pair();
-        for e in [e1, -e1, e2, -e2] {
-            let turned = (head.direction + TURN * e).normalize();
-            if let Ok((tail, _)) = follow_from(glass, &steps[k..], head.origin, turned, fresnel, k > 0) {
-                let m = miss_after(&tail, head.length, point, eye);
-                amplification = amplification.max((m - miss).abs() / TURN);
-                weight_slope = weight_slope.max((head.weight * tail.weight - whole.weight).abs() / TURN);
-            }
-        }
-    }
-    Ok(Judged {
-        followed: whole,
-        miss,
-        amplification,
-        weight_slope,
-    })
+    Ok(judged(
+        whole,
+        steps.len(),
+        grazing,
+        point,
+        eye,
+        |k| {
+            follow_from(glass, &steps[..k], eye, dir, fresnel, false)
+                .ok()
+                .map(|f| f.0)
+        },
+        |k, o, d| {
+            follow_from(glass, &steps[k..], o, d, fresnel, k > 0)
+                .ok()
+                .map(|f| f.0)
+        },
+    ))
 }
 
 /// Judges `eye + s dir`, starting in index `n_eye`, through the planes `events` against `point`.
@@ -87,38 +115,29 @@ pub fn judge_planes(
     fresnel: Fresnel,
 ) -> Result<Judged, Stop> {
     let whole = follow_planes(events, n_eye, eye, dir, fresnel)?;
-    let miss = whole.miss(point, eye);
-    let mut amplification = 1.0f64;
-    let mut weight_slope = 0.0f64;
-    for k in 0..=events.len() {
-        let Ok(head) = follow_planes(&events[..k], n_eye, eye, dir, fresnel) else {
-            continue;
-        };
-        if let Some(e) = events.get(k) {
-            amplification =
-                amplification.max(1.0 / head.direction.dot(e.normal).abs().max(f64::MIN_POSITIVE));
-        }
-        // The index the ray is in after `k` events: a mirror's `n_beyond` is the medium behind it.
-        let n_here = events[..k]
+    // The least incidence cosine along the path.
+    let grazing = (0..events.len())
+        .filter_map(|k| {
+            let head = follow_planes(&events[..k], n_eye, eye, dir, fresnel).ok()?;
+            Some(head.direction.dot(events[k].normal).abs())
+        })
+        .fold(1.0f64, f64::min);
+    // The index the ray is in after `k` events: a mirror's `n_beyond` is the medium behind it.
+    let n_after = |k: usize| {
+        events[..k]
             .iter()
             .rfind(|e| e.interaction == crate::Interaction::Refract)
-            .map_or(n_eye, |e| e.n_beyond);
-        let (e1, e2) = head.direction.any_orthonormal_pair();
-        for e in [e1, -e1, e2, -e2] {
-            let turned = (head.direction + TURN * e).normalize();
-            if let Ok(tail) = follow_planes(&events[k..], n_here, head.origin, turned, fresnel) {
-                let m = miss_after(&tail, head.length, point, eye);
-                amplification = amplification.max((m - miss).abs() / TURN);
-                weight_slope = weight_slope.max((head.weight * tail.weight - whole.weight).abs() / TURN);
-            }
-        }
-    }
-    Ok(Judged {
-        followed: whole,
-        miss,
-        amplification,
-        weight_slope,
-    })
+            .map_or(n_eye, |e| e.n_beyond)
+    };
+    Ok(judged(
+        whole,
+        events.len(),
+        grazing,
+        point,
+        eye,
+        |k| follow_planes(&events[..k], n_eye, eye, dir, fresnel).ok(),
+        |k, o, d| follow_planes(&events[k..], n_after(k), o, d, fresnel).ok(),
+    ))
 }
 
 /// What a ray is followed through: a glass's surfaces, or a planar path's planes (a box's or a
