@@ -1,5 +1,9 @@
 //! The chapter's closed forms, checked against the general solvers in the chapter's own 2-D
 //! set-ups (x lateral, y along the normal, the eye at the origin), and its Fresnel weights.
+//!
+//! The bounds are about ten times the worst measured on 2026-12-16 (relative): Eq. 6 at the solved
+//! angle 0 (exact), Eq. 15 3.0e-16, the virtual vertices 3.5e-16 and 1.4e-16, the weights 4.2e-15
+//! (a product of up to eight reflectances).
 use vitreous::core::f64::{Path, Plane, Slab, Vec3, fresnel, trace};
 use vitreous::core::{FresnelModel, NoPath, SolveOptions, Status};
 
@@ -24,12 +28,12 @@ fn slab_virtual_vertex_is_eq_7() {
         // Eq. (6) holds at the solved theta.
         let t = s.theta;
         let rhs = (ym - h) * t.tan() + h * ((1.0 / n2) * t.sin()).asin().tan();
-        assert!((rhs - xm).abs() < 1e-12 * (1.0 + xm), "Eq. 6: {rhs} vs {xm}");
+        assert!((rhs - xm).abs() < 3e-15 * (1.0 + xm), "Eq. 6: {rhs} vs {xm}");
         // Eq. (7) with the stable ratio tan(phi)/tan(theta) = k cos(theta)/cos(phi).
         let ratio = if t == 0.0 { 1.0 / n2 } else { s.phi.tan() / t.tan() };
         let l = h * (1.0 - ratio);
         assert!(
-            close(s.virtual_vertex, Vec3::new(xm, ym - l, 0.0), 1e-12),
+            close(s.virtual_vertex, Vec3::new(xm, ym - l, 0.0), 3.5e-15),
             "{:?}",
             s.virtual_vertex
         );
@@ -50,10 +54,10 @@ fn internal_round_trips_are_eqs_13_and_16() {
             let y1 = 2.0 * p - ym + kd;
             // Eq. (15).
             let rhs = (y1 - kd) * s.theta.tan() + kd * ((1.0 / n2) * s.theta.sin()).asin().tan();
-            assert!((rhs - xm).abs() < 1e-12 * (1.0 + xm));
+            assert!((rhs - xm).abs() < 3e-15 * (1.0 + xm));
             let v = Vec3::new(xm, 2.0 * p - ym + kd * s.phi.tan() / s.theta.tan(), 0.0);
             assert!(
-                close(s.virtual_vertex, v, 1e-12),
+                close(s.virtual_vertex, v, 3.5e-15),
                 "k = {k}: {:?} vs {v:?}",
                 s.virtual_vertex
             );
@@ -61,7 +65,7 @@ fn internal_round_trips_are_eqs_13_and_16() {
             let r = fresnel::reflectance_exact(s.theta.cos(), 1.0, n2);
             let w = (1.0 - r) * r.powi(2 * k as i32 - 1) * (1.0 - r);
             assert!(
-                (s.weight - w).abs() <= 1e-12 * w.max(1e-300),
+                (s.weight - w).abs() <= 4.2e-14 * w.max(1e-300),
                 "weight {} vs {w}",
                 s.weight
             );
@@ -116,7 +120,7 @@ fn side_face_total_reflections_are_eq_28() {
         };
         let v = eye + Vec3::new(xm - lx, y, 0.0);
         assert!(
-            close(s.virtual_vertex, v, 1e-10),
+            close(s.virtual_vertex, v, 1.4e-15),
             "n = {n}: {:?} vs {v:?}",
             s.virtual_vertex
         );
@@ -124,7 +128,7 @@ fn side_face_total_reflections_are_eq_28() {
         let ci = s.theta.cos();
         let t_in = 1.0 - fresnel::reflectance_exact(ci, 1.0, n2);
         assert!(
-            (s.weight - t_in * t_in).abs() < 1e-12,
+            (s.weight - t_in * t_in).abs() < 1e-14,
             "weight {} vs {}",
             s.weight,
             t_in * t_in

@@ -11,6 +11,10 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// glTF stores positions, the camera and the nodes' transforms in f32: the round trip moves them
+/// by up to 2.3e-7 (positions and the eye, scenes to 6 units) and 4.7e-8 (unit directions,
+/// sizes), measured 2026-12-16; the bounds are ten times that. Indices travel in the scene's
+/// JSON, where an f64 comes back exactly.
 #[test]
 fn builtin_scenes_round_trip_through_gltf() {
     let dir = tmp("roundtrip");
@@ -23,48 +27,48 @@ fn builtin_scenes_round_trip_through_gltf() {
         assert_eq!(b.textures.len(), a.textures.len(), "{name}");
         assert_eq!(b.glass.len(), a.glass.len());
         assert_eq!(b.fresnel, a.fresnel);
-        assert!((b.medium_ior - a.medium_ior).abs() < 1e-12);
-        assert!((b.camera.eye - a.camera.eye).length() < 1e-5, "{name} camera");
-        assert!((b.camera.forward - a.camera.forward).length() < 1e-6);
-        assert!((b.camera.yfov - a.camera.yfov).abs() < 1e-6);
+        assert_eq!(b.medium_ior, a.medium_ior);
+        assert!((b.camera.eye - a.camera.eye).length() < 2.4e-6, "{name} camera");
+        assert!((b.camera.forward - a.camera.forward).length() < 4.8e-7);
+        assert!((b.camera.yfov - a.camera.yfov).abs() < 4.8e-7);
         for (ma, mb) in a.meshes.iter().zip(&b.meshes) {
             // Meshes come back in reverse node order only if the loader walks a stack: match by name.
             let mb = b.meshes.iter().find(|m| m.name == ma.name).unwrap_or(mb);
             assert_eq!(ma.indices, mb.indices, "{name}/{}", ma.name);
             for (p, q) in ma.positions.iter().zip(&mb.positions) {
-                assert!((*p - *q).length() < 1e-5);
+                assert!((*p - *q).length() < 2.4e-6);
             }
             assert_eq!(a.textures[ma.texture], b.textures[mb.texture], "{name} texture");
         }
         for (ga, gb) in a.glass.iter().zip(&b.glass) {
             match (ga.primitive, gb.primitive) {
                 (Primitive::Cuboid(x), Primitive::Cuboid(y)) => {
-                    assert!((x.center - y.center).length() < 1e-6);
+                    assert!((x.center - y.center).length() < 4.8e-7);
                     for k in 0..3 {
-                        assert!((x.half[k] - y.half[k]).abs() < 1e-6);
-                        assert!(x.axes[k].cross(y.axes[k]).length() < 1e-6);
+                        assert!((x.half[k] - y.half[k]).abs() < 4.8e-7);
+                        assert!(x.axes[k].cross(y.axes[k]).length() < 4.8e-7);
                     }
-                    assert!((x.n_glass - y.n_glass).abs() < 1e-12, "{name}");
-                    assert!((x.n_medium - y.n_medium).abs() < 1e-12, "{name}");
+                    assert_eq!(x.n_glass, y.n_glass, "{name}");
+                    assert_eq!(x.n_medium, y.n_medium, "{name}");
                 }
                 (Primitive::Cylinder(x), Primitive::Cylinder(y)) => {
-                    assert!((x.base - y.base).length() < 1e-6 && (x.axis - y.axis).length() < 1e-6);
-                    assert!((x.radius - y.radius).abs() < 1e-6 && (x.height - y.height).abs() < 1e-6);
+                    assert!((x.base - y.base).length() < 4.8e-7 && (x.axis - y.axis).length() < 4.8e-7);
+                    assert!((x.radius - y.radius).abs() < 4.8e-7 && (x.height - y.height).abs() < 4.8e-7);
                     match (x.wall, y.wall) {
                         (None, None) => {}
                         (Some(a), Some(b)) => {
-                            assert!((a.thickness - b.thickness).abs() < 1e-6, "{name} wall");
-                            assert!((a.bottom - b.bottom).abs() < 1e-6, "{name} bottom");
+                            assert!((a.thickness - b.thickness).abs() < 4.8e-7, "{name} wall");
+                            assert!((a.bottom - b.bottom).abs() < 4.8e-7, "{name} bottom");
                         }
                         _ => panic!("{name}: the wall changed"),
                     }
-                    assert!((x.n_glass - y.n_glass).abs() < 1e-12, "{name}");
-                    assert!((x.n_medium - y.n_medium).abs() < 1e-12, "{name}");
+                    assert_eq!(x.n_glass, y.n_glass, "{name}");
+                    assert_eq!(x.n_medium, y.n_medium, "{name}");
                 }
                 (Primitive::Sphere(x), Primitive::Sphere(y)) => {
-                    assert!((x.center - y.center).length() < 1e-6 && (x.radius - y.radius).abs() < 1e-6);
-                    assert!((x.n_glass - y.n_glass).abs() < 1e-12, "{name}");
-                    assert!((x.n_medium - y.n_medium).abs() < 1e-12, "{name}");
+                    assert!((x.center - y.center).length() < 4.8e-7 && (x.radius - y.radius).abs() < 4.8e-7);
+                    assert_eq!(x.n_glass, y.n_glass, "{name}");
+                    assert_eq!(x.n_medium, y.n_medium, "{name}");
                 }
                 _ => panic!("{name}: the primitive changed kind"),
             }
