@@ -1,6 +1,6 @@
 use alloc::vec::Vec;
 
-use super::fresnel::{least_reflectance_cos, reflectance_bounds};
+use super::fresnel::{greatest_reflectance_over, least_reflectance_cos, least_reflectance_over};
 use super::glass::{Glass, SurfaceHit, planar_path};
 use super::path::Path;
 use super::plane::Plane;
@@ -230,20 +230,25 @@ impl Cuboid {
         let (ng, nm) = (self.n_glass, self.n_medium);
         let (lo, hi) = self.incident_ranges(eye, f0);
         let (axis0, _) = face_axis(f0);
-        // The least and greatest reflectance over `[lo, hi]`, entering (`inward`) or leaving.
-        let r = |lo: Real, hi: Real, inward: bool| -> (Real, Real) {
+        // The least (for a refraction) and the greatest (for a reflection) reflectance over
+        // `[lo, hi]`, entering (`inward`) or leaving.
+        let least_r = |lo: Real, hi: Real, inward: bool| -> Real {
             let (n1, n2, c) = if inward {
                 (nm, ng, least[0])
             } else {
                 (ng, nm, least[1])
             };
-            reflectance_bounds(model, c, lo, hi, n1, n2)
+            least_reflectance_over(model, c, lo, hi, n1, n2)
+        };
+        let greatest_r = |lo: Real, hi: Real, inward: bool| -> Real {
+            let (n1, n2) = if inward { (nm, ng) } else { (ng, nm) };
+            greatest_reflectance_over(model, lo, hi, n1, n2)
         };
         if first == Interaction::Reflect {
             let w = if model == FresnelModel::Off {
                 1.0
             } else {
-                r(lo[axis0], hi[axis0], true).1
+                greatest_r(lo[axis0], hi[axis0], true)
             };
             return (w as f64, None);
         }
@@ -267,7 +272,7 @@ impl Cuboid {
         if k > 1.0 && hi[axis0] <= math::sqrt((1.0 - 1.0 / (k * k)).max(0.0)) {
             return (0.0, Some(Pruned::ImpossibleForIor));
         }
-        let mut w: Real = 1.0 - r(lo[axis0], hi[axis0], true).0;
+        let mut w: Real = 1.0 - least_r(lo[axis0], hi[axis0], true);
         let mut in_glass = true;
         let mut pruned = None;
         for (surface, interaction) in key.events().skip(1) {
@@ -277,14 +282,14 @@ impl Cuboid {
                     w *= if model == FresnelModel::Off {
                         1.0
                     } else {
-                        r(ilo[a], ihi[a], !in_glass).1
+                        greatest_r(ilo[a], ihi[a], !in_glass)
                     }
                 }
                 Interaction::Refract => {
                     if in_glass && ihi[a] <= cos_crit {
                         pruned = Some(Pruned::ImpossibleForIor);
                     }
-                    w *= 1.0 - r(ilo[a], ihi[a], !in_glass).0;
+                    w *= 1.0 - least_r(ilo[a], ihi[a], !in_glass);
                     in_glass = !in_glass;
                 }
             }

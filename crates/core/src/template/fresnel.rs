@@ -105,21 +105,24 @@ pub fn least_reflectance_cos(model: FresnelModel, n1: Real, n2: Real) -> Real {
     }
 }
 
-/// The least and the greatest reflectance of `model` over cosines of incidence in `[lo, hi]`,
-/// given the cosine `least` where it is least over all angles ([`least_reflectance_cos`]): the
-/// reflectance is unimodal in the cosine, so its least value is at `least` clamped to the range
-/// and its greatest at an end.
-pub fn reflectance_bounds(
+/// The least reflectance of `model` over cosines of incidence in `[lo, hi]`, given the cosine
+/// `least` where it is least over all angles ([`least_reflectance_cos`]): the reflectance is
+/// unimodal in the cosine, so that is its value at `least` clamped to the range.
+pub fn least_reflectance_over(
     model: FresnelModel,
     least: Real,
     lo: Real,
     hi: Real,
     n1: Real,
     n2: Real,
-) -> (Real, Real) {
-    let (a, b) = (reflectance(model, lo, n1, n2), reflectance(model, hi, n1, n2));
-    let c = reflectance(model, least.clamp(lo, hi), n1, n2);
-    (c.min(a).min(b), a.max(b))
+) -> Real {
+    reflectance(model, least.clamp(lo, hi), n1, n2)
+}
+
+/// The greatest reflectance of `model` over cosines of incidence in `[lo, hi]`: at an end, the
+/// reflectance being unimodal in the cosine with a least value between.
+pub fn greatest_reflectance_over(model: FresnelModel, lo: Real, hi: Real, n1: Real, n2: Real) -> Real {
+    reflectance(model, lo, n1, n2).max(reflectance(model, hi, n1, n2))
 }
 
 /// The weight of one event of a path: the reflectance `R` for a reflection (1 for total internal
