@@ -325,6 +325,17 @@ fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() { 0.0 } else { v[v.len() / 2] }
 }
 
+/// A preparation's stages as a JSON object: milliseconds by stage (stages that ran more than
+/// once summed), in the order they first ran.
+fn prepare_stages(laps: &[vitreous::render::gpu::laps::Lap]) -> serde_json::Value {
+    let mut out = serde_json::Map::new();
+    for l in laps {
+        let e = out.entry(l.stage).or_insert(serde_json::json!(0.0));
+        *e = serde_json::json!(e.as_f64().unwrap_or(0.0) + l.ms);
+    }
+    serde_json::Value::Object(out)
+}
+
 /// Runs `vitreous render`.
 pub fn render(a: &RenderArgs) -> Result<(), Failure> {
     use vitreous::render::gpu::{Backend, Gpu, render::RenderOptions};
@@ -383,11 +394,14 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
     use vitreous::render::gpu::{GpuError, render::Renderer};
     let mut renderer = Renderer::new(&gpu, &scene, &opts)?;
     let prepare_ms = prepare.elapsed().as_secs_f64() * 1e3;
-    renderer.frame(&gpu)?; // warm-up
+    // The first frame: what a new view costs on the GPU (the later ones run only what changed,
+    // here nothing).
+    let first = renderer.frame(&gpu)?;
     let mut times = Vec::with_capacity(a.repeat as usize);
     let mut revived = false;
+    // Every stage again, each waited for: what each costs.
     while times.len() < a.repeat as usize {
-        match renderer.frame(&gpu) {
+        match renderer.frame_by_stage(&gpu) {
             Ok(t) => times.push(t),
             // A device lost while timing is replaced once, and the scene prepared again.
             Err(e @ GpuError::Lost { .. }) if !revived => {
@@ -456,7 +470,12 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "total_ms": total_ms,
             "wall_ms": med(|t| t.wall_ms),
             "wall_solve_ms": med(|t| t.wall_solve_ms),
+            "first_frame_ms": first.wall_ms,
+            "passes": first.work.passes,
+            "draws": first.work.draws,
+            "submits": first.work.submits,
             "prepare_ms": prepare_ms,
+            "prepare_stages": prepare_stages(renderer.prepare_laps()),
             "mode": a.mode,
             "fresnel_weights": a.fresnel_weights,
             "iterations": a.iterations,
@@ -483,6 +502,123 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             prepare_ms,
             a.output.display()
         );
+    }
+    Ok(())
+}
+
+/// Arguments of `vitreous bench`.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Built-in scenes or .gltf/.glb files (default: every built-in scene).
+    pub scenes: Vec<String>,
+    /// Frames along the orbit, each a new camera.
+    #[arg(long, default_value_t = 12)]
+    pub frames: usize,
+    /// Width in pixels.
+    #[arg(long, default_value_t = 512)]
+    pub width: u32,
+    /// Height in pixels.
+    #[arg(long, default_value_t = 512)]
+    pub height: u32,
+    /// The renderer's samples per pixel per axis.
+    #[arg(long, default_value_t = 1)]
+    pub supersample: u32,
+    /// The orbit's sweep in degrees, centred on the scene's camera.
+    #[arg(long, default_value_t = 30.0)]
+    pub sweep: f64,
+    /// How many of the frames are traced (the tracer's time, the reference for FLIP).
+    #[arg(long, default_value_t = 3)]
+    pub trace_frames: usize,
+    /// The reference's samples per pixel per axis.
+    #[arg(long, default_value_t = 4)]
+    pub trace_spp: u32,
+    /// `auto`, `vulkan` or `gl`.
+    #[arg(long, default_value = "auto")]
+    pub backend: String,
+    /// Use the adapter whose name contains this.
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// Print one JSON array, an object per scene.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `vitreous bench`.
+pub fn bench(a: &BenchArgs) -> Result<(), Failure> {
+    use vitreous::bench::{BenchOptions, bench_scene};
+    use vitreous::render::gpu::{Backend, Gpu};
+    check_size(a.width, a.height)?;
+    if !(1..=4).contains(&a.supersample) {
+        return Err(Failure(format!(
+            "--supersample {}: must be in 1..=4",
+            a.supersample
+        )));
+    }
+    if !(a.sweep.is_finite() && a.sweep.abs() <= 360.0) {
+        return Err(Failure(format!(
+            "--sweep {}: must be a number of degrees in [-360, 360]",
+            a.sweep
+        )));
+    }
+    let backend = match a.backend.as_str() {
+        "auto" => Backend::Auto,
+        "vulkan" => Backend::Vulkan,
+        "gl" => Backend::Gl,
+        other => return Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
+    };
+    let names: Vec<String> = if a.scenes.is_empty() {
+        assets::SCENES.iter().map(|(n, _)| n.to_string()).collect()
+    } else {
+        a.scenes.clone()
+    };
+    // Every scene is loaded before any work: a wrong name fails at once.
+    let scenes = names.iter().map(|n| scene(n)).collect::<Result<Vec<_>, _>>()?;
+    let gpu = Gpu::new(backend, a.adapter.as_deref())?;
+    let opts = BenchOptions {
+        frames: a.frames,
+        width: a.width,
+        height: a.height,
+        supersample: a.supersample,
+        sweep_deg: a.sweep,
+        trace_frames: a.trace_frames,
+        trace_spp: a.trace_spp,
+    };
+    let mut out = Vec::new();
+    for s in &scenes {
+        let mut progress = |what: &str| eprint!("\r{what:<60}");
+        let b = bench_scene(&gpu, s, &opts, &mut progress)?;
+        eprint!("\r{:<60}\r", "");
+        if !a.json {
+            println!(
+                "{:18} {}x{}: frame {:.1} ms median ({:.1} p95), view {:.1} ms, GPU {:.1} ms; {} passes, {} draws, {} triangles, {} classes; tracer 1 spp {:.1} ms ({:.2}x); FLIP vs tracer {}x{} spp {:.4} (glass {})",
+                b.scene,
+                b.width,
+                b.height,
+                b.frame_ms_median,
+                b.frame_ms_p95,
+                b.view_cpu_ms_median,
+                b.gpu_frame_ms_median,
+                b.passes,
+                b.draws,
+                b.triangles,
+                b.classes_drawn,
+                b.trace_1spp_ms,
+                b.speedup_vs_trace,
+                b.trace_spp,
+                b.trace_spp,
+                b.flip_vs_trace,
+                b.flip_vs_trace_glass.map_or("none".into(), |g| format!("{g:.4}")),
+            );
+        }
+        out.push(b);
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string(&out).map_err(|e| Failure(e.to_string()))?
+        );
+    } else {
+        println!("on {}", gpu.describe());
     }
     Ok(())
 }

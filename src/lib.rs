@@ -6,4 +6,5 @@
 pub use vitreous_core as core;
 pub use vitreous_render as render;
 
+pub mod bench;
 pub mod stability;

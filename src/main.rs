@@ -30,6 +30,8 @@ enum Command {
     Trace(commands::TraceArgs),
     /// Renders a scene with the chapter's method on the GPU (virtual vertices, rasterised).
     Render(commands::RenderArgs),
+    /// Moves the camera along an orbit and times every frame as a user feels it, against the tracer.
+    Bench(commands::BenchArgs),
     /// Lists the built-in scenes.
     Scenes,
     /// Compares two images: mean FLIP, PSNR, pixels over FLIP 0.1, class agreement.
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
         Command::Stability { json, seed } => run_stability(json, seed),
         Command::Trace(a) => commands::report(commands::trace(&a)),
         Command::Render(a) => commands::report(commands::render(&a)),
+        Command::Bench(a) => commands::report(commands::bench(&a)),
         Command::Scenes => {
             for (name, line) in vitreous::render::assets::SCENES {
                 println!("{name:18} {line}");

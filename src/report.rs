@@ -130,7 +130,7 @@ fn measure(
     r.frame(gpu)?;
     let mut t = Vec::new();
     for _ in 0..frames.max(1) {
-        t.push(r.frame(gpu)?.total_ms);
+        t.push(r.frame_by_stage(gpu)?.total_ms);
     }
     Ok((median(t), r.image(gpu)?))
 }
@@ -632,7 +632,7 @@ fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result
     );
     let _ = writeln!(
         md,
-        "| vertices | triangles | ms/frame | solve ms | classify ms | raster ms |\n|---|---|---|---|---|---|"
+        "| vertices | triangles | ms/frame | solve ms | classify ms (per view) | raster ms |\n|---|---|---|---|---|---|"
     );
     let (mut frame_pts, mut solve_pts) = (Vec::new(), Vec::new());
     for &e in &plan.edges {
@@ -648,7 +648,7 @@ fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result
             Ok(r) => {
                 r.frame(gpu)?;
                 let t: Vec<_> = (0..plan.frames.max(1))
-                    .map(|_| r.frame(gpu))
+                    .map(|_| r.frame_by_stage(gpu))
                     .collect::<Result<_, _>>()?;
                 let f = r.image(gpu)?;
                 let nv = 3 * f.tessellated_triangles / 2;
@@ -660,7 +660,7 @@ fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result
                     f.tessellated_triangles,
                     med(|t| t.total_ms),
                     med(|t| t.solve_ms),
-                    med(|t| t.classify_ms),
+                    r.prepare_stage_ms("pixel classification"),
                     med(|t| t.raster_ms)
                 );
                 frame_pts.push((nv as f64, med(|t| t.total_ms)));
@@ -682,7 +682,7 @@ fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result
     let _ = writeln!(md, "\n![cost against vertices]({file})\n");
     let _ = writeln!(
         md,
-        "| size | ms/frame | solve ms | classify ms | raster ms | prepare ms |\n|---|---|---|---|---|---|"
+        "| size | ms/frame | solve ms | classify ms (per view) | raster ms | prepare ms |\n|---|---|---|---|---|---|"
     );
     let (mut res_pts, mut cls_pts) = (Vec::new(), Vec::new());
     for &n in &plan.resolutions {
@@ -699,7 +699,7 @@ fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result
                 let prep = start.elapsed().as_secs_f64() * 1e3;
                 r.frame(gpu)?;
                 let t: Vec<_> = (0..plan.frames.max(1))
-                    .map(|_| r.frame(gpu))
+                    .map(|_| r.frame_by_stage(gpu))
                     .collect::<Result<_, _>>()?;
                 let med =
                     |g: fn(&vitreous::render::gpu::render::Timing) -> f64| median(t.iter().map(g).collect());
@@ -708,11 +708,14 @@ fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result
                     "| {n} | {:.1} | {:.2} | {:.1} | {:.1} | {prep:.0} |",
                     med(|t| t.total_ms),
                     med(|t| t.solve_ms),
-                    med(|t| t.classify_ms),
+                    r.prepare_stage_ms("pixel classification"),
                     med(|t| t.raster_ms)
                 );
                 res_pts.push(((n * n) as f64, med(|t| t.total_ms)));
-                cls_pts.push(((n * n) as f64, med(|t| t.classify_ms).max(1e-3)));
+                cls_pts.push((
+                    (n * n) as f64,
+                    r.prepare_stage_ms("pixel classification").max(1e-3),
+                ));
             }
             Err(err) => {
                 let _ = writeln!(md, "| {n} | refused: {err} | | | | |");

@@ -71,6 +71,8 @@ pub struct Gpu {
     limits: wgpu::Limits,
     /// Set, with the driver's reason, when the device is lost.
     lost: std::sync::Arc<std::sync::Mutex<Option<String>>>,
+    /// The pipelines compiled on this device (a new device starts empty).
+    pipelines: super::pipelines::PipelineCache,
 }
 
 impl fmt::Debug for Gpu {
@@ -192,6 +194,7 @@ impl Gpu {
             adapter: None,
             limits,
             lost,
+            pipelines: Default::default(),
         }
     }
 
@@ -314,7 +317,21 @@ impl Gpu {
 
     /// [`Gpu::compute_pipeline`] with values for the shader's override constants: a variant
     /// compiled for what a scene has.
+    /// Compiled once per device: a second call with the same shader and constants returns the
+    /// first's pipeline.
     pub fn compute_variant(&self, shader: &str, constants: &[(&str, f64)]) -> wgpu::ComputePipeline {
+        self.pipelines
+            .compute(super::pipelines::key(shader, constants), || {
+                self.compile_compute(shader, constants)
+            })
+    }
+
+    /// The device's pipeline cache (for render pipelines, and to count what was compiled).
+    pub fn pipelines(&self) -> &super::pipelines::PipelineCache {
+        &self.pipelines
+    }
+
+    fn compile_compute(&self, shader: &str, constants: &[(&str, f64)]) -> wgpu::ComputePipeline {
         let src = super::SHADERS
             .iter()
             .find(|s| s.0 == shader)

@@ -3,8 +3,11 @@
 //!
 //! The renderer (`render`) draws each class's virtual meshes and composites them; the box's
 //! classification (`classify`) and the parallel-stack solve (`solve`) run as compute passes.
+pub mod atlas;
 pub mod classify;
 pub mod device;
+pub mod laps;
+pub mod pipelines;
 pub mod prepare;
 pub mod present;
 pub mod render;

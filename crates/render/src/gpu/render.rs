@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use glam::DMat4;
 use rayon::prelude::*;
-use vitreous_core::{ClassKey, SolveOptions};
+use vitreous_core::SolveOptions;
 use wgpu::util::DeviceExt;
 
 use super::prepare::{self, Meshes};
@@ -145,6 +145,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     };
     // The classes, and which of them some (sub)pixel's eye ray takes.
     let class_start = Instant::now();
+    let mut laps = super::laps::Laps::new();
     if !(1..=super::classify::DEEP_EVENTS).contains(&opts.max_events) {
         return Err(GpuError::Work(format!(
             "the largest number of events must be 1 to {}, not {}",
@@ -169,10 +170,13 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         )));
     }
     let kept = prepare::kept_classes(scene, opts.max_events)?;
+    laps.lap("class listing");
     let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
     let classifier =
         (!prims.is_empty()).then(|| super::classify::GlassClassifier::new(gpu, &prims, scene.fresnel));
+    laps.lap("pipelines");
     let (weights, slots) = prepare::classify_pixels(gpu, classifier.as_ref(), scene, kept, w, h)?;
+    laps.lap("pixel classification");
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     if slots.len() > MAX_SLOTS {
         return Err(GpuError::Limits(format!(
@@ -205,6 +209,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         opts.max_triangles,
         &sopts,
     );
+    laps.lap("tessellation");
     let positions = &meshes.positions;
     let nv = positions.len();
     let tessellated = meshes.tris.len() / 3;
@@ -222,7 +227,9 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     let mut vv: Vec<[f32; 4]> = Vec::with_capacity(n_slots * nv);
     vv.extend(rel.iter().zip(&mark).map(|(r, m)| [r[0], r[1], r[2], *m]));
     // The stack classes on the GPU (one dispatch), the others on the CPU.
+    laps.lap("inside marks");
     let solver = StackSolver::new(gpu);
+    laps.lap("pipelines");
     let mut stack: Vec<StackClass> = Vec::new();
     let mut stack_slots: Vec<u32> = Vec::new();
     let mut on_gpu = vec![false; n_slots];
@@ -234,7 +241,9 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             on_gpu[k + 1] = true;
         }
     }
-    let solved = solver.solve(gpu, &stack, &rel, 64)?;
+    // With the frame's budget: the frame would solve them to the same answer.
+    let solved = solver.solve(gpu, &stack, &rel, opts.max_iterations.max(1))?;
+    laps.lap("stack solve");
     let mut next_stack = 0;
     for (k, &ki) in slots.of_slot.iter().enumerate() {
         if on_gpu[k + 1] {
@@ -253,6 +262,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             ));
         }
     }
+    laps.lap("cpu solves");
     // The background slot draws nothing.
     vv.extend(std::iter::repeat_n([0.0, 0.0, 0.0, 1.0], nv));
     // Per-vertex Fresnel weights, where asked for: 1 for the direct view.
@@ -267,6 +277,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         vec![0.0]
     };
     let solve_ms = solve_start.elapsed().as_secs_f64() * 1e3;
+    laps.lap("vertex weights");
     // The listing: every kept class, with the triangles it can draw.
     let tris = &meshes.tris;
     let drawable = |slot: usize| {
@@ -302,6 +313,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             None => (c.id, c.label.clone(), 0, false, false),
         });
     }
+    laps.lap("class listing");
     let dev = &gpu.device;
     let init = |label: &str, contents: &[u8]| {
         dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -333,6 +345,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             classes: shoot_classes.len() as u32,
         }
     });
+    laps.lap("pipelines");
     let compute = (!stack.is_empty()).then(|| StackFrame {
         solver,
         data: init("stack classes", bytemuck::cast_slice(&data)),
@@ -360,8 +373,10 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         &vw,
         &meshes,
         &weights,
+        &slots,
         vertex_mode.as_ref().map(|(p, d, sc)| (*p, *d, sc)),
         opts.max_iterations.max(1),
+        &mut laps,
     )?;
     let mut shaders: Vec<String> = Vec::new();
     if let Some(c) = &classifier {
@@ -388,7 +403,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         .into(),
     );
     shaders.push("composite.wgsl".into());
-    let glass_classify = classifier.map(|c| (c, prims, slots.table()));
+    let shoot_now = shoot.is_some() && opts.mode == Mode::Compute;
     Ok(Renderer {
         mode: opts.mode,
         raster,
@@ -400,8 +415,6 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         compute,
         shoot,
         points: points_b,
-        glass_classify,
-        camera: scene.camera,
         shaders,
         left_out: left_out(scene, opts.max_events),
         iterations: opts.max_iterations.max(1),
@@ -409,6 +422,12 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         ss,
         out: (opts.width, opts.height),
         timer: super::timer::Timer::new(gpu),
+        laps,
+        // The stack classes are solved; the shooting refines from the core's answers.
+        stale: Stale {
+            solve: shoot_now.into(),
+            raster: true.into(),
+        },
     })
 }
 
@@ -428,13 +447,6 @@ fn left_out(scene: &Scene, max_events: usize) -> Vec<String> {
     }
     out
 }
-
-/// The per-frame classification: the pipeline, the primitives, the drawn classes' slots.
-type GlassClassify = (
-    super::classify::GlassClassifier,
-    Vec<Primitive>,
-    Vec<(usize, ClassKey, u32)>,
-);
 
 /// The per-frame refinement of the other classes by shooting.
 struct ShootFrame {
@@ -466,8 +478,6 @@ pub struct Renderer {
     compute: Option<StackFrame>,
     shoot: Option<ShootFrame>,
     points: wgpu::Buffer,
-    glass_classify: Option<GlassClassify>,
-    camera: crate::scene::Camera,
     shaders: Vec<String>,
     left_out: Vec<String>,
     iterations: u32,
@@ -477,6 +487,10 @@ pub struct Renderer {
     timer: Option<super::timer::Timer>,
     /// Per slot, whether its layer is drawn: the active slots, less those hidden.
     visible: Vec<bool>,
+    /// The preparation's stages.
+    laps: super::laps::Laps,
+    /// What the next frame must run.
+    stale: Stale,
 }
 
 /// A slot of a frame (see [`Renderer::slots`]).
@@ -532,6 +546,32 @@ pub struct Timing {
     pub wall_solve_ms: f64,
     /// Where the times come from.
     pub source: TimingSource,
+    /// What the frame ran.
+    pub work: FrameWork,
+}
+
+/// What one frame ran on the GPU.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameWork {
+    /// Compute and render passes.
+    pub passes: u32,
+    /// Draw calls.
+    pub draws: u32,
+    /// Triangles drawn (of the class layers).
+    pub triangles: u32,
+    /// Compute dispatches.
+    pub dispatches: u32,
+    /// Queue submits (each waited for).
+    pub submits: u32,
+}
+
+/// Which of a frame's stages must run again (set when what they depend on changes).
+#[derive(Debug, Default)]
+struct Stale {
+    /// The GPU solves (the stack classes and the shooting).
+    solve: std::sync::atomic::AtomicBool,
+    /// The class layers and their compositing.
+    raster: std::sync::atomic::AtomicBool,
 }
 
 impl Renderer {
@@ -540,12 +580,40 @@ impl Renderer {
         gpu.checked("the preparation", || prepare(gpu, scene, opts))
     }
 
-    /// Runs one frame on the GPU and waits for it.
+    /// Runs one frame on the GPU, in one command buffer and one submit, and waits for it. Only
+    /// what changed since the last frame runs: the first frame of a renderer refines the
+    /// virtual vertices by shooting (the stack classes were solved by the preparation, with the
+    /// same budget) and draws the layers; a frame after [`Renderer::set_visible`] draws the layers;
+    /// a frame after nothing changed runs nothing ([`FrameWork`] counts what ran).
     pub fn frame(&self, gpu: &Gpu) -> Result<Timing, GpuError> {
-        gpu.checked("a frame", || self.frame_unchecked(gpu))
+        gpu.checked("a frame", || self.frame_unchecked(gpu, false))
     }
 
-    fn frame_unchecked(&self, gpu: &Gpu) -> Result<Timing, GpuError> {
+    /// Runs every stage of a frame, whether or not what it depends on changed, waiting for the
+    /// GPU after each: each stage's wall time where the device has no timestamps (what
+    /// `vitreous render` and the report print). The frame's image is the same as
+    /// [`Renderer::frame`]'s.
+    pub fn frame_by_stage(&self, gpu: &Gpu) -> Result<Timing, GpuError> {
+        self.invalidate();
+        gpu.checked("a frame", || self.frame_unchecked(gpu, true))
+    }
+
+    /// Marks every stage of the next frame as to be run again (the solve, the layers), as though
+    /// what they depend on had changed.
+    pub fn invalidate(&self) {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.stale.solve.store(self.solves_per_frame(), Relaxed);
+        self.stale.raster.store(true, Relaxed);
+    }
+
+    /// Whether a frame has GPU solves to run: the refinement by shooting, the stack solve in
+    /// [`Mode::Compute`].
+    fn solves_per_frame(&self) -> bool {
+        self.mode == Mode::Compute && (self.compute.is_some() || self.shoot.is_some())
+    }
+
+    fn frame_unchecked(&self, gpu: &Gpu, by_stage: bool) -> Result<Timing, GpuError> {
+        use std::sync::atomic::Ordering::Relaxed;
         let wait = || -> Result<(), GpuError> {
             gpu.device
                 .poll(wgpu::PollType::wait_indefinitely())
@@ -553,94 +621,108 @@ impl Renderer {
                 .map_err(|e| GpuError::Work(e.to_string()))
         };
         let t0 = Instant::now();
-        let shoot = self.shoot.as_ref().filter(|_| self.mode == Mode::Compute);
-        let stack = self.compute.as_ref().filter(|_| self.mode == Mode::Compute);
-        if stack.is_some() || shoot.is_some() {
-            let mut enc = gpu
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("solve") });
-            if let Some(c) = stack {
-                c.solver.encode(
-                    gpu,
-                    &mut enc,
-                    self.nv,
-                    c.classes,
-                    self.iterations,
-                    &self.points,
-                    &c.data,
-                    &self.raster.vv_b,
-                    &c.slots,
-                    self.timer
-                        .as_ref()
-                        .map(|t| t.compute_part(0, true, shoot.is_none())),
-                );
-            }
-            if let Some(s) = shoot {
-                s.solver.encode(
-                    gpu,
-                    &mut enc,
-                    self.nv,
-                    s.classes,
-                    self.iterations.min(8),
-                    &self.points,
-                    &s.data,
-                    &self.raster.vv_b,
-                    &s.prims,
-                    self.timer
-                        .as_ref()
-                        .map(|t| t.compute_part(0, stack.is_none(), true)),
-                );
-            }
-            gpu.queue.submit([enc.finish()]);
+        let solve = self.stale.solve.swap(false, Relaxed) && self.solves_per_frame();
+        let raster = self.stale.raster.swap(false, Relaxed);
+        let mut work = FrameWork::default();
+        let mut enc = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let shoot = self.shoot.as_ref().filter(|_| solve);
+        let stack = self.compute.as_ref().filter(|_| solve);
+        if let Some(c) = stack {
+            c.solver.encode(
+                gpu,
+                &mut enc,
+                self.nv,
+                c.classes,
+                self.iterations,
+                &self.points,
+                &c.data,
+                &self.raster.vv_b,
+                &c.slots,
+                self.timer
+                    .as_ref()
+                    .map(|t| t.compute_part(0, true, shoot.is_none())),
+            );
+            work.passes += 1;
+            work.dispatches += 1;
+        }
+        if let Some(s) = shoot {
+            s.solver.encode(
+                gpu,
+                &mut enc,
+                self.nv,
+                s.classes,
+                self.iterations.min(8),
+                &self.points,
+                &s.data,
+                &self.raster.vv_b,
+                &s.prims,
+                self.timer
+                    .as_ref()
+                    .map(|t| t.compute_part(0, stack.is_none(), true)),
+            );
+            work.passes += 1;
+            work.dispatches += 1;
+        }
+        if by_stage && solve {
+            gpu.queue.submit([std::mem::replace(
+                &mut enc,
+                gpu.device
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") }),
+            )
+            .finish()]);
+            work.submits += 1;
             wait()?;
         }
         let t1 = Instant::now();
-        if let Some((classifier, prims, table)) = &self.glass_classify {
-            classifier.run_into(
-                gpu,
-                prims,
-                &self.camera,
-                self.raster.w,
-                self.raster.h,
-                table,
-                self.slots.background(),
-                prepare::MIN_WEIGHT as f32,
-                &self.raster.wt_b,
-                self.timer.as_ref().map(|t| t.compute(1)),
+        if raster {
+            let drawn = self.raster.encode(
+                &gpu.queue,
+                &mut enc,
+                &self.slots,
+                &self.visible,
+                self.timer.as_ref(),
             );
+            work.passes += drawn.passes;
+            work.draws += drawn.draws;
+            work.triangles += drawn.triangles;
+        }
+        if work.passes > 0 || work.submits > 0 {
+            gpu.queue.submit([enc.finish()]);
+            work.submits += 1;
             wait()?;
         }
         let t2 = Instant::now();
-        self.raster
-            .draw(gpu, &self.slots, &self.visible, self.timer.as_ref());
-        wait()?;
-        let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
-        if let Some(timer) = &self.timer {
-            let ran = [
-                (self.compute.is_some() || self.shoot.is_some()) && self.mode == Mode::Compute,
-                self.glass_classify.is_some(),
-                true,
-            ];
-            let [solve_ms, classify_ms, raster_ms] = timer.read(gpu, ran)?;
+        if let Some(timer) = self.timer.as_ref().filter(|_| work.passes > 0) {
+            let [solve_ms, classify_ms, raster_ms] = timer.read(gpu, [solve, false, raster])?;
             return Ok(Timing {
                 solve_ms,
                 classify_ms,
                 raster_ms,
                 total_ms: solve_ms + classify_ms + raster_ms,
-                wall_ms: ms(t0, t3),
+                wall_ms: ms(t0, t2),
                 wall_solve_ms: ms(t0, t1),
                 source: TimingSource::GpuTimestamps,
+                work,
             });
         }
+        // One submit: the stages are not told apart (all of it counts as the raster's).
+        let (solve_ms, raster_ms) = if by_stage {
+            (ms(t0, t1), ms(t1, t2))
+        } else {
+            (0.0, ms(t0, t2))
+        };
         Ok(Timing {
-            solve_ms: ms(t0, t1),
-            classify_ms: ms(t1, t2),
-            raster_ms: ms(t2, t3),
-            total_ms: ms(t0, t3),
-            wall_ms: ms(t0, t3),
+            solve_ms,
+            classify_ms: 0.0,
+            raster_ms,
+            total_ms: ms(t0, t2),
+            wall_ms: ms(t0, t2),
             wall_solve_ms: ms(t0, t1),
             source: TimingSource::CpuWallTime,
+            work,
         })
     }
 
@@ -658,11 +740,11 @@ impl Renderer {
         for info in self.slots().into_iter().filter(|i| i.active) {
             let mut only = vec![false; active.len()];
             only[info.slot as usize] = true;
-            self.raster.draw(gpu, &self.slots, &only, None);
+            self.raster.draw(gpu, &self.slots, &only);
             out.push((info, self.image_unchecked(gpu)?.rgba));
         }
         // Leave the frame in place.
-        self.raster.draw(gpu, &self.slots, &self.visible, None);
+        self.raster.draw(gpu, &self.slots, &self.visible);
         Ok(out)
     }
 
@@ -712,6 +794,16 @@ impl Renderer {
         self.init_ms
     }
 
+    /// The preparation's stages and their CPU milliseconds, in order.
+    pub fn prepare_laps(&self) -> &[super::laps::Lap] {
+        self.laps.laps()
+    }
+
+    /// The milliseconds of the preparation's stages named `stage` ("pixel classification", ...).
+    pub fn prepare_stage_ms(&self, stage: &str) -> f64 {
+        self.laps.ms(stage)
+    }
+
     /// The tracer's id of each slot (see [`Renderer::slots`]).
     pub fn slot_ids(&self) -> Vec<u32> {
         (0..self.slots.len() as u32).map(|s| self.slots.id(s)).collect()
@@ -721,7 +813,13 @@ impl Renderer {
     pub fn set_visible(&mut self, slot: u32, visible: bool) {
         let s = slot as usize;
         if s < self.visible.len() {
-            self.visible[s] = visible && self.slots.active[s];
+            let v = visible && self.slots.active[s];
+            if self.visible[s] != v {
+                self.visible[s] = v;
+                self.stale
+                    .raster
+                    .store(true, std::sync::atomic::Ordering::Relaxed);
+            }
         }
     }
 
@@ -858,7 +956,58 @@ struct CameraU {
 struct FrameU {
     width: u32,
     parts: u32,
-    pad: [u32; 2],
+    background: u32,
+    slots: u32,
+    color: [f32; 4],
+}
+
+/// One draw of a class layer, as `mesh_common.wgsl` reads it (its instance index is the draw's).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+struct DrawU {
+    /// The slot whose virtual vertices are drawn (the layer's own, or an inside prefix's).
+    slot: u32,
+    /// The depth band, nearest first.
+    band: u32,
+    /// 1 for the layer's own class.
+    own: u32,
+    /// p + 1 for a class of primitive p that ends inside its glass, else 0.
+    inside: u32,
+    /// The frame's clip coordinates onto the layer's tile: `sx, ox, sy, oy`.
+    to_tile: [f32; 4],
+}
+
+/// One draw call of a class layer: a run of the drawn-triangle list (three vertices each), the
+/// mesh's texture, and the draw ([`DrawU`]) as its instance.
+#[derive(Clone, Debug, PartialEq)]
+struct DrawCall {
+    vertices: std::ops::Range<u32>,
+    texture: usize,
+    draw: u32,
+}
+
+/// The page of a slot without a tile: its layer is the background everywhere.
+const NO_TILE: u32 = u32::MAX;
+
+/// A slot's tile as `composite.wgsl` reads it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+struct TileU {
+    offset: [i32; 2],
+    page: u32,
+    shown: u32,
+}
+
+/// The transform of a frame's clip coordinates (frame `w x h`) onto `tile` of a `page`-sized page.
+fn to_tile(tile: &super::atlas::Tile, (w, h): (u32, u32), page: (u32, u32)) -> [f32; 4] {
+    let [dx, dy] = tile.offset().map(f64::from);
+    let (w, h, pw, ph) = (w as f64, h as f64, page.0 as f64, page.1 as f64);
+    [
+        (w / pw) as f32,
+        ((w + 2.0 * dx) / pw - 1.0) as f32,
+        (h / ph) as f32,
+        (1.0 - h / ph - 2.0 * dy / ph) as f32,
+    ]
 }
 
 /// A texture's mip chain, each level the 2 x 2 box average of the one above in linear light
@@ -940,22 +1089,23 @@ fn f16_to_f32(h: u16) -> f32 {
 /// The GPU objects of a frame, built once: pipelines, buffers, textures, targets.
 struct Raster {
     w: u32,
-    h: u32,
     mesh_p: wgpu::RenderPipeline,
     comp_p: wgpu::RenderPipeline,
     mesh_bg: wgpu::BindGroup,
     comp_bg: wgpu::BindGroup,
     tex_bgs: Vec<wgpu::BindGroup>,
-    ranges: Vec<(u32, u32, usize)>,
-    layer_v: wgpu::TextureView,
+    atlas: super::atlas::Atlas,
+    /// Per page of the atlas, its layer and depth views.
+    page_v: Vec<(wgpu::TextureView, wgpu::TextureView)>,
+    /// Per slot, its draw calls.
+    calls: Vec<Vec<DrawCall>>,
+    tiles_b: wgpu::Buffer,
     accum_v: wgpu::TextureView,
-    depth_v: wgpu::TextureView,
     accum: wgpu::Texture,
     ids: wgpu::Texture,
     ids_v: wgpu::TextureView,
     bg_color: wgpu::Color,
     vv_b: wgpu::Buffer,
-    wt_b: wgpu::Buffer,
 }
 
 impl Raster {
@@ -969,8 +1119,10 @@ impl Raster {
         vw: &[f32],
         meshes: &Meshes,
         weights: &[u32],
+        slots: &prepare::Slots,
         vertex_mode: Option<(&wgpu::Buffer, &wgpu::Buffer, &wgpu::Buffer)>,
         iterations: u32,
+        laps: &mut super::laps::Laps,
     ) -> Result<Self, GpuError> {
         let (uvs, tris, ranges) = (&meshes.uvs, &meshes.tris, &meshes.ranges);
         let (nv, size) = (meshes.positions.len(), meshes.size);
@@ -1003,15 +1155,13 @@ impl Raster {
         } else {
             "mesh.wgsl"
         };
-        let (mesh_sm, comp_sm) = (module(mesh_name), module("composite.wgsl"));
+        laps.lap("buffers");
         let hdr = wgpu::TextureFormat::Rgba16Float;
         let usage_rt = wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC;
         let tex2d = |label: &str, format, usage| gpu.texture_2d(label, (w, h), format, usage);
-        let layer = tex2d("layer", hdr, usage_rt);
-        // The sum of the layers in f32 where the device blends it (a half float's rounding, added
-        // over dozens of layers, shows), else in half floats.
+        let background = slots.background();
         let sum_format = if dev.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
             wgpu::TextureFormat::Rgba32Float
         } else {
@@ -1019,15 +1169,8 @@ impl Raster {
         };
         let accum = tex2d("accumulated", sum_format, usage_rt);
         let ids = tex2d("class ids", hdr, usage_rt);
-        let depth = tex2d(
-            "depth",
-            wgpu::TextureFormat::Depth32Float,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        );
-        let (layer_v, accum_v, depth_v, ids_v) = (
-            layer.create_view(&Default::default()),
+        let (accum_v, ids_v) = (
             accum.create_view(&Default::default()),
-            depth.create_view(&Default::default()),
             ids.create_view(&Default::default()),
         );
         // The camera at the origin (coordinates relative to the eye), the tracer's pinhole.
@@ -1068,29 +1211,170 @@ impl Raster {
         let vw_b = buf("vertex weights", bytemuck::cast_slice(vw), storage);
         let uv_b = buf("uvs", bytemuck::cast_slice(uvs), storage);
         let tri_b = buf("triangles", bytemuck::cast_slice(tris), storage);
-        let blend_add = |format| {
+        let replace = |format| {
             Some(wgpu::ColorTargetState {
                 format,
-                blend: Some(wgpu::BlendState {
-                    color: wgpu::BlendComponent {
-                        src_factor: wgpu::BlendFactor::One,
-                        dst_factor: wgpu::BlendFactor::One,
-                        operation: wgpu::BlendOperation::Add,
-                    },
-                    alpha: wgpu::BlendComponent {
-                        src_factor: wgpu::BlendFactor::One,
-                        dst_factor: wgpu::BlendFactor::One,
-                        operation: wgpu::BlendOperation::Add,
-                    },
-                }),
+                blend: None,
                 write_mask: wgpu::ColorWrites::ALL,
             })
         };
+        let bg = scene.background;
         let frame_u = FrameU {
             width: w,
             parts: PARTS as u32,
-            pad: [0; 2],
+            background,
+            slots: slots.len() as u32,
+            color: [bg[0] as f32, bg[1] as f32, bg[2] as f32, 0.0],
         };
+        // Each layer's draws: its inside prefixes' virtual objects, nearest first, then its own.
+        let mut draws: Vec<DrawU> = Vec::new();
+        let mut calls: Vec<Vec<DrawCall>> = vec![Vec::new(); slots.len()];
+        let mut tri_list: Vec<u32> = Vec::new();
+        let view_proj = glam::Mat4::from_cols_array_2d(&cam_u.view_proj);
+        let margin = 2.0;
+        let lands = |s: usize, inside: u32, tri: &[u32], b: &[u32; 4]| -> bool {
+            let mut lo = glam::Vec2::splat(f32::INFINITY);
+            let mut hi = glam::Vec2::splat(f32::NEG_INFINITY);
+            let mut behind = false;
+            for &i in tri {
+                let v = vv[s * nv + i as usize];
+                let m = vv[i as usize][3];
+                let side = if m >= 2.0 {
+                    inside == m as u32 - 1
+                } else {
+                    inside == 0
+                };
+                if v[3] > 0.0 || !side {
+                    return false;
+                }
+                let q = view_proj * glam::Vec4::new(v[0], v[1], v[2], 1.0);
+                if q.w <= 0.0 {
+                    behind = true;
+                    continue;
+                }
+                let px = glam::Vec2::new(
+                    (q.x / q.w + 1.0) * 0.5 * w as f32,
+                    (1.0 - q.y / q.w) * 0.5 * h as f32,
+                );
+                lo = lo.min(px);
+                hi = hi.max(px);
+            }
+            behind
+                || (hi.x + margin >= b[0] as f32
+                    && lo.x - margin <= b[2] as f32
+                    && hi.y + margin >= b[1] as f32
+                    && lo.y - margin <= b[3] as f32)
+        };
+        for slot in 0..slots.len() {
+            if !slots.active[slot] || slot as u32 == background {
+                continue;
+            }
+            let bounds = slots.bounds[slot];
+            let over = &slots.overlays[slot];
+            let layer = over.iter().copied().chain([slot as u32]).enumerate();
+            for (band, s) in layer.take(BANDS as usize) {
+                let inside = slots
+                    .class(s)
+                    .filter(|c| c.inside)
+                    .map_or(0, |c| c.prim as u32 + 1);
+                let k = draws.len() as u32;
+                draws.push(DrawU {
+                    slot: s,
+                    band: band as u32,
+                    own: u32::from(s == slot as u32),
+                    inside,
+                    to_tile: [0.0; 4],
+                });
+                // Only the triangles that can land in the tile: every corner with a path
+                // through the class and on the class's side of the glass, and the virtual
+                // triangle's pixels (2 of margin, for the shooting's refinement) meeting the tile.
+                for &(first, end, texture) in ranges {
+                    let start = tri_list.len() as u32;
+                    tri_list.extend(
+                        (first / 3..end / 3)
+                            .filter(|&t| lands(s as usize, inside, &tris[3 * t as usize..][..3], &bounds)),
+                    );
+                    let end = tri_list.len() as u32;
+                    if end > start {
+                        calls[slot].push(DrawCall {
+                            vertices: 3 * start..3 * end,
+                            texture,
+                            draw: k,
+                        });
+                    }
+                }
+            }
+        }
+        // The class layers: a tile per slot that draws something, on pages of the frame's size.
+        let tile_bounds: Vec<Option<[u32; 4]>> = (0..slots.len())
+            .map(|s| (!calls[s].is_empty()).then_some(slots.bounds[s]))
+            .collect();
+        let atlas = super::atlas::Atlas::pack(&tile_bounds, (w, h), limits.max_texture_dimension_2d);
+        if atlas.pages > limits.max_texture_array_layers {
+            return Err(GpuError::Limits(format!(
+                "the class layers need {} pages of {} x {}; this adapter has at most {}",
+                atlas.pages, atlas.page_size.0, atlas.page_size.1, limits.max_texture_array_layers
+            )));
+        }
+        let pages = |label: &str, format, usage| {
+            dev.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: atlas.page_size.0,
+                    height: atlas.page_size.1,
+                    depth_or_array_layers: atlas.pages,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let layer = pages("class layers", hdr, usage_rt);
+        let layer_depth = pages(
+            "class layers' depth",
+            wgpu::TextureFormat::Depth32Float,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let page_view = |t: &wgpu::Texture, p: u32| {
+            t.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: p,
+                array_layer_count: Some(1),
+                ..Default::default()
+            })
+        };
+        let page_v: Vec<(wgpu::TextureView, wgpu::TextureView)> = (0..atlas.pages)
+            .map(|p| (page_view(&layer, p), page_view(&layer_depth, p)))
+            .collect();
+        let layer_v = layer.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        // The sum of the layers in f32 where the device blends it (a half float's rounding, added
+        // over dozens of layers, shows), else in half floats.
+        for (slot, tile) in atlas.tiles.iter().enumerate() {
+            let Some(tile) = tile else { continue };
+            for c in &calls[slot] {
+                draws[c.draw as usize].to_tile = to_tile(tile, (w, h), atlas.page_size);
+            }
+        }
+        if tri_list.is_empty() {
+            tri_list.push(0);
+        }
+        let tri_list_b = buf("drawn triangles", bytemuck::cast_slice(&tri_list), storage);
+        if draws.is_empty() {
+            draws.push(bytemuck::Zeroable::zeroed());
+        }
+        let draws_b = buf("draws", bytemuck::cast_slice(&draws), storage);
+        let tiles_b = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("tiles"),
+            size: (slots.len().max(1) * std::mem::size_of::<TileU>()) as u64,
+            usage: storage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         let frame_b = buf("frame", bytemuck::bytes_of(&frame_u), wgpu::BufferUsages::UNIFORM);
         let wt_b = buf("weights", bytemuck::cast_slice(weights), storage);
         let sampler = dev.create_sampler(&wgpu::SamplerDescriptor {
@@ -1117,58 +1401,74 @@ impl Raster {
             },
             ..Default::default()
         };
-        let mesh_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("virtual meshes"),
-            layout: None,
-            vertex: wgpu::VertexState {
-                module: &mesh_sm,
-                entry_point: Some("vs_main"),
-                compilation_options: mesh_variant(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: wgpu::TextureFormat::Depth32Float,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &mesh_sm,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: hdr,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
+        // Compiled once per device: keyed by the shader, its constants and the target formats.
+        let mesh_key = format!(
+            "{} {hdr:?}",
+            super::pipelines::key(mesh_name, mesh_variant().constants)
+        );
+        let mesh_p = gpu.pipelines().render(mesh_key, || {
+            let mesh_sm = module(mesh_name);
+            dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("virtual meshes"),
+                layout: None,
+                vertex: wgpu::VertexState {
+                    module: &mesh_sm,
+                    entry_point: Some("vs_main"),
+                    compilation_options: mesh_variant(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: wgpu::TextureFormat::Depth32Float,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &mesh_sm,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: hdr,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
         });
-        let comp_p = dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("composite"),
-            layout: None,
-            vertex: wgpu::VertexState {
-                module: &comp_sm,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &comp_sm,
-                entry_point: Some("fs_main"),
-                compilation_options: variant(),
-                targets: &[blend_add(sum_format), blend_add(hdr)],
-            }),
-            multiview_mask: None,
-            cache: None,
+        let comp_key = format!(
+            "{} {sum_format:?} {hdr:?}",
+            super::pipelines::key("composite.wgsl", &vertex_fresnel)
+        );
+        let comp_p = gpu.pipelines().render(comp_key, || {
+            let comp_sm = module("composite.wgsl");
+            dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("composite"),
+                layout: None,
+                vertex: wgpu::VertexState {
+                    module: &comp_sm,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &comp_sm,
+                    entry_point: Some("fs_main"),
+                    compilation_options: variant(),
+                    targets: &[replace(sum_format), replace(hdr)],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
         });
+        laps.lap("pipelines");
         let mut entries = vec![
             wgpu::BindGroupEntry {
                 binding: 0,
@@ -1189,6 +1489,14 @@ impl Raster {
             wgpu::BindGroupEntry {
                 binding: 7,
                 resource: vw_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 8,
+                resource: draws_b.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 9,
+                resource: tri_list_b.as_entire_binding(),
             },
         ];
         if let Some((points, data, slot_class)) = vertex_mode {
@@ -1245,6 +1553,7 @@ impl Raster {
                 })
             })
             .collect();
+        laps.lap("textures");
         let comp_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("composite"),
             layout: &comp_p.get_bind_group_layout(0),
@@ -1261,9 +1570,12 @@ impl Raster {
                     binding: 2,
                     resource: wgpu::BindingResource::TextureView(&layer_v),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: tiles_b.as_entire_binding(),
+                },
             ],
         });
-        let bg = scene.background;
         let bg_color = wgpu::Color {
             r: bg[0],
             g: bg[1],
@@ -1272,129 +1584,125 @@ impl Raster {
         };
         Ok(Self {
             w,
-            h,
             mesh_p,
             comp_p,
             mesh_bg,
             comp_bg,
             tex_bgs,
-            ranges: ranges.to_vec(),
-            layer_v,
+            atlas,
+            page_v,
+            calls,
+            tiles_b,
             accum_v,
-            depth_v,
             accum,
             ids,
             ids_v,
             bg_color,
             vv_b,
-            wt_b,
         })
     }
 
     /// Draws every active slot's layer and composites it. A slot's layer holds its class's virtual
     /// objects and, nearer than them, those of its inside prefixes: an object inside the glass hides
     /// what the rest of the path would show behind it.
-    fn draw(&self, gpu: &Gpu, slots: &prepare::Slots, active: &[bool], timer: Option<&super::timer::Timer>) {
-        let dev = &gpu.device;
-        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        fn attach(
-            view: &wgpu::TextureView,
-            load: wgpu::LoadOp<wgpu::Color>,
-        ) -> wgpu::RenderPassColorAttachment<'_> {
-            wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load,
-                    store: wgpu::StoreOp::Store,
-                },
-            }
-        }
-        let clear_to = |view| attach(view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
-        let keep = |view| attach(view, wgpu::LoadOp::Load);
-        let last = (0..active.len() as u32).rfind(|&s| active[s as usize]);
-        {
-            let _clear = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("clear"),
-                color_attachments: &[Some(clear_to(&self.accum_v)), Some(clear_to(&self.ids_v))],
-                depth_stencil_attachment: None,
-                timestamp_writes: timer.and_then(|t| t.render(2, true, last.is_none())),
-                occlusion_query_set: None,
-                multiview_mask: None,
+    fn draw(&self, gpu: &Gpu, slots: &prepare::Slots, active: &[bool]) {
+        let mut enc = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("layers"),
             });
-        }
-        let background = slots.background();
+        self.encode(&gpu.queue, &mut enc, slots, active, None);
+        gpu.queue.submit([enc.finish()]);
+    }
+
+    /// Records [`Raster::draw`]'s passes into `enc` (and the slots' visibility into the queue):
+    /// one render pass per page of the atlas, each drawing every shown slot's layer into its
+    /// tile, then one compositing pass. Returns what it recorded.
+    fn encode(
+        &self,
+        queue: &wgpu::Queue,
+        enc: &mut wgpu::CommandEncoder,
+        slots: &prepare::Slots,
+        shown: &[bool],
+        timer: Option<&super::timer::Timer>,
+    ) -> FrameWork {
+        let mut work = FrameWork::default();
+        let tiles: Vec<TileU> = (0..slots.len())
+            .map(|s| {
+                let t = self.atlas.tiles[s];
+                TileU {
+                    offset: t.map_or([0, 0], |t| t.offset()),
+                    page: t.map_or(NO_TILE, |t| t.page),
+                    shown: u32::from(shown.get(s).copied().unwrap_or(false)),
+                }
+            })
+            .collect();
+        queue.write_buffer(&self.tiles_b, 0, bytemuck::cast_slice(&tiles));
         let mut layer_clear = self.bg_color;
         layer_clear.a = 0.0;
-        for slot in (0..active.len() as u32).filter(|&s| active[s as usize]) {
-            {
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("class layer"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &self.layer_v,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(layer_clear),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view: &self.depth_v,
-                        depth_ops: Some(wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(1.0),
-                            store: wgpu::StoreOp::Store,
-                        }),
-                        stencil_ops: None,
-                    }),
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
-                let [x0, y0, x1, y1] = slots.bounds[slot as usize];
-                let scissor = |pass: &mut wgpu::RenderPass<'_>| {
-                    if x1 > x0 && y1 > y0 {
-                        pass.set_scissor_rect(x0, y0, (x1 - x0).min(self.w - x0), (y1 - y0).min(self.h - y0));
-                    }
-                };
-                scissor(&mut pass);
-                if slot != background {
-                    pass.set_pipeline(&self.mesh_p);
-                    pass.set_bind_group(0, &self.mesh_bg, &[]);
-                    let over = &slots.overlays[slot as usize];
-                    let draws = over.iter().copied().chain([slot]).enumerate();
-                    for (band, s) in draws.take(BANDS as usize) {
-                        let inside = slots
-                            .class(s)
-                            .filter(|c| c.inside)
-                            .map_or(0, |c| c.prim as u32 + 1);
-                        let own = u32::from(s == slot);
-                        let instance = s | (band as u32) << 16 | own << 20 | inside << 24;
-                        for &(first, end, texture) in &self.ranges {
-                            pass.set_bind_group(1, &self.tex_bgs[texture], &[]);
-                            pass.draw(first..end, instance..instance + 1);
-                        }
-                    }
-                }
-            }
+        for (page, (color_v, depth_v)) in self.page_v.iter().enumerate() {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("composite"),
-                color_attachments: &[Some(keep(&self.accum_v)), Some(keep(&self.ids_v))],
-                depth_stencil_attachment: None,
-                timestamp_writes: timer.and_then(|t| t.render(2, false, Some(slot) == last)),
+                label: Some("class layers"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: color_v,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(layer_clear),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: depth_v,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: timer.and_then(|t| t.render(2, page == 0, false)),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            let [x0, y0, x1, y1] = slots.bounds[slot as usize];
-            if x1 > x0 && y1 > y0 {
-                pass.set_scissor_rect(x0, y0, (x1 - x0).min(self.w - x0), (y1 - y0).min(self.h - y0));
+            work.passes += 1;
+            pass.set_pipeline(&self.mesh_p);
+            pass.set_bind_group(0, &self.mesh_bg, &[]);
+            for (slot, tile) in self.atlas.on_page(page as u32) {
+                if !shown.get(slot as usize).copied().unwrap_or(false) {
+                    continue;
+                }
+                pass.set_scissor_rect(tile.x, tile.y, tile.width(), tile.height());
+                for c in &self.calls[slot as usize] {
+                    pass.set_bind_group(1, &self.tex_bgs[c.texture], &[]);
+                    pass.draw(c.vertices.clone(), c.draw..c.draw + 1);
+                    work.draws += 1;
+                    work.triangles += (c.vertices.end - c.vertices.start) / 3;
+                }
             }
-            pass.set_pipeline(&self.comp_p);
-            pass.set_bind_group(0, &self.comp_bg, &[]);
-            pass.draw(0..3, slot..slot + 1);
         }
-        gpu.queue.submit([enc.finish()]);
+        let clear_to = |view| wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                store: wgpu::StoreOp::Store,
+            },
+        };
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("composite"),
+            color_attachments: &[Some(clear_to(&self.accum_v)), Some(clear_to(&self.ids_v))],
+            depth_stencil_attachment: None,
+            timestamp_writes: timer.and_then(|t| t.render(2, false, true)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.comp_p);
+        pass.set_bind_group(0, &self.comp_bg, &[]);
+        pass.draw(0..3, 0..1);
+        work.passes += 1;
+        work.draws += 1;
+        work
     }
 
     /// Reads one of the `Rgba16Float` targets back, RGB.
@@ -1417,5 +1725,93 @@ impl Raster {
             }
         }
         Ok(linear)
+    }
+}
+
+#[cfg(test)]
+mod layouts {
+    //! Every struct the frame shares with WGSL has one definition on each side; this ties them:
+    //! the Rust struct's size and field offsets against naga's layout of the shader's.
+    use super::*;
+
+    /// The size of struct `ty` in `shader` and its members' offsets, by name, as naga lays it out.
+    fn wgsl(shader: &str, ty: &str) -> (u32, Vec<(String, u32)>) {
+        let src = SHADERS.iter().find(|s| s.0 == shader).expect("a shader").1;
+        let module = naga::front::wgsl::parse_str(src).expect("parses");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("lays out");
+        let (_, t) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(ty))
+            .unwrap_or_else(|| panic!("{shader} has no struct {ty}"));
+        match &t.inner {
+            naga::TypeInner::Struct { members, span } => (
+                *span,
+                members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect(),
+            ),
+            other => panic!("{ty} is {other:?}"),
+        }
+    }
+
+    macro_rules! agree {
+        ($shader:literal, $wgsl:literal, $rust:ty, $($field:ident),+) => {{
+            let (size, members) = wgsl($shader, $wgsl);
+            assert_eq!(size as usize, std::mem::size_of::<$rust>(), "{} in {}: size", $wgsl, $shader);
+            $(
+                let at = members.iter().find(|m| m.0 == stringify!($field)).map(|m| m.1);
+                assert_eq!(
+                    at,
+                    Some(std::mem::offset_of!($rust, $field) as u32),
+                    "{}.{} in {}", $wgsl, stringify!($field), $shader
+                );
+            )+
+        }};
+    }
+
+    #[test]
+    fn rust_and_wgsl_agree_on_every_shared_struct() {
+        agree!(
+            "composite.wgsl",
+            "Frame",
+            FrameU,
+            width,
+            parts,
+            background,
+            slots,
+            color
+        );
+        agree!("composite.wgsl", "Tile", TileU, offset, page, shown);
+        for shader in ["mesh.wgsl", "mesh_solve.wgsl"] {
+            let (size, _) = wgsl(shader, "Draw");
+            assert_eq!(size as usize, std::mem::size_of::<DrawU>());
+        }
+        agree!("mesh.wgsl", "Draw", DrawU, slot, band, own, inside, to_tile);
+        agree!("mesh.wgsl", "Camera", CameraU, view_proj, vertices);
+    }
+
+    #[test]
+    fn a_tile_transform_puts_the_frame_s_pixels_on_the_tile() {
+        // Frame pixel (x, y) of a tile at (tx, ty) for bounds from (x0, y0) lands at
+        // (x - x0 + tx, y - y0 + ty) on the page.
+        let tile = super::super::atlas::Tile {
+            page: 0,
+            x: 300,
+            y: 17,
+            bounds: [40, 90, 140, 150],
+        };
+        let (frame, page) = ((640, 480), (640, 480));
+        let m = to_tile(&tile, frame, page);
+        for (x, y) in [(40.0, 90.0), (139.5, 149.5), (77.25, 100.0)] {
+            // Clip coordinates of the frame pixel (w = 1), then the page's pixel.
+            let (cx, cy) = (2.0 * x / frame.0 as f32 - 1.0, 1.0 - 2.0 * y / frame.1 as f32);
+            let (ax, ay) = (cx * m[0] + m[1], cy * m[2] + m[3]);
+            let (px, py) = ((ax + 1.0) * 0.5 * page.0 as f32, (1.0 - ay) * 0.5 * page.1 as f32);
+            assert!((px - (x - 40.0 + 300.0)).abs() < 1e-3, "{px}");
+            assert!((py - (y - 90.0 + 17.0)).abs() < 1e-3, "{py}");
+        }
     }
 }

@@ -5,10 +5,12 @@
 // on the wrong side of solid glass: slot 0's w is 2 + p for a point inside solid primitive p,
 // which only a class of p that ends inside can show.
 //
-// instance_index = slot | band << 16 | own << 20 | inside << 24: the class slot, the depth band
-// (of BANDS, nearest first: a layer draws the objects inside the glass seen through a class's
-// prefixes over the class's own), whether this is the layer's own class (not an overlay), and
-// p + 1 for a class of primitive p that ends inside its glass (else 0).
+// instance_index is the draw (`draws`, `render/draws.rs`): the class slot whose virtual vertices
+// are drawn, the depth band (of BANDS, nearest first: a layer draws the objects inside the glass
+// seen through a class's prefixes over the class's own), whether this is the layer's own class
+// (not an overlay), p + 1 for a class of primitive p that ends inside its glass (else 0), and the
+// layer's tile in the atlas: the frame's clip coordinates are scaled and moved onto it
+// (x' = x sx + w ox, y' = y sy + w oy), and the pass's scissor keeps the tile's pixels.
 //
 // With VERTEX_FRESNEL the layer's own class is weighted per vertex (`vw`, the solver's Fresnel
 // weight of the path at each vertex, interpolated), and the compositing only masks it. The
@@ -31,8 +33,20 @@ struct Camera {
 @group(0) @binding(2) var<storage, read> uvs: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> tris: array<u32>;
 @group(0) @binding(7) var<storage, read> vw: array<f32>;
+@group(0) @binding(8) var<storage, read> draws: array<Draw>;
+// The triangles each draw call draws (a run of this list, three vertices per triangle).
+@group(0) @binding(9) var<storage, read> drawn: array<u32>;
 @group(1) @binding(0) var tex: texture_2d<f32>;
 @group(1) @binding(1) var samp: sampler;
+
+struct Draw {
+    slot: u32,
+    band: u32,
+    own: u32,
+    inside: u32,
+    // sx, ox, sy, oy.
+    to_tile: vec4<f32>,
+}
 
 struct Out {
     @builtin(position) pos: vec4<f32>,
@@ -53,11 +67,12 @@ fn on_side(i: u32, inside: u32) -> bool {
 
 @vertex
 fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) instance: u32) -> Out {
-    let slot = instance & 0xffffu;
-    let band = f32((instance >> 16u) & 0xfu);
-    let own = ((instance >> 20u) & 1u) != 0u;
-    let inside = instance >> 24u;
-    let t = vi / 3u;
+    let d = draws[instance];
+    let slot = d.slot;
+    let band = f32(d.band);
+    let own = d.own != 0u;
+    let inside = d.inside;
+    let t = drawn[vi / 3u];
     let corner = vi % 3u;
     let ia = tris[3u * t];
     let ib = tris[3u * t + 1u];
@@ -78,10 +93,12 @@ fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) instance: u3
     if corner == 1u { p = b; }
     if corner == 2u { p = c; }
     let q = cam.view_proj * vec4<f32>(p.xyz, 1.0);
-    o.pos = vec4<f32>(q.xy, (q.z + band * q.w) / BANDS, q.w);
-    o.uv = uvs[tris[vi]];
+    let xy = vec2<f32>(q.x * d.to_tile.x + q.w * d.to_tile.y, q.y * d.to_tile.z + q.w * d.to_tile.w);
+    o.pos = vec4<f32>(xy, (q.z + band * q.w) / BANDS, q.w);
+    let i = tris[3u * t + corner];
+    o.uv = uvs[i];
     if VERTEX_FRESNEL && own {
-        o.weight = vw[slot * cam.vertices + tris[vi]];
+        o.weight = vw[slot * cam.vertices + i];
     }
     return o;
 }
