@@ -1,0 +1,75 @@
+//! The frame path for a moving camera, as `vitreous bench` drives it: a new view per camera on one
+//! device (its pipelines compiled once and reused). Every view of an orbit is judged against the
+//! tracer's image of that view (over the image and inside the glass), against the same view on a
+//! fresh device (nothing cached may leak from one view into the next), and a frame after nothing
+//! changed must run nothing and leave the image.
+mod common;
+
+use vitreous::bench::{orbit, target};
+use vitreous::render::assets::builtin;
+use vitreous::render::compare::{compare, glass_mask, masked_mean};
+use vitreous::render::gpu::render::{RenderOptions, Renderer, render};
+use vitreous::render::gpu::{Backend, Gpu};
+use vitreous::render::reference::{TraceOptions, Tracer};
+
+/// Per scene: the most mean FLIP over the image and inside the glass, for any view of the orbit
+/// (measured on lavapipe at 128 x 96, 2 x 2 samples, worst of the three views: cube-graphics
+/// 0.0157 and 0.0548, cylinder-eraser 0.0410 and 0.1159; the bounds are about 1.25 times that).
+const BOUNDS: &[(&str, f64, f64)] = &[("cube-graphics", 0.02, 0.07), ("cylinder-eraser", 0.05, 0.14)];
+
+#[test]
+fn every_view_of_an_orbit_matches_the_tracer_and_a_fresh_device() {
+    let Some(gpu) = common::gpu() else { return };
+    let opts = RenderOptions {
+        width: 128,
+        height: 96,
+        ..RenderOptions::default()
+    };
+    for &(name, whole_bound, glass_bound) in BOUNDS {
+        let scene = builtin(name).unwrap();
+        let centre = target(&scene);
+        for deg in [-15.0f64, 0.0, 15.0] {
+            let mut view = scene.clone();
+            view.camera = orbit(&scene.camera, centre, deg.to_radians());
+            let r = Renderer::new(&gpu, &view, &opts).unwrap();
+            let first = r.frame(&gpu).unwrap();
+            assert!(
+                first.work.passes >= 2 && first.work.submits == 1,
+                "{name}: {first:?}"
+            );
+            let img = r.image(&gpu).unwrap();
+            // Nothing changed: the next frame runs nothing, and the image stays.
+            let again = r.frame(&gpu).unwrap();
+            assert_eq!(again.work.passes, 0, "{name} at {deg}: {again:?}");
+            assert_eq!(r.image(&gpu).unwrap().rgba, img.rgba, "{name} at {deg}");
+            // The same view on a device of its own: the same bits.
+            let fresh = Gpu::new(Backend::Auto, None).unwrap();
+            let alone = render(&fresh, &view, &opts).unwrap();
+            assert!(
+                alone.rgba == img.rgba,
+                "{name} at {deg} degrees: the view depends on the views before it"
+            );
+            // Against the tracer's image of the view.
+            let traced = Tracer::new(
+                &view,
+                TraceOptions {
+                    width: opts.width,
+                    height: opts.height,
+                    spp: 4,
+                    ..TraceOptions::default()
+                },
+            )
+            .unwrap()
+            .render();
+            let (m, map) = compare(&traced.rgba8(), &img.rgba, opts.width, opts.height).unwrap();
+            let mask = glass_mask(&traced.class_ids(), opts.width, opts.height);
+            let glass = masked_mean(&map, &mask).unwrap();
+            eprintln!(
+                "{name} at {deg:+} degrees: mean FLIP {:.4} over the image, {glass:.4} inside the glass; {} passes, {} draws",
+                m.flip_mean, first.work.passes, first.work.draws
+            );
+            assert!(m.flip_mean < whole_bound, "{name} at {deg}: {}", m.flip_mean);
+            assert!(glass < glass_bound, "{name} at {deg}: {glass}");
+        }
+    }
+}
