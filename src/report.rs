@@ -148,7 +148,7 @@ pub fn run(a: &ReportArgs) -> Result<(), Failure> {
     std::fs::create_dir_all(&a.out).map_err(|e| Failure(format!("{}: {e}", a.out.display())))?;
     let gpu = Gpu::new(Backend::Auto, None)?;
     let per_scene = plan.tracer_spp.len() + 1 + 2 * (plan.tolerances.len() + plan.iterations.len()) + 1;
-    let steps = names.len() * per_scene + plan.edges.len() + plan.resolutions.len() + 2;
+    let steps = names.len() * per_scene + plan.edges.len() + plan.resolutions.len() + 3;
     let bar = ProgressBar::new(steps as u64);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} {msg}")
@@ -281,13 +281,14 @@ pub fn run(a: &ReportArgs) -> Result<(), Failure> {
     bar.set_message("per-vertex error against iterations");
     md.push_str(&vertex_section(&plan, &a.out)?);
     bar.inc(1);
+    md.push_str(&moving_section(&gpu, &plan, &names, &bar)?);
     md.push_str(&cost_section(&gpu, &plan, &a.out, &bar)?);
     bar.set_message("stability table");
     md.push_str(&stability_section());
     bar.inc(1);
-    let _ = writeln!(md, "## 5. What each scene needed, and what was left out\n");
+    let _ = writeln!(md, "## 6. What each scene needed, and what was left out\n");
     md.push_str(&needs_md);
-    let _ = writeln!(md, "## 6. The machine\n\n{}\n", machine_block(&gpu));
+    let _ = writeln!(md, "## 7. The machine\n\n{}\n", machine_block(&gpu));
     let path = a.out.join("README.md");
     std::fs::write(&path, md).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     bar.finish_and_clear();
@@ -618,10 +619,66 @@ fn vertex_section(plan: &Plan, out: &Path) -> Result<String, Failure> {
     Ok(md)
 }
 
+/// What a user feels moving the camera: `vitreous bench` on every scene of the report.
+fn moving_section(gpu: &Gpu, plan: &Plan, names: &[String], bar: &ProgressBar) -> Result<String, Failure> {
+    use vitreous::bench::{BenchOptions, bench_scene};
+    let opts = BenchOptions {
+        frames: plan.frames.max(3),
+        width: plan.width,
+        height: plan.height,
+        trace_frames: 2,
+        ..BenchOptions::default()
+    };
+    let mut md = String::from(
+        "## 3. A moving camera
+
+",
+    );
+    let _ = writeln!(
+        md,
+        "`vitreous bench SCENE --frames {} --width {} --height {} --trace-frames {}`: the camera orbits the scene's target through {} degrees, every frame a new view, timed from the camera's change to the finished image (the view's preparation and the frame, one sample per pixel). The tracer at 1 sample per pixel on {} of the frames, and the renderer's mean FLIP against the tracer at {} x {} samples there, over the image and inside the glass.\n",
+        opts.frames,
+        opts.width,
+        opts.height,
+        opts.trace_frames,
+        opts.sweep_deg,
+        opts.trace_frames,
+        opts.trace_spp,
+        opts.trace_spp
+    );
+    let _ = writeln!(
+        md,
+        "| scene | frame ms (median, p95) | view's preparation ms | GPU frame ms | passes | draws | tracer 1 spp ms | tracer / frame | FLIP | FLIP in the glass |\n|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for name in names {
+        let scene = crate::commands::scene(name)?;
+        let mut progress = |what: &str| bar.set_message(format!("moving camera: {what}"));
+        let b = bench_scene(gpu, &scene, &opts, &mut progress)?;
+        let _ = writeln!(
+            md,
+            "| {} | {:.0} ({:.0}) | {:.0} | {:.1} | {} | {} | {:.0} | {:.2} | {:.4} | {} |",
+            b.scene,
+            b.frame_ms_median,
+            b.frame_ms_p95,
+            b.view_cpu_ms_median,
+            b.gpu_frame_ms_median,
+            b.passes,
+            b.draws,
+            b.trace_1spp_ms,
+            b.speedup_vs_trace,
+            b.flip_vs_trace,
+            b.flip_vs_trace_glass.map_or("-".into(), |g| format!("{g:.4}"))
+        );
+    }
+    md.push('\n');
+    bar.inc(1);
+    Ok(md)
+}
+
 /// Frame and solve time against vertices and against resolution.
 fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result<String, Failure> {
     let scene = assets::builtin(assets::DEFAULT_SCENE)?;
-    let mut md = String::from("## 3. Cost against size\n\n");
+    let mut md = String::from("## 4. Cost against size\n\n");
     let _ = writeln!(
         md,
         "The default scene (`{}`), its card tessellated uniformly (no adaptive refinement) to ever more vertices at {} x {}, then at the default tessellation against the image size (one sample per pixel). Medians of {} frames.\n",
@@ -770,7 +827,7 @@ fn stability_section() -> String {
     let reports = stability::run_all();
     let passed = reports.iter().filter(|r| r.passed()).count();
     let mut md = format!(
-        "## 4. Numerical stability\n\nThe `vitreous stability` table (seed {}): {passed} of {} rows pass. Each answer's eye ray is traced forward with exact Snell's law; the miss is relative to the path's length. The worst case of each row names its inputs, so that it can be rerun.\n\n",
+        "## 5. Numerical stability\n\nThe `vitreous stability` table (seed {}): {passed} of {} rows pass. Each answer's eye ray is traced forward with exact Snell's law; the miss is relative to the path's length. The worst case of each row names its inputs, so that it can be rerun.\n\n",
         stability::SEED,
         reports.len()
     );

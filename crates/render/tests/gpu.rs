@@ -525,9 +525,9 @@ fn gl_and_vulkan_give_the_same_image() {
         gl.describe(),
         m.flip_mean
     );
-    // The two rasterisers may round a few edge pixels differently; and wgpu's GL backend cannot
-    // blend f32 targets, so GL sums the layers in half floats where Vulkan (with
-    // FLOAT32_BLENDABLE) sums them in f32: a rounding of about a level, over the whole image.
+    // The two rasterisers may round a few edge pixels differently; and without FLOAT32_BLENDABLE
+    // (wgpu's GL backend) the image is kept in half floats where Vulkan keeps it in f32: a
+    // rounding of about a level, over the whole image.
     let same_sum = vk.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE)
         == gl.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE);
     let bar = if same_sum { 0.002 } else { 0.01 };

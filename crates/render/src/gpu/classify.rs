@@ -135,7 +135,15 @@ impl GlassClassifier {
             FresnelModel::Off => 2,
         };
         let [b, c, s] = kind_constants(prims);
-        let constants = [b, c, s, ("FRESNEL", model as f64)];
+        // Convex glass only (no hollow cylinder): the tree is a chain, followed without a stack.
+        let chain = prims.iter().all(super::prepare::is_solid);
+        let constants = [
+            b,
+            c,
+            s,
+            ("FRESNEL", model as f64),
+            ("CHAIN", if chain { 1.0 } else { 0.0 }),
+        ];
         let kinds: Vec<&str> = ["box", "cylinder", "ball"]
             .into_iter()
             .enumerate()
@@ -144,7 +152,11 @@ impl GlassClassifier {
             .collect();
         Self {
             pipeline: gpu.compute_variant("classify.wgsl", &constants),
-            variant: format!("classify.wgsl [{}; fresnel {fresnel:?}]", kinds.join(", ")),
+            variant: format!(
+                "classify.wgsl [{}; fresnel {fresnel:?}{}]",
+                kinds.join(", "),
+                if chain { "; chain" } else { "" }
+            ),
         }
     }
 

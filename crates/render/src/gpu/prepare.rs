@@ -303,9 +303,25 @@ pub fn classify_pixels(
     gpu: &Gpu,
     classifier: Option<&GlassClassifier>,
     scene: &Scene,
+    kept: Vec<KeptClass>,
+    width: u32,
+    height: u32,
+) -> Result<(Vec<u32>, Slots), GpuError> {
+    let mut laps = super::laps::Laps::new();
+    classify_pixels_timed(gpu, classifier, scene, kept, width, height, &mut laps)
+}
+
+/// [`classify_pixels`], its stages timed into `laps`: the GPU's classification ("pixel
+/// classification"), its read-back ("classification read-back") and the slots worked out from it
+/// on the CPU ("slots").
+pub fn classify_pixels_timed(
+    gpu: &Gpu,
+    classifier: Option<&GlassClassifier>,
+    scene: &Scene,
     mut kept: Vec<KeptClass>,
     width: u32,
     height: u32,
+    laps: &mut super::laps::Laps,
 ) -> Result<(Vec<u32>, Slots), GpuError> {
     let all = kept.len() + 2;
     // First pass: provisional slot k + 1 for kept class k.
@@ -326,7 +342,13 @@ pub fn classify_pixels(
             (all - 1) as u32,
             MIN_WEIGHT as f32,
         )?;
-        read_u32(gpu, &buf)?
+        gpu.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Work(e.to_string()))?;
+        laps.lap("pixel classification");
+        let read = read_u32(gpu, &buf)?;
+        laps.lap("classification read-back");
+        read
     } else {
         (0..width * height).flat_map(|_| pack(&[1.0], 1)).collect()
     };
@@ -408,6 +430,7 @@ pub fn classify_pixels(
     }
     active.push(taken[all - 1]);
     bounds.push(bounds_of[all - 1]);
+    laps.lap("slots");
     Ok((
         packed,
         Slots {

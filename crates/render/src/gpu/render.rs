@@ -175,8 +175,8 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     let classifier =
         (!prims.is_empty()).then(|| super::classify::GlassClassifier::new(gpu, &prims, scene.fresnel));
     laps.lap("pipelines");
-    let (weights, slots) = prepare::classify_pixels(gpu, classifier.as_ref(), scene, kept, w, h)?;
-    laps.lap("pixel classification");
+    let (weights, slots) =
+        prepare::classify_pixels_timed(gpu, classifier.as_ref(), scene, kept, w, h, &mut laps)?;
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     if slots.len() > MAX_SLOTS {
         return Err(GpuError::Limits(format!(
@@ -1162,6 +1162,9 @@ impl Raster {
             | wgpu::TextureUsages::COPY_SRC;
         let tex2d = |label: &str, format, usage| gpu.texture_2d(label, (w, h), format, usage);
         let background = slots.background();
+        // The image: the compositing sums the classes in f32 and writes the sum once, kept in f32
+        // where the device also blends f32 (as it did when each class was blended in), else in
+        // half floats.
         let sum_format = if dev.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
             wgpu::TextureFormat::Rgba32Float
         } else {
@@ -1316,13 +1319,20 @@ impl Raster {
                 atlas.pages, atlas.page_size.0, atlas.page_size.1, limits.max_texture_array_layers
             )));
         }
+        // wgpu's GL backend makes a texture of one layer a plain 2-D texture, which an array view
+        // (the compositing's) cannot read: there, one page is allocated as two.
+        let layers = if atlas.pages == 1 && gpu.info.backend == wgpu::Backend::Gl {
+            2
+        } else {
+            atlas.pages
+        };
         let pages = |label: &str, format, usage| {
             dev.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
                 size: wgpu::Extent3d {
                     width: atlas.page_size.0,
                     height: atlas.page_size.1,
-                    depth_or_array_layers: atlas.pages,
+                    depth_or_array_layers: layers,
                 },
                 mip_level_count: 1,
                 sample_count: 1,

@@ -117,15 +117,8 @@ fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
     return s;
 }
 
-@compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if gid.x >= params.width || gid.y >= params.height {
-        return;
-    }
-    acc_n = 0u;
-    let x = (2.0 * (f32(gid.x) + 0.5) / f32(params.width) - 1.0);
-    let y = (1.0 - 2.0 * (f32(gid.y) + 0.5) / f32(params.height));
-    let d0 = normalize(params.forward.xyz + x * params.right.xyz + y * params.up.xyz);
+// The eye ray's tree of branches, followed depth first with a stack: any glass.
+fn tree(d0: vec3<f32>) {
     var stack: array<Branch, 18>;
     var top = 1u;
     stack[0] = Branch(vec3<f32>(0.0), d0, 1.0, 0u, 0u, NO_SURFACE, 0u, NONE);
@@ -217,6 +210,158 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         } else if w_r > 0.0 {
             add(params.background, w_r);
         }
+    }
+}
+
+// The variant for convex glass only (no hollow cylinder): a branch that leaves a primitive does
+// not meet it again, so the tree is a chain inside the glass with a leaf at each exit, followed
+// without a stack. (Should rounding make a leaving branch meet its own primitive again, its light
+// goes to the background.)
+override CHAIN: bool = false;
+
+// The weights of the two branches at a surface: reflected, refracted (0 on total reflection).
+fn split(w: f32, cos_i: f32, n1: f32, n2: f32) -> vec2<f32> {
+    if FRESNEL == 2u {
+        return vec2<f32>(w, w);
+    }
+    let eta = n1 / n2;
+    let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * cos_i * cos_i;
+    if cos2_t < 0.0 {
+        return vec2<f32>(w, 0.0);
+    }
+    let r = reflectance(cos_i, n1, n2);
+    return vec2<f32>(w * r, w * (1.0 - r));
+}
+
+// A branch of primitive `prim` leaving its glass at o along d: its class's light, or the
+// background's where it meets a primitive again.
+fn leave(prim: u32, code: u32, len: u32, o: vec3<f32>, d: vec3<f32>, from_face: u32, w: f32) {
+    if w <= 0.0 {
+        return;
+    }
+    if w < params.min_weight {
+        add(params.background, w);
+        return;
+    }
+    for (var k = 0u; k < params.prims; k++) {
+        var leaving = NO_SURFACE;
+        if k == prim { leaving = from_face; }
+        if first_hit(prims[k], o, d, leaving).face != NO_SURFACE {
+            if k == prim && len >= params.max_events {
+                continue;
+            }
+            add(params.background, w);
+            return;
+        }
+    }
+    add(slot_of(prim, code, len), w);
+}
+
+fn chain(d0: vec3<f32>) {
+    // The eye ray's first surface.
+    var h = no_hit();
+    var hp = NONE;
+    for (var k = 0u; k < params.prims; k++) {
+        let hk = first_hit(prims[k], vec3<f32>(0.0), d0, NO_SURFACE);
+        if hk.face != NO_SURFACE && hk.t < h.t {
+            h = hk;
+            hp = k;
+        }
+    }
+    if hp == NONE {
+        add(0u, 1.0);
+        return;
+    }
+    let pr = prims[hp];
+    var o = vec3<f32>(0.0);
+    var d = d0;
+    var w = 1.0;
+    var code = 0u;
+    var len = 0u;
+    var p13 = 1u;
+    var in_glass = false;
+    loop {
+        if len >= params.max_events {
+            add(slot_of(hp, code, len), w);
+            return;
+        }
+        o = o + h.t * d;
+        var n1 = pr.index.y;
+        var n2 = pr.index.x;
+        if in_glass {
+            n1 = pr.index.x;
+            n2 = pr.index.y;
+        }
+        var m = h.normal;
+        var ci = -dot(d, m);
+        if ci < 0.0 {
+            m = -m;
+            ci = -ci;
+        }
+        let eta = n1 / n2;
+        let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * ci * ci;
+        let tir = cos2_t < 0.0;
+        let ws = split(w, abs(dot(d, h.normal)), n1, n2);
+        let refl_code = code + (2u * h.face + 2u) * p13;
+        let refr_code = code + (2u * h.face + 1u) * p13;
+        let r_dir = normalize(d - 2.0 * dot(d, h.normal) * h.normal);
+        var t_dir = d;
+        if !tir {
+            t_dir = normalize(eta * d + (eta * ci - sqrt(cos2_t)) * m);
+        }
+        // The branch that leaves the glass, and the one that goes on inside it.
+        var go = r_dir;
+        var go_w = ws.x;
+        var go_code = refl_code;
+        if in_glass {
+            if !tir {
+                leave(hp, refr_code, len + 1u, o, t_dir, h.face, ws.y);
+            }
+        } else {
+            leave(hp, refl_code, len + 1u, o, r_dir, h.face, ws.x);
+            if tir {
+                return;
+            }
+            go = t_dir;
+            go_w = ws.y;
+            go_code = refr_code;
+        }
+        if go_w <= 0.0 {
+            return;
+        }
+        if go_w < params.min_weight {
+            add(params.background, go_w);
+            return;
+        }
+        let face = h.face;
+        d = go;
+        w = go_w;
+        code = go_code;
+        len += 1u;
+        p13 *= 13u;
+        in_glass = true;
+        h = first_hit(pr, o, d, face);
+        if h.face == NO_SURFACE {
+            // Rounding: inside the glass and nothing met.
+            add(slot_of(hp, code, len), w);
+            return;
+        }
+    }
+}
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if gid.x >= params.width || gid.y >= params.height {
+        return;
+    }
+    acc_n = 0u;
+    let x = (2.0 * (f32(gid.x) + 0.5) / f32(params.width) - 1.0);
+    let y = (1.0 - 2.0 * (f32(gid.y) + 0.5) / f32(params.height));
+    let d0 = normalize(params.forward.xyz + x * params.right.xyz + y * params.up.xyz);
+    if CHAIN {
+        chain(d0);
+    } else {
+        tree(d0);
     }
     // The PARTS heaviest, the rest to the background.
     let base = (gid.y * params.width + gid.x) * PARTS;
