@@ -250,7 +250,7 @@ pub fn bench_scene(
         passes.push(t.work.passes as f64);
         draws.push(t.work.draws as f64);
         tris.push(t.work.triangles as f64);
-        drawn.push(r.classes().iter().filter(|c| c.4).count() as f64);
+        drawn.push(r.classes().iter().filter(|c| c.drawn).count() as f64);
         if traced.contains(&i) {
             images.push((i, r.image(gpu)?.rgba));
         }

@@ -441,8 +441,8 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             _ => frame
                 .classes
                 .iter()
-                .find(|c| c.0 == id)
-                .map_or(format!("class {id}"), |c| c.1.clone()),
+                .find(|c| c.id == id)
+                .map_or(format!("class {id}"), |c| c.label.clone()),
         }
     };
     if let Some(path) = &a.classes {
@@ -457,8 +457,8 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "backend": format!("{:?}", gpu.info.backend),
             "width": a.width,
             "height": a.height,
-            "classes": frame.classes.iter().map(|(id, label, tris, on_gpu, drawn)| serde_json::json!({
-                "id": id, "label": label, "triangles": tris, "solved_on_gpu": on_gpu, "drawn": drawn,
+            "classes": frame.classes.iter().map(|c| serde_json::json!({
+                "id": c.id, "label": c.label, "triangles": c.triangles, "solved_on_gpu": c.solved_on_gpu, "drawn": c.drawn,
             })).collect::<Vec<_>>(),
             "tessellated_triangles": frame.tessellated_triangles,
             "shader_variants": frame.shaders,
@@ -491,7 +491,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             a.width,
             a.height,
             frame.classes.len(),
-            frame.classes.iter().filter(|c| c.4).count(),
+            frame.classes.iter().filter(|c| c.drawn).count(),
             frame.tessellated_triangles,
             a.repeat,
             times.first().map_or("none", |t| t.source.name()),

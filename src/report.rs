@@ -452,8 +452,8 @@ fn write_needs_section(
             let _ = writeln!(md, "  - {n}: {r}");
         }
     }
-    let drawn = frame.classes.iter().filter(|c| c.4).count();
-    let gpu_solved = frame.classes.iter().filter(|c| c.3).count();
+    let drawn = frame.classes.iter().filter(|c| c.drawn).count();
+    let gpu_solved = frame.classes.iter().filter(|c| c.solved_on_gpu).count();
     let before: usize = scene.meshes.iter().map(|m| m.indices.len()).sum();
     let _ = writeln!(
         md,

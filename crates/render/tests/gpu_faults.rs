@@ -183,7 +183,7 @@ fn the_largest_number_of_events_cuts_the_classes() {
         },
     )
     .unwrap();
-    let labels: Vec<&str> = one.classes().iter().map(|c| c.1.as_str()).collect();
+    let labels: Vec<&str> = one.classes().iter().map(|c| c.label.as_str()).collect();
     assert!(labels.iter().any(|l| l.starts_with("reflect(")), "{labels:?}");
     assert!(labels.iter().all(|l| !l.contains('>')), "{labels:?}");
     assert!(one.left_out()[0].contains("more than 1 events"));

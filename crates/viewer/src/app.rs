@@ -709,7 +709,12 @@ impl App {
             let mask = self.visible_mask(p);
             let _ = self.tx.send(Command::Visible(mask));
         }
-        let unseen: Vec<&str> = p.classes.iter().filter(|c| !c.4).map(|c| c.1.as_str()).collect();
+        let unseen: Vec<&str> = p
+            .classes
+            .iter()
+            .filter(|c| !c.drawn)
+            .map(|c| c.label.as_str())
+            .collect();
         egui::CollapsingHeader::new(format!("pruned and unseen ({})", p.pruned.len() + unseen.len())).show(
             ui,
             |ui| {

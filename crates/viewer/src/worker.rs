@@ -46,7 +46,7 @@ pub struct Prepared {
     /// Per slot, its share of the samples and its mean weight.
     pub shares: Vec<(f64, f64)>,
     /// Every kept class: id, label, triangles, solved on the GPU, drawn.
-    pub classes: Vec<(u32, String, usize, bool, bool)>,
+    pub classes: Vec<vitreous_render::gpu::render::ClassRow>,
     /// The classes the listing prunes, with the reason.
     pub pruned: Vec<(String, String)>,
     /// What the renderer leaves out.

@@ -10,6 +10,7 @@ pub mod laps;
 pub mod pipelines;
 pub mod prepare;
 pub mod present;
+mod raster;
 pub mod render;
 pub mod solve;
 mod tessellate;
