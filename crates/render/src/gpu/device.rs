@@ -253,12 +253,24 @@ impl Gpu {
         format: wgpu::TextureFormat,
         usage: wgpu::TextureUsages,
     ) -> wgpu::Texture {
+        self.texture_layers(label, (width, height), 1, format, usage)
+    }
+
+    /// A 2-D texture of `layers` layers, one mip level, one sample.
+    pub fn texture_layers(
+        &self,
+        label: &str,
+        (width, height): (u32, u32),
+        layers: u32,
+        format: wgpu::TextureFormat,
+        usage: wgpu::TextureUsages,
+    ) -> wgpu::Texture {
         self.device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
             size: wgpu::Extent3d {
                 width,
                 height,
-                depth_or_array_layers: 1,
+                depth_or_array_layers: layers,
             },
             mip_level_count: 1,
             sample_count: 1,

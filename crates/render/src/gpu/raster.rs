@@ -400,22 +400,8 @@ impl Raster {
         } else {
             atlas.pages
         };
-        let pages = |label: &str, format, usage| {
-            dev.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: atlas.page_size.0,
-                    height: atlas.page_size.1,
-                    depth_or_array_layers: layers,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
+        let pages =
+            |label: &str, format, usage| gpu.texture_layers(label, atlas.page_size, layers, format, usage);
         let layer = pages("class layers", hdr, usage_rt);
         let layer_depth = pages(
             "class layers' depth",

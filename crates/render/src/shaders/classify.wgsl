@@ -159,43 +159,17 @@ fn tree(d0: vec3<f32>) {
             continue;
         }
         let o = b.o + h.t * b.d;
-        let pr = prims[hp];
-        var n1 = pr.index.y;
-        var n2 = pr.index.x;
-        if b.in_glass == 1u {
-            n1 = pr.index.x;
-            n2 = pr.index.y;
-        }
-        let cos_i = abs(dot(b.d, h.normal));
+        let n = sides(prims[hp], b.in_glass == 1u);
         // Refraction (vector Snell) unless total internal reflection.
-        var m = h.normal;
-        var ci = -dot(b.d, m);
-        if ci < 0.0 {
-            m = -m;
-            ci = -ci;
-        }
-        let eta = n1 / n2;
-        let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * ci * ci;
-        var r = 1.0;
-        if FRESNEL == 2u {
-            r = 1.0;
-        } else {
-            r = reflectance(cos_i, n1, n2);
-        }
-        let tir = cos2_t < 0.0;
-        var w_r = b.w * r;
-        var w_t = b.w * (1.0 - r);
-        if FRESNEL == 2u {
-            w_r = b.w;
-            w_t = b.w;
-        }
-        if tir {
-            w_r = b.w;
-        }
+        let c = crossing(b.d, h.normal, n.x, n.y);
+        let tir = c.cos2_t < 0.0;
+        let ws = split(b.w, c, n.x, n.y);
+        let w_r = ws.x;
+        let w_t = ws.y;
         let refl_code = b.code + (2u * h.face + 2u) * pow13[b.len];
         let refr_code = b.code + (2u * h.face + 1u) * pow13[b.len];
         if !tir {
-            let t_dir = normalize(eta * b.d + (eta * ci - sqrt(cos2_t)) * m);
+            let t_dir = refracted(b.d, c);
             if w_t >= params.min_weight && w_t > 0.0 && top < 18u {
                 stack[top] = Branch(o, t_dir, w_t, refr_code, b.len + 1u, h.face, 1u - b.in_glass, hp);
                 top += 1u;
@@ -219,17 +193,16 @@ fn tree(d0: vec3<f32>) {
 // goes to the background.)
 override CHAIN: bool = false;
 
-// The weights of the two branches at a surface: reflected, refracted (0 on total reflection).
-fn split(w: f32, cos_i: f32, n1: f32, n2: f32) -> vec2<f32> {
+// The weights of a branch's two continuations at a crossing from n1 into n2: reflected,
+// refracted (0 on total reflection; both the branch's with Fresnel off).
+fn split(w: f32, c: Crossing, n1: f32, n2: f32) -> vec2<f32> {
     if FRESNEL == 2u {
         return vec2<f32>(w, w);
     }
-    let eta = n1 / n2;
-    let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * cos_i * cos_i;
-    if cos2_t < 0.0 {
+    if c.cos2_t < 0.0 {
         return vec2<f32>(w, 0.0);
     }
-    let r = reflectance(cos_i, n1, n2);
+    let r = reflectance(c.ci, n1, n2);
     return vec2<f32>(w * r, w * (1.0 - r));
 }
 
@@ -286,28 +259,16 @@ fn chain(d0: vec3<f32>) {
             return;
         }
         o = o + h.t * d;
-        var n1 = pr.index.y;
-        var n2 = pr.index.x;
-        if in_glass {
-            n1 = pr.index.x;
-            n2 = pr.index.y;
-        }
-        var m = h.normal;
-        var ci = -dot(d, m);
-        if ci < 0.0 {
-            m = -m;
-            ci = -ci;
-        }
-        let eta = n1 / n2;
-        let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * ci * ci;
-        let tir = cos2_t < 0.0;
-        let ws = split(w, abs(dot(d, h.normal)), n1, n2);
+        let n = sides(pr, in_glass);
+        let c = crossing(d, h.normal, n.x, n.y);
+        let tir = c.cos2_t < 0.0;
+        let ws = split(w, c, n.x, n.y);
         let refl_code = code + (2u * h.face + 2u) * p13;
         let refr_code = code + (2u * h.face + 1u) * p13;
         let r_dir = normalize(d - 2.0 * dot(d, h.normal) * h.normal);
         var t_dir = d;
         if !tir {
-            t_dir = normalize(eta * d + (eta * ci - sqrt(cos2_t)) * m);
+            t_dir = refracted(d, c);
         }
         // The branch that leaves the glass, and the one that goes on inside it.
         var go = r_dir;

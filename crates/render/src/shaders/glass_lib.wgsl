@@ -37,6 +37,41 @@ fn comp(v: vec3<f32>, i: u32) -> f32 {
     return v.z;
 }
 
+// A surface met along d from index n1 into n2: the normal turned to face the ray, the cosine of
+// incidence, eta = n1 / n2 and cos^2 of the refraction angle, (1 - eta)(1 + eta) + eta^2 cos^2,
+// free of cancellation at grazing incidence (below 0: total internal reflection).
+struct Crossing {
+    m: vec3<f32>,
+    ci: f32,
+    eta: f32,
+    cos2_t: f32,
+}
+
+fn crossing(d: vec3<f32>, normal: vec3<f32>, n1: f32, n2: f32) -> Crossing {
+    var m = normal;
+    var ci = -dot(d, m);
+    if ci < 0.0 {
+        m = -m;
+        ci = -ci;
+    }
+    let eta = n1 / n2;
+    return Crossing(m, ci, eta, (1.0 - eta) * (1.0 + eta) + eta * eta * ci * ci);
+}
+
+// The refracted direction (vector Snell's law), where there is one (cos2_t >= 0).
+fn refracted(d: vec3<f32>, c: Crossing) -> vec3<f32> {
+    return normalize(c.eta * d + (c.eta * c.ci - sqrt(c.cos2_t)) * c.m);
+}
+
+// The indices either side of primitive p's surface for a ray in its glass or outside it: the
+// ray's own (n1), then the other (n2).
+fn sides(p: Prim, in_glass: bool) -> vec2<f32> {
+    if in_glass {
+        return p.index.xy;
+    }
+    return p.index.yx;
+}
+
 struct Hit {
     t: f32,
     face: u32,

@@ -60,24 +60,12 @@ fn follow(c: u32, d0: vec3<f32>, m: vec3<f32>) -> Followed {
         if (ev >> 8u) != 0u {
             d = normalize(d - 2.0 * dot(d, h.normal) * h.normal);
         } else {
-            var n1 = p.index.y;
-            var n2 = p.index.x;
-            if in_glass {
-                n1 = p.index.x;
-                n2 = p.index.y;
-            }
-            var nrm = h.normal;
-            var ci = -dot(d, nrm);
-            if ci < 0.0 {
-                nrm = -nrm;
-                ci = -ci;
-            }
-            let eta = n1 / n2;
-            let cos2_t = (1.0 - eta) * (1.0 + eta) + eta * eta * ci * ci;
-            if cos2_t < 0.0 {
+            let n = sides(p, in_glass);
+            let c = crossing(d, h.normal, n.x, n.y);
+            if c.cos2_t < 0.0 {
                 return f;
             }
-            d = normalize(eta * d + (eta * ci - sqrt(cos2_t)) * nrm);
+            d = refracted(d, c);
             in_glass = !in_glass;
         }
         from_face = surface;
