@@ -485,7 +485,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         println!("{out}");
     } else {
         println!(
-            "{} on {}: {}x{}, {} classes kept, {} drawn, {} triangles; medians of {} frames ({}): solve {:.1} ms, classify {:.1} ms, raster {:.1} ms, total {:.1} ms (prepared in {:.0} ms) -> {}",
+            "{} on {}: {}x{}, {} classes kept, {} drawn, {} triangles; first frame {:.1} ms ({} passes, {} draws, {} submit); every stage again, medians of {} frames ({}): solve {:.1} ms, raster {:.1} ms, total {:.1} ms (prepared in {:.0} ms) -> {}",
             scene.name,
             gpu.describe(),
             a.width,
@@ -493,10 +493,13 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             frame.classes.len(),
             frame.classes.iter().filter(|c| c.drawn).count(),
             frame.tessellated_triangles,
+            first.wall_ms,
+            first.work.passes,
+            first.work.draws,
+            first.work.submits,
             a.repeat,
             times.first().map_or("none", |t| t.source.name()),
             solve_ms,
-            classify_ms,
             raster_ms,
             total_ms,
             prepare_ms,
