@@ -446,7 +446,8 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         laps,
         // The stack classes are solved; the shooting refines from the core's answers.
         stale: Stale {
-            solve: shoot_now.into(),
+            stack: false.into(),
+            shoot: shoot_now.into(),
             raster: true.into(),
         },
     })
@@ -589,8 +590,10 @@ pub struct FrameWork {
 /// Which of a frame's stages must run again (set when what they depend on changes).
 #[derive(Debug, Default)]
 struct Stale {
-    /// The GPU solves (the stack classes and the shooting).
-    solve: std::sync::atomic::AtomicBool,
+    /// The stack classes' solve.
+    stack: std::sync::atomic::AtomicBool,
+    /// The refinement of the other classes by shooting.
+    shoot: std::sync::atomic::AtomicBool,
     /// The class layers and their compositing.
     raster: std::sync::atomic::AtomicBool,
 }
@@ -623,14 +626,10 @@ impl Renderer {
     /// what they depend on had changed.
     pub fn invalidate(&self) {
         use std::sync::atomic::Ordering::Relaxed;
-        self.stale.solve.store(self.solves_per_frame(), Relaxed);
+        let compute = self.mode == Mode::Compute;
+        self.stale.stack.store(compute && self.compute.is_some(), Relaxed);
+        self.stale.shoot.store(compute && self.shoot.is_some(), Relaxed);
         self.stale.raster.store(true, Relaxed);
-    }
-
-    /// Whether a frame has GPU solves to run: the refinement by shooting, the stack solve in
-    /// [`Mode::Compute`].
-    fn solves_per_frame(&self) -> bool {
-        self.mode == Mode::Compute && (self.compute.is_some() || self.shoot.is_some())
     }
 
     fn frame_unchecked(&self, gpu: &Gpu, by_stage: bool) -> Result<Timing, GpuError> {
@@ -642,14 +641,21 @@ impl Renderer {
                 .map_err(|e| GpuError::Work(e.to_string()))
         };
         let t0 = Instant::now();
-        let solve = self.stale.solve.swap(false, Relaxed) && self.solves_per_frame();
+        let compute = self.mode == Mode::Compute;
+        let stack = self
+            .compute
+            .as_ref()
+            .filter(|_| self.stale.stack.swap(false, Relaxed) && compute);
+        let shoot = self
+            .shoot
+            .as_ref()
+            .filter(|_| self.stale.shoot.swap(false, Relaxed) && compute);
+        let solve = stack.is_some() || shoot.is_some();
         let raster = self.stale.raster.swap(false, Relaxed);
         let mut work = FrameWork::default();
         let mut enc = gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        let shoot = self.shoot.as_ref().filter(|_| solve);
-        let stack = self.compute.as_ref().filter(|_| solve);
         if let Some(c) = stack {
             c.solver.encode(
                 gpu,
