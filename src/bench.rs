@@ -93,7 +93,7 @@ pub struct SceneBench {
     pub view_cpu_ms_median: f64,
     /// The frame on the GPU after the preparation: median, ms.
     pub gpu_frame_ms_median: f64,
-    /// The view's preparation by stage: medians, ms (`Renderer::prepare_laps`).
+    /// The view's preparation by stage: medians, ms (`Renderer::prepare_stages`).
     pub view_stages_ms: std::collections::BTreeMap<String, f64>,
     /// The first view's preparation, when the device compiles its pipelines, ms.
     pub first_view_ms: f64,
@@ -240,11 +240,8 @@ pub fn bench_scene(
         let t = r.frame(gpu)?;
         frame_ms.push(start.elapsed().as_secs_f64() * 1e3);
         view_ms.push(prepared);
-        for stage in r.prepare_laps().iter().map(|l| l.stage) {
-            let e = stages.entry(stage.to_string()).or_default();
-            if e.len() < i + 1 {
-                e.push(r.prepare_stage_ms(stage));
-            }
+        for l in r.prepare_stages() {
+            stages.entry(l.stage.to_string()).or_default().push(l.ms);
         }
         gpu_ms.push(t.wall_ms);
         passes.push(t.work.passes as f64);

@@ -325,17 +325,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() { 0.0 } else { v[v.len() / 2] }
 }
 
-/// A preparation's stages as a JSON object: milliseconds by stage (stages that ran more than
-/// once summed), in the order they first ran.
-fn prepare_stages(laps: &[vitreous::render::gpu::laps::Lap]) -> serde_json::Value {
-    let mut out = serde_json::Map::new();
-    for l in laps {
-        let e = out.entry(l.stage).or_insert(serde_json::json!(0.0));
-        *e = serde_json::json!(e.as_f64().unwrap_or(0.0) + l.ms);
-    }
-    serde_json::Value::Object(out)
-}
-
 /// Runs `vitreous render`.
 pub fn render(a: &RenderArgs) -> Result<(), Failure> {
     use vitreous::render::gpu::{Backend, Gpu, render::RenderOptions};
@@ -475,7 +464,11 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "draws": first.work.draws,
             "submits": first.work.submits,
             "prepare_ms": prepare_ms,
-            "prepare_stages": prepare_stages(renderer.prepare_laps()),
+            "prepare_stages": renderer
+                .prepare_stages()
+                .iter()
+                .map(|l| (l.stage.to_string(), serde_json::json!(l.ms)))
+                .collect::<serde_json::Map<_, _>>(),
             "mode": a.mode,
             "fresnel_weights": a.fresnel_weights,
             "iterations": a.iterations,

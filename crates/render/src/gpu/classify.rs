@@ -191,28 +191,6 @@ impl GlassClassifier {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        self.run_into(
-            gpu, prims, camera, width, height, slots, background, min_weight, &out, None,
-        );
-        Ok(out)
-    }
-
-    /// [`GlassClassifier::run`] into a buffer of the caller's (at least `width * height * PARTS`
-    /// `u32`s, with `STORAGE` usage), with the pass's timestamps where given.
-    #[allow(clippy::too_many_arguments)]
-    pub fn run_into(
-        &self,
-        gpu: &Gpu,
-        prims: &[Primitive],
-        camera: &Camera,
-        width: u32,
-        height: u32,
-        slots: &[(usize, ClassKey, u32)],
-        background: u32,
-        min_weight: f32,
-        out: &wgpu::Buffer,
-        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
-    ) {
         let mut table = vec![u32::MAX; CODES * prims.len().max(1)];
         let mut deep: Vec<[u32; 4]> = Vec::new();
         for (p, key, slot) in slots {
@@ -270,7 +248,7 @@ impl GlassClassifier {
             contents: bytemuck::cast_slice(&deep),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let entries: Vec<wgpu::BindGroupEntry> = [&ub, &tb, out, &pb, &db]
+        let entries: Vec<wgpu::BindGroupEntry> = [&ub, &tb, &out, &pb, &db]
             .iter()
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry {
@@ -289,13 +267,14 @@ impl GlassClassifier {
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("classify"),
-                timestamp_writes: timestamps,
+                timestamp_writes: None,
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(width.div_ceil(8), height.div_ceil(8), 1);
         }
         gpu.queue.submit([enc.finish()]);
+        Ok(out)
     }
 }
 

@@ -43,9 +43,16 @@ impl Laps {
         self.last = now;
     }
 
-    /// The laps so far.
-    pub fn laps(&self) -> &[Lap] {
-        &self.laps
+    /// Each stage once, its laps summed, in the order the stages first ran.
+    pub fn by_stage(&self) -> Vec<Lap> {
+        let mut out: Vec<Lap> = Vec::new();
+        for l in &self.laps {
+            match out.iter_mut().find(|o| o.stage == l.stage) {
+                Some(o) => o.ms += l.ms,
+                None => out.push(*l),
+            }
+        }
+        out
     }
 
     /// The milliseconds of the stages named `stage`.
@@ -56,5 +63,28 @@ impl Laps {
     /// The milliseconds of every stage.
     pub fn total_ms(&self) -> f64 {
         self.laps.iter().map(|l| l.ms).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stages_that_ran_twice_are_summed_in_first_order() {
+        let laps = Laps {
+            last: Instant::now(),
+            laps: vec![
+                Lap { stage: "b", ms: 1.0 },
+                Lap { stage: "a", ms: 2.0 },
+                Lap { stage: "b", ms: 4.0 },
+            ],
+        };
+        assert_eq!(
+            laps.by_stage(),
+            vec![Lap { stage: "b", ms: 5.0 }, Lap { stage: "a", ms: 2.0 }]
+        );
+        assert_eq!(laps.ms("b"), 5.0);
+        assert_eq!(laps.total_ms(), 7.0);
     }
 }

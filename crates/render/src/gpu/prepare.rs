@@ -87,14 +87,6 @@ impl Slots {
             self.class(slot).map_or(crate::reference::OTHER, |c| c.id)
         }
     }
-
-    /// The (primitive, key, slot) table of the drawn classes, for the GPU classifier.
-    pub fn table(&self) -> Vec<(usize, ClassKey, u32)> {
-        self.kept
-            .iter()
-            .filter_map(|c| c.slot.map(|s| (c.prim, c.key, s)))
-            .collect()
-    }
 }
 
 /// `true` when the primitive is solid glass: a class with an odd number of refractions ends in

@@ -229,7 +229,6 @@ impl Raster {
         } else {
             "mesh.wgsl"
         };
-        laps.lap("buffers");
         let hdr = wgpu::TextureFormat::Rgba16Float;
         let usage_rt = wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
@@ -471,6 +470,7 @@ impl Raster {
             },
             ..Default::default()
         };
+        laps.lap("buffers and draw lists");
         // Compiled once per device: keyed by the shader, its constants and the target formats.
         let mesh_key = format!(
             "{} {hdr:?}",

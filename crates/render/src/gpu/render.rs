@@ -6,7 +6,7 @@
 //!   every sample's eye ray (a compute pass, read back to give slots only to the classes some ray
 //!   takes), the adaptive tessellation, the virtual vertices (the parallel-stack classes by a
 //!   compute pass, the others by the core on the CPU), each class layer's tile of the atlas
-//!   (`atlas.rs`) and the triangles that can land in it. [`Renderer::prepare_laps`] times each step.
+//!   (`atlas.rs`) and the triangles that can land in it. [`Renderer::prepare_stages`] times each step.
 //! - Frame ([`Renderer::frame`]): one command buffer and one submit, running only what changed:
 //!   the refinement of the curved classes by shooting (first frame), one render pass per atlas
 //!   page drawing every shown class's virtual meshes into its tile, and one compositing pass that
@@ -125,7 +125,8 @@ pub struct Frame {
     pub left_out: Vec<String>,
     /// Milliseconds: solving the virtual vertices (GPU and CPU), classifying, rasterising.
     pub solve_ms: f64,
-    /// Classifying the pixels.
+    /// Classifying the pixels in the frame: 0 (the view's preparation classifies them, and its
+    /// time is in `solve_ms`).
     pub classify_ms: f64,
     /// Rasterising and compositing.
     pub raster_ms: f64,
@@ -366,7 +367,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             classes: shoot_classes.len() as u32,
         }
     });
-    laps.lap("pipelines");
+    laps.lap("solver set-up");
     let compute = (!stack.is_empty()).then(|| StackFrame {
         solver,
         data: init("stack classes", bytemuck::cast_slice(&data)),
@@ -556,7 +557,8 @@ impl TimingSource {
 pub struct Timing {
     /// The virtual vertices of the stack classes (compute pass).
     pub solve_ms: f64,
-    /// The per-pixel classification (compute pass; none for curved glass, classified once).
+    /// The per-pixel classification: 0, as it runs once per view in the preparation
+    /// ([`Renderer::prepare_stages`]), not in a frame.
     pub classify_ms: f64,
     /// The class layers and their compositing.
     pub raster_ms: f64,
@@ -820,9 +822,10 @@ impl Renderer {
         self.init_ms
     }
 
-    /// The preparation's stages and their CPU milliseconds, in order.
-    pub fn prepare_laps(&self) -> &[super::laps::Lap] {
-        self.laps.laps()
+    /// The preparation's stages and their CPU milliseconds, each stage once (summed where it ran
+    /// more than once), in the order they first ran.
+    pub fn prepare_stages(&self) -> Vec<super::laps::Lap> {
+        self.laps.by_stage()
     }
 
     /// The milliseconds of the preparation's stages named `stage` ("pixel classification", ...).

@@ -53,15 +53,6 @@ impl Timer {
         })
     }
 
-    /// Writes for a compute pass: stamps `2 stage` and `2 stage + 1`.
-    pub fn compute(&self, stage: u32) -> wgpu::ComputePassTimestampWrites<'_> {
-        wgpu::ComputePassTimestampWrites {
-            query_set: &self.set,
-            beginning_of_pass_write_index: Some(2 * stage),
-            end_of_pass_write_index: Some(2 * stage + 1),
-        }
-    }
-
     /// Writes for one of a stage's compute passes: its beginning, its end, or both.
     pub fn compute_part(&self, stage: u32, begin: bool, end: bool) -> wgpu::ComputePassTimestampWrites<'_> {
         wgpu::ComputePassTimestampWrites {
