@@ -143,6 +143,7 @@ impl GlassClassifier {
             s,
             ("FRESNEL", model as f64),
             ("CHAIN", if chain { 1.0 } else { 0.0 }),
+            ("SEVERAL", if prims.len() > 1 { 1.0 } else { 0.0 }),
         ];
         let kinds: Vec<&str> = ["box", "cylinder", "ball"]
             .into_iter()

@@ -5,9 +5,10 @@
 // primitive and its event sequence, coded as sum_i digit_i 13^i with digit = 2 surface + (1 if
 // reflect) + 1, and looked up in `slots` at prim * 13^4 + code for up to 4 events, in the short
 // list `deep` (prim, code, slot) for up to 8; a branch whose class is not drawn,
-// or whose path goes on to a second primitive, goes to the background slot. Each pixel writes its
-// `PARTS` heaviest slots packed as `slot << 16 | weight * 65535` (0xffffffff: none), as
-// `composite.wgsl` reads them. `glass_lib.wgsl` (appended) has the primitives.
+// or whose path goes on to a second primitive, goes to the background slot. Each pixel writes up
+// to `PARTS - 1` slots packed as `slot << 16 | weight * 65535` in the order its branches end (the
+// heaviest kept where more end), then the background's, then 0xffffffff: as `composite.wgsl`
+// reads them. `glass_lib.wgsl` (appended) has the primitives.
 
 // The variant: the kinds of primitive the scene has (`glass_lib.wgsl`), and the Fresnel model
 // (0 exact, 1 Schlick, 2 off: every event weighs 1 and no reflectance is computed).
@@ -69,32 +70,45 @@ struct Branch {
     prim: u32,
 }
 
-var<private> acc_slot: array<u32, 16>;
-var<private> acc_w: array<f32, 16>;
-var<private> acc_n: u32;
+// The pixel's output: its entries are written as its branches leave the glass. Each class has
+// its own slot, and a branch's class is its event sequence, so no slot but the background's is
+// met twice in a pixel: the background's light is summed in `rest`, every other branch takes the
+// next entry. (No private array: llvmpipe indexes one by a ladder of branches.)
+var<private> base: u32;
+var<private> n_out: u32;
+var<private> rest: f32;
+
+fn quantize(w: f32) -> u32 {
+    return u32(round(clamp(w, 0.0, 1.0) * 65535.0));
+}
 
 fn add(slot: u32, w: f32) {
-    for (var k = 0u; k < acc_n; k++) {
-        if acc_slot[k] == slot {
-            acc_w[k] += w;
-            return;
-        }
-    }
-    if acc_n < 16u {
-        acc_slot[acc_n] = slot;
-        acc_w[acc_n] = w;
-        acc_n += 1u;
+    if slot == params.background {
+        rest += w;
         return;
     }
-    // Full (not reached with 4 events): the background carries it.
-    for (var k = 0u; k < acc_n; k++) {
-        if acc_slot[k] == params.background {
-            acc_w[k] += w;
-            return;
+    let e = (slot << 16u) | quantize(w);
+    if n_out < PARTS - 1u {
+        parts[base + n_out] = e;
+        n_out += 1u;
+        return;
+    }
+    // Full: the lightest of the entries and this one goes to the background.
+    var light = 0u;
+    var lw = 0x10000u;
+    for (var k = 0u; k < PARTS - 1u; k++) {
+        let q = parts[base + k] & 0xffffu;
+        if q < lw {
+            lw = q;
+            light = k;
         }
     }
-    acc_slot[15] = params.background;
-    acc_w[15] += w;
+    if (e & 0xffffu) > lw {
+        parts[base + light] = e;
+        rest += f32(lw) / 65535.0;
+    } else {
+        rest += w;
+    }
 }
 
 fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
@@ -192,6 +206,8 @@ fn tree(d0: vec3<f32>) {
 // without a stack. (Should rounding make a leaving branch meet its own primitive again, its light
 // goes to the background.)
 override CHAIN: bool = false;
+// More than one primitive: a branch that leaves one may meet another.
+override SEVERAL: bool = true;
 
 // The weights of a branch's two continuations at a crossing from n1 into n2: reflected,
 // refracted (0 on total reflection; both the branch's with Fresnel off).
@@ -207,8 +223,8 @@ fn split(w: f32, c: Crossing, n1: f32, n2: f32) -> vec2<f32> {
 }
 
 // A branch of primitive `prim` leaving its glass at o along d: its class's light, or the
-// background's where it meets a primitive again.
-fn leave(prim: u32, code: u32, len: u32, o: vec3<f32>, d: vec3<f32>, from_face: u32, w: f32) {
+// background's where it meets another primitive (convex glass is not met again).
+fn leave(prim: u32, code: u32, len: u32, o: vec3<f32>, d: vec3<f32>, w: f32) {
     if w <= 0.0 {
         return;
     }
@@ -216,48 +232,30 @@ fn leave(prim: u32, code: u32, len: u32, o: vec3<f32>, d: vec3<f32>, from_face: 
         add(params.background, w);
         return;
     }
-    for (var k = 0u; k < params.prims; k++) {
-        var leaving = NO_SURFACE;
-        if k == prim { leaving = from_face; }
-        if first_hit(prims[k], o, d, leaving).face != NO_SURFACE {
-            if k == prim && len >= params.max_events {
-                continue;
+    if SEVERAL {
+        for (var k = 0u; k < params.prims; k++) {
+            if k != prim && first_hit(prims[k], o, d, NO_SURFACE).face != NO_SURFACE {
+                add(params.background, w);
+                return;
             }
-            add(params.background, w);
-            return;
         }
     }
     add(slot_of(prim, code, len), w);
 }
 
-fn chain(d0: vec3<f32>) {
-    // The eye ray's first surface.
-    var h = no_hit();
-    var hp = NONE;
-    for (var k = 0u; k < params.prims; k++) {
-        let hk = first_hit(prims[k], vec3<f32>(0.0), d0, NO_SURFACE);
-        if hk.face != NO_SURFACE && hk.t < h.t {
-            h = hk;
-            hp = k;
-        }
-    }
-    if hp == NONE {
-        add(0u, 1.0);
-        return;
-    }
-    let pr = prims[hp];
+// The chain of primitive `k` (the first the eye ray meets, at h0): `k` is the same in every
+// invocation that runs it, so the primitive's fields are loaded once, not per pixel.
+fn chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
+    let pr = prims[k];
+    var h = h0;
     var o = vec3<f32>(0.0);
     var d = d0;
     var w = 1.0;
     var code = 0u;
-    var len = 0u;
     var p13 = 1u;
     var in_glass = false;
-    loop {
-        if len >= params.max_events {
-            add(slot_of(hp, code, len), w);
-            return;
-        }
+    var len = 0u;
+    for (; len < params.max_events; len++) {
         o = o + h.t * d;
         let n = sides(pr, in_glass);
         let c = crossing(d, h.normal, n.x, n.y);
@@ -276,36 +274,55 @@ fn chain(d0: vec3<f32>) {
         var go_code = refl_code;
         if in_glass {
             if !tir {
-                leave(hp, refr_code, len + 1u, o, t_dir, h.face, ws.y);
+                leave(k, refr_code, len + 1u, o, t_dir, ws.y);
             }
         } else {
-            leave(hp, refl_code, len + 1u, o, r_dir, h.face, ws.x);
-            if tir {
-                return;
-            }
+            leave(k, refl_code, len + 1u, o, r_dir, ws.x);
             go = t_dir;
             go_w = ws.y;
             go_code = refr_code;
         }
-        if go_w <= 0.0 {
-            return;
-        }
-        if go_w < params.min_weight {
-            add(params.background, go_w);
-            return;
-        }
-        let face = h.face;
-        d = go;
         w = go_w;
+        if w < params.min_weight {
+            break;
+        }
+        d = go;
         code = go_code;
-        len += 1u;
         p13 *= 13u;
         in_glass = true;
-        h = first_hit(pr, o, d, face);
+        h = first_hit(pr, o, d, h.face);
         if h.face == NO_SURFACE {
             // Rounding: inside the glass and nothing met.
-            add(slot_of(hp, code, len), w);
-            return;
+            len += 1u;
+            break;
+        }
+    }
+    if w >= params.min_weight {
+        // Out of events (or of glass): the branch's own class.
+        add(slot_of(k, code, len), w);
+    } else if w > 0.0 {
+        add(params.background, w);
+    }
+}
+
+fn chain(d0: vec3<f32>) {
+    // The eye ray's first surface.
+    var h = no_hit();
+    var hp = NONE;
+    for (var k = 0u; k < params.prims; k++) {
+        let hk = first_hit(prims[k], vec3<f32>(0.0), d0, NO_SURFACE);
+        if hk.face != NO_SURFACE && hk.t < h.t {
+            h = hk;
+            hp = k;
+        }
+    }
+    if hp == NONE {
+        add(0u, 1.0);
+        return;
+    }
+    for (var k = 0u; k < params.prims; k++) {
+        if k == hp {
+            chain_of(k, d0, h);
         }
     }
 }
@@ -315,7 +332,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if gid.x >= params.width || gid.y >= params.height {
         return;
     }
-    acc_n = 0u;
+    base = (gid.y * params.width + gid.x) * PARTS;
+    n_out = 0u;
+    rest = 0.0;
     let x = (2.0 * (f32(gid.x) + 0.5) / f32(params.width) - 1.0);
     let y = (1.0 - 2.0 * (f32(gid.y) + 0.5) / f32(params.height));
     let d0 = normalize(params.forward.xyz + x * params.right.xyz + y * params.up.xyz);
@@ -324,35 +343,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     } else {
         tree(d0);
     }
-    // The PARTS heaviest, the rest to the background.
-    let base = (gid.y * params.width + gid.x) * PARTS;
-    var rest = 0.0;
-    var n = 0u;
-    for (var k = 0u; k < PARTS; k++) {
+    for (var k = n_out; k < PARTS; k++) {
         parts[base + k] = NONE;
     }
-    for (var pick = 0u; pick < acc_n; pick++) {
-        var best = 0u;
-        var bw = -1.0;
-        for (var k = 0u; k < acc_n; k++) {
-            if acc_w[k] > bw {
-                bw = acc_w[k];
-                best = k;
-            }
-        }
-        if bw < 0.0 {
-            break;
-        }
-        let s = acc_slot[best];
-        acc_w[best] = -1.0;
-        if s == params.background || n >= PARTS - 1u {
-            rest += bw;
-            continue;
-        }
-        parts[base + n] = (s << 16u) | u32(round(clamp(bw, 0.0, 1.0) * 65535.0));
-        n += 1u;
-    }
     if rest > 0.0 {
-        parts[base + n] = (params.background << 16u) | u32(round(clamp(rest, 0.0, 1.0) * 65535.0));
+        parts[base + n_out] = (params.background << 16u) | quantize(rest);
     }
 }

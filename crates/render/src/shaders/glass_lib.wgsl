@@ -86,41 +86,47 @@ fn no_hit() -> Hit {
     return h;
 }
 
-// The first face of a box met by o + t d, t > 0, leaving face `from_face`.
+// The first face of a box met by o + t d, t > 0, leaving face `from_face` (faces 2a: +half on
+// axis a, 2a + 1: -half). The slabs' entry and exit: from outside the nearer entry, from inside
+// (or the face left, inward) the exit, which is never the face left.
 fn box_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
     let q = o - p.center.xyz;
     let lo = vec3<f32>(dot(q, p.axis0.xyz), dot(q, p.axis1.xyz), dot(q, p.axis2.xyz));
     let ld = vec3<f32>(dot(d, p.axis0.xyz), dot(d, p.axis1.xyz), dot(d, p.axis2.xyz));
     let half = p.size.xyz;
-    var best = no_hit();
-    for (var f = 0u; f < 6u; f++) {
-        if f == from_face {
-            continue;
-        }
-        let a = f / 2u;
-        var sign = 1.0;
-        if f % 2u == 1u { sign = -1.0; }
-        let da = comp(ld, a);
-        if da == 0.0 {
-            continue;
-        }
-        let t = (sign * comp(half, a) - comp(lo, a)) / da;
-        if !(t > 0.0) || t >= best.t {
-            continue;
-        }
-        var inside = true;
-        for (var j = 0u; j < 3u; j++) {
-            if j != a && abs(comp(lo, j) + t * comp(ld, j)) > comp(half, j) * (1.0 + 64.0 * EPS) {
-                inside = false;
-            }
-        }
-        if inside {
-            best.t = t;
-            best.face = f;
-            best.normal = sign * axis(p, a);
-        }
+    let pos = ld > vec3<f32>(0.0);
+    let exit_plane = select(-half, half, pos);
+    let par = ld == vec3<f32>(0.0);
+    let safe = select(ld, vec3<f32>(1.0), par);
+    var t_exit = (exit_plane - lo) / safe;
+    var t_entry = (-exit_plane - lo) / safe;
+    let within = abs(lo) <= half * (1.0 + 64.0 * EPS);
+    t_exit = select(t_exit, select(vec3<f32>(-3.4e38), vec3<f32>(3.4e38), within), par);
+    t_entry = select(t_entry, vec3<f32>(-3.4e38), par);
+    let exit_face = select(vec3<u32>(1u, 3u, 5u), vec3<u32>(0u, 2u, 4u), pos);
+    let entry_face = select(vec3<u32>(0u, 2u, 4u), vec3<u32>(1u, 3u, 5u), pos);
+    var t_far = t_exit.x;
+    var f_far = exit_face.x;
+    if t_exit.y < t_far { t_far = t_exit.y; f_far = exit_face.y; }
+    if t_exit.z < t_far { t_far = t_exit.z; f_far = exit_face.z; }
+    var t_near = t_entry.x;
+    var f_near = entry_face.x;
+    if t_entry.y > t_near { t_near = t_entry.y; f_near = entry_face.y; }
+    if t_entry.z > t_near { t_near = t_entry.z; f_near = entry_face.z; }
+    var h = no_hit();
+    var t = t_near;
+    var f = f_near;
+    if from_face != NO_SURFACE || !(t_near > 0.0) {
+        t = t_far;
+        f = f_far;
     }
-    return best;
+    if !(t > 0.0) || f == from_face || t_near > t_far * (1.0 + 64.0 * EPS) {
+        return h;
+    }
+    h.t = t;
+    h.face = f;
+    h.normal = select(-1.0, 1.0, f % 2u == 0u) * axis(p, f / 2u);
+    return h;
 }
 
 // The positive roots, in increasing order, of |q + t d|^2 = r^2 (-1: none); on the surface the
