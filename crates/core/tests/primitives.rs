@@ -14,6 +14,7 @@
 //! or its surface, points 1e-6 of it beyond the exit. Every branch that gives no instance is
 //! counted by its reason, and the shares are asserted.
 use proptest::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use vitreous_core::f64::{Cuboid, Cylinder, Solution, Sphere, Vec3, Wall};
 use vitreous_core::{ClassKey, ClassOptions, ClassSet, FresnelModel, Pruned, SolveOptions, Status};
 use vitreous_oracle::convert::{key as key_of, steps};
@@ -638,6 +639,74 @@ fn cylinder_solves_follow_their_class() {
         0.08,
     );
     t.at_most("cylinder", "f32 not held: at the f32 floor", "solved", 0.005);
+}
+
+/// `Sphere::solve_toward`, started from the eye ray of a point 1e-3 radii away (as the renderer's
+/// tessellation starts a midpoint from an edge's end), on the same instances as the full search:
+/// every answer traced by the oracle, and solved wherever the full search solves.
+#[test]
+fn sphere_solves_toward_a_neighbour_follow_their_class() {
+    let dims = (0.1f64..5.0, n_glass(), n_medium());
+    let eye = (
+        0.0f64..3.1,
+        0.0f64..6.2,
+        prop_oneof![1 => log10(-6.0, -2.0), 3 => log10(-2.0, 1.3)],
+    );
+    let aim = (
+        (0.0f64..3.1, 0.0f64..6.2, 0.0f64..1.0),
+        prop_oneof![1 => log10(-6.0, -3.0), 3 => log10(-3.0, 1.0)],
+    );
+    let cases = common::cases(500);
+    // Answers the secant found (the full search walks at least 129 rays).
+    let (hinted, near) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let t = common::run("sphere toward", cases, (dims, eye, aim), |v, t| {
+        let ((r, n, nm), (ea, eb, er), ((ta, tb, tr), dist)) = v;
+        let ball = Sphere::new(Vec3::new(-0.3, 0.2, 0.5), r, n, nm).unwrap();
+        let eye = ball.center + (1.0 + er) * r * unit(ea, eb);
+        let set = ball.classes(eye, &LISTING).unwrap();
+        let target = ball.center + tr * r * unit(ta, tb);
+        let big = Sphere::new(ball.center, r * (1.0 + 1e-9), n, nm).unwrap();
+        let off = (ball.center - eye).any_orthonormal_vector();
+        let moved = Sphere::new(ball.center + 1e-9 * (ball.center - eye).length() * off, r, n, nm).unwrap();
+        let aside = unit(ta + 1.0, tb + 2.0);
+        let sub = Subject {
+            set,
+            oracle: ball.oracle(),
+            model: &|k| ball.extended(k).unwrap(),
+            perturbed: &|_| {
+                vec![
+                    Model::Glass(Box::new(big.oracle())),
+                    Model::Glass(Box::new(moved.oracle())),
+                ]
+            },
+            size: r,
+            tol: BALL_TOL,
+            f32_miss: F32_MISS_CURVED,
+            solve: &|e, p, k| {
+                let n = ball.solve(e, p + 1e-3 * r * aside, k, &OPTS);
+                let s = ball.solve_toward(e, p, k, &OPTS, n.is_solved().then_some(n.direction));
+                if n.is_solved() {
+                    near.fetch_add(1, Ordering::Relaxed);
+                    if s.iterations < 129 {
+                        hinted.fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+                s
+            },
+            solve32: &|e, p, k, d64| {
+                let b32 = vitreous_core::twin::sphere(&ball, e).unwrap();
+                let (e32, p32) = rel32(e, p);
+                solved32(&b32, b32.solve(e32, p32, k, &OPTS), e, k, p, d64)
+            },
+            clearance: &|p| ((p - ball.center).length() - r).abs(),
+        };
+        check_ray(&sub, eye, (target - eye).normalize(), dist, t)
+    });
+    assert!(t.get("solved") >= cases as usize, "{} solved", t.get("solved"));
+    let (hinted, near) = (hinted.into_inner(), near.into_inner());
+    eprintln!("sphere toward: {hinted} of {near} solves from a neighbour's ray found by the secant");
+    // Measured 2026-12-16: 3,216 of 3,276 (98.2 %); the rest fell back to the full search.
+    assert!(hinted * 10 >= near * 9, "{hinted} of {near} by the secant");
 }
 
 #[test]

@@ -356,7 +356,20 @@ impl Cylinder {
         near: Option<&Solution>,
     ) -> Solution {
         let hint = near.filter(|s| s.is_solved()).map(|s| s.direction);
-        self.solve_from(eye, point, key, opts, Some(hint)).0
+        self.solve_toward(eye, point, key, opts, hint)
+    }
+
+    /// [`Cylinder::solve_near`] from a nearby point's eye-ray direction `toward` (a unit vector
+    /// from the eye) rather than its solution.
+    pub fn solve_toward(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        key: &ClassKey,
+        opts: &SolveOptions,
+        toward: Option<Vec3>,
+    ) -> Solution {
+        self.solve_from(eye, point, key, opts, Some(toward.filter(|t| t.is_finite()))).0
     }
 
     fn solve_from(

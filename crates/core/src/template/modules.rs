@@ -105,7 +105,7 @@ pub use cuboid::Cuboid;
 pub use cylinder::{Cylinder, Wall};
 pub use fresnel::{reflectance, reflectance_exact, reflectance_schlick};
 pub use glass::{Glass, classify, follow};
-pub use path::{Event, Path};
+pub use path::{Event, Path, Unfolded};
 pub use plane::Plane;
 pub use slab::Slab;
 pub use solution::Solution;

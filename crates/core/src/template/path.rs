@@ -164,9 +164,7 @@ impl Path {
                 }
             }
         }
-        for m in &u.mirrors[..u.reflections] {
-            u.point = m.plane.mirror_point(u.point);
-        }
+        u.point = u.mirror(point);
         u
     }
 
@@ -366,6 +364,16 @@ pub struct Unfolded {
 }
 
 impl Unfolded {
+    /// `point` mirrored by every reflection, in order: the unfolded point of another point on the
+    /// same path (the planes do not depend on the point, so one unfolding serves every point).
+    pub fn mirror(&self, point: Vec3) -> Vec3 {
+        let mut p = point;
+        for m in &self.mirrors[..self.reflections] {
+            p = m.plane.mirror_point(p);
+        }
+        p
+    }
+
     /// `true` when every refracting plane is parallel to the first (within rounding); `true` for
     /// a chain of at most one plane.
     pub fn is_parallel(&self) -> bool {

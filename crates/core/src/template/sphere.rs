@@ -147,6 +147,24 @@ impl Sphere {
     /// parameter that reaches the point; the one nearest the straight line of sight is returned
     /// and `images` counts them. `V` is on the eye ray at the path's length.
     pub fn solve(&self, eye: Vec3, point: Vec3, key: &ClassKey, opts: &SolveOptions) -> Solution {
+        self.solve_toward(eye, point, key, opts, None)
+    }
+
+    /// A fast solve for drawing meshes: the image that a nearby point's eye ray `toward` sees
+    /// (a unit direction from the eye, the previous vertex's), followed by secant steps on the
+    /// impact parameter from that ray's, on either branch of the last segment; where that does
+    /// not converge within a short distance, or without `toward`, the full search of
+    /// [`Sphere::solve`]. Where a point has several images, this keeps the neighbour's (a mesh
+    /// stays on one sheet of the class's image); `images` is then 1, not counted. The answer is
+    /// polished and validated as the full search's is.
+    pub fn solve_toward(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        key: &ClassKey,
+        opts: &SolveOptions,
+        toward: Option<Vec3>,
+    ) -> Solution {
         if !eye.is_finite() || !point.is_finite() {
             return Solution::failed(InvalidInput::NonFinite.into(), eye, point, 0);
         }
@@ -175,21 +193,30 @@ impl Sphere {
         };
         let rho = m.length();
         let ring = self.rings();
-        let roots = ring.solve(d, steps, rho, psi, SAMPLES);
-        let u = point - eye;
-        let b_direct = if u.length() > 0.0 {
-            d * u.dot(ey) / u.length()
-        } else {
-            0.0
-        };
-        let Some((b, branch)) = roots.nearest(b_direct) else {
-            return Solution::failed(NoPath::Unreachable, eye, point, roots.evaluations);
+        let near = toward
+            .filter(|t| t.is_finite())
+            .and_then(|t| self.secant(&ring, d, steps, rho, psi, d * t.dot(ey)));
+        let (b, branch, images, evaluations) = match near {
+            Some((b, branch, evaluations)) => (b, branch, 1, evaluations),
+            None => {
+                let roots = ring.solve(d, steps, rho, psi, SAMPLES);
+                let u = point - eye;
+                let b_direct = if u.length() > 0.0 {
+                    d * u.dot(ey) / u.length()
+                } else {
+                    0.0
+                };
+                let Some((b, branch)) = roots.nearest(b_direct) else {
+                    return Solution::failed(NoPath::Unreachable, eye, point, roots.evaluations);
+                };
+                (b, branch, roots.count as u8, roots.evaluations)
+            }
         };
         let (Some(w), hy) = (ring.walk(d, b, steps), b / d) else {
-            return Solution::failed(NoPath::NotConverged, eye, point, roots.evaluations);
+            return Solution::failed(NoPath::NotConverged, eye, point, evaluations);
         };
         let Some(arr) = ring.arrive(&w, rho, psi, branch as usize) else {
-            return Solution::failed(NoPath::NotConverged, eye, point, roots.evaluations);
+            return Solution::failed(NoPath::NotConverged, eye, point, evaluations);
         };
         let dir = -math::sqrt((1.0 - hy * hy).max(0.0)) * ex + hy * ey;
         let length: Real = arr.lens.iter().sum();
@@ -201,8 +228,8 @@ impl Sphere {
             theta,
             phi,
             weight,
-            iterations: roots.evaluations,
-            images: roots.count as u8,
+            iterations: evaluations,
+            images,
         };
         let miss_of = |d| {
             let f = super::glass::follow(self, key, eye, d, FresnelModel::Off).ok()?;
@@ -222,8 +249,67 @@ impl Sphere {
         if s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite() {
             s
         } else {
-            Solution::failed(NoPath::NotConverged, eye, point, roots.evaluations)
+            Solution::failed(NoPath::NotConverged, eye, point, evaluations)
         }
+    }
+
+    /// The impact parameter near `b0` whose ray reaches `(rho, psi)` along `steps`: secant steps
+    /// on `s` (`b = R sin(s)`) from `b0`, on each branch of the last segment, the root nearest
+    /// `b0` kept; `None` where neither converges within 0.05 rad of `s` (then the full search
+    /// decides). With the walks evaluated.
+    fn secant(&self, ring: &Rings, d: Real, steps: &[Step], rho: Real, psi: Real, b0: Real) -> Option<(Real, u8, u32)> {
+        let r0 = self.radius;
+        let edge = 0.5 * (PI as Real) * (1.0 - 8.0 * Real::EPSILON);
+        let b0c = b0.clamp(-r0, r0);
+        let s0 = math::atan2(b0c, math::sqrt(((r0 - b0c) * (r0 + b0c)).max(0.0))).clamp(-edge, edge);
+        let mut evaluations = 0u32;
+        let mut best: Option<(Real, u8)> = None;
+        for branch in 0..2usize {
+            let mut f = |s: Real| -> Option<Real> {
+                evaluations += 1;
+                let w = ring.walk(d, r0 * math::sin(s), steps)?;
+                ring.arrive(&w, rho, psi, branch).map(|a| a.residual)
+            };
+            let (mut a, Some(mut fa)) = (s0, f(s0)) else {
+                continue;
+            };
+            let h = 1e-6 * (1.0 + math::abs(s0));
+            let mut b = if s0 + h < edge { s0 + h } else { s0 - h };
+            let Some(mut fb) = f(b) else {
+                continue;
+            };
+            let mut root = None;
+            for _ in 0..32 {
+                if fb == 0.0 {
+                    root = Some(b);
+                    break;
+                }
+                if fb == fa {
+                    break;
+                }
+                let next = (b - fb * (b - a) / (fb - fa)).clamp(-edge, edge);
+                if !(math::abs(next - s0) < 0.05) {
+                    break;
+                }
+                let Some(fn_) = f(next) else {
+                    break;
+                };
+                (a, fa, b, fb) = (b, fb, next, fn_);
+                // Near the rounding floor of the residual (an angle): the polish below takes the
+                // answer the rest of the way.
+                if math::abs(b - a) <= 1e3 * Real::EPSILON * (1.0 + math::abs(b)) || math::abs(fb) <= 1e3 * Real::EPSILON {
+                    root = Some(b);
+                    break;
+                }
+            }
+            if let Some(s) = root {
+                let bb = r0 * math::sin(s);
+                if best.is_none_or(|(x, _)| math::abs(bb - b0) < math::abs(x - b0)) {
+                    best = Some((bb, branch as u8));
+                }
+            }
+        }
+        best.map(|(b, branch)| (b, branch, evaluations))
     }
 }
 

@@ -453,36 +453,40 @@ pub struct Meshes {
 }
 
 /// The extended solve the GPU does for a stack class (the planes beyond the faces, no check of
-/// the finite faces), else the core's solve; `None` without a path, or where the point is on the
-/// wrong side of the glass for the class (inside for a class that ends outside, and back).
+/// the finite faces; `unfolded`: its path unfolded, for any point), else the core's solve; `None`
+/// without a path, or where the point is on the wrong side of the glass for the class (inside for
+/// a class that ends outside, and back). `near`: a neighbouring point's virtual vertex for the
+/// class, from which a ball's or a cylinder's solve starts (`solve_toward`) instead of searching.
 pub fn virtual_vertex(
     scene: &Scene,
     class: &KeptClass,
-    path: Option<&vitreous_core::f64::Path>,
+    unfolded: Option<&vitreous_core::f64::Unfolded>,
     p: DVec3,
     opts: &SolveOptions,
+    near: Option<DVec3>,
 ) -> Option<DVec3> {
     let g = scene.glass.get(class.prim)?;
     let eye = scene.camera.eye;
     if !on_side(scene, class, p) {
         return None;
     }
-    if let Some(path) = path {
-        let u = path.unfold(p);
+    if let Some(u) = unfolded {
         return vitreous_core::f64::stack::solve_stack(
             eye,
             &u.planes[..u.refractions],
             &u.indices[..u.refractions + 1],
-            u.point,
+            u.mirror(p),
             opts,
         )
         .ok()
         .map(|r| r.virtual_vertex);
     }
-    let s = match g.primitive {
-        Primitive::Cylinder(c) => c.solve(eye, p, &class.key, opts),
-        Primitive::Cuboid(c) => c.solve(eye, p, &class.key, opts),
-        Primitive::Sphere(b) => b.solve(eye, p, &class.key, opts),
+    let toward = near.map(|v| (v - eye).normalize()).filter(|t| t.is_finite());
+    let s = match (g.primitive, toward) {
+        (Primitive::Cylinder(c), Some(t)) => c.solve_toward(eye, p, &class.key, opts, Some(t)),
+        (Primitive::Cylinder(c), None) => c.solve(eye, p, &class.key, opts),
+        (Primitive::Cuboid(c), _) => c.solve(eye, p, &class.key, opts),
+        (Primitive::Sphere(b), t) => b.solve_toward(eye, p, &class.key, opts, t),
     };
     s.is_solved().then_some(s.virtual_vertex)
 }
@@ -546,8 +550,13 @@ pub fn tessellate_meshes(
         Some([(x + 1.0) * 0.5 * width as f64, (1.0 - y) * 0.5 * height as f64])
     };
     let drawn: Vec<&KeptClass> = slots.of_slot.iter().map(|&k| &slots.kept[k]).collect();
-    let paths: Vec<Option<vitreous_core::f64::Path>> = drawn.iter().map(|c| stack_path(scene, c)).collect();
-    let virtual_pos = |c: usize, p: DVec3| virtual_vertex(scene, drawn[c], paths[c].as_ref(), p, opts);
+    let unfolded: Vec<Option<vitreous_core::f64::Unfolded>> = drawn
+        .iter()
+        .map(|c| stack_path(scene, c).map(|p| p.unfold(eye)))
+        .collect();
+    let virtual_pos = |c: usize, p: DVec3, near: Option<DVec3>| {
+        virtual_vertex(scene, drawn[c], unfolded[c].as_ref(), p, opts, near)
+    };
     // Where each drawn class has weight, on a grid of cells of CELL pixels, grown by a cell: the
     // adaptive tessellation refines a class's image only where some pixel shows it.
     const CELL: u32 = 4;
@@ -710,7 +719,7 @@ fn traced_weights(
         Primitive::Cuboid(c) => c.path(&class.key).ok(),
         _ => None,
     };
-    let stack = stack_path(scene, class);
+    let stack = stack_path(scene, class).map(|p| p.unfold(eye));
     positions
         .par_chunks(64)
         .flat_map_iter(|chunk| {
@@ -722,7 +731,7 @@ fn traced_weights(
                         return Some(0.0);
                     }
                     if let Some(path) = &path {
-                        let Some(v) = virtual_vertex(scene, class, stack.as_ref(), *p, opts) else {
+                        let Some(v) = virtual_vertex(scene, class, stack.as_ref(), *p, opts, None) else {
                             return Some(0.0);
                         };
                         return vitreous_core::f64::trace(path, eye, (v - eye).normalize(), opts.fresnel)

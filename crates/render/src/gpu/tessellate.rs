@@ -41,8 +41,9 @@ pub fn tessellate(
 /// swimming of its texture. Where a class's image ends along an edge (one end without a path), the
 /// edge is split while it is longer than `tolerance` on screen. Edges are judged on their own and
 /// triangles split by how many of their edges are split (1: two triangles, 2: three, 3: four), so
-/// neighbours agree and no crack opens. `virtual_pos(class, p)` is the virtual vertex (`None`: no
-/// path), cached per vertex; `project` maps it to pixels; `visible(class, pixel)` says whether the
+/// neighbours agree and no crack opens. `virtual_pos(class, p, near)` is the virtual vertex (`None`:
+/// no path), cached per vertex; `near` is a neighbouring vertex's for the same class, where it has
+/// one (a midpoint's: an end's), a start for solvers that search; `project` maps it to pixels; `visible(class, pixel)` says whether the
 /// class shows anywhere near the pixel (an edge whose ends' images are not is left alone). Stops after `max_levels` rounds or at
 /// `max_triangles`.
 #[allow(clippy::too_many_arguments)]
@@ -51,7 +52,7 @@ pub fn adaptive(
     uvs: &[[f64; 2]],
     tris: &[[u32; 3]],
     classes: usize,
-    virtual_pos: &(dyn Fn(usize, DVec3) -> Option<DVec3> + Sync),
+    virtual_pos: &(dyn Fn(usize, DVec3, Option<DVec3>) -> Option<DVec3> + Sync),
     project: &(dyn Fn(DVec3) -> Option<[f64; 2]> + Sync),
     visible: &(dyn Fn(usize, [f64; 2]) -> bool + Sync),
     tolerance: f64,
@@ -65,7 +66,7 @@ pub fn adaptive(
     let mut tris = tris.to_vec();
     let mut vp: Vec<Vec<Option<DVec3>>> = pos
         .par_iter()
-        .map(|p| (0..classes).map(|c| virtual_pos(c, *p)).collect())
+        .map(|p| (0..classes).map(|c| virtual_pos(c, *p, None)).collect())
         .collect();
     let dist = |a: Option<[f64; 2]>, b: Option<[f64; 2]>| match (a, b) {
         (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt(),
@@ -90,7 +91,8 @@ pub fn adaptive(
             .map(|&(a, b)| {
                 let m = 0.5 * (pos[a as usize] + pos[b as usize]);
                 let mut vm: Vec<Option<Option<DVec3>>> = vec![None; classes];
-                let mut at = |c: usize| *vm[c].get_or_insert_with(|| virtual_pos(c, m));
+                let near = |c: usize| vp[a as usize][c].or(vp[b as usize][c]);
+                let mut at = |c: usize| *vm[c].get_or_insert_with(|| virtual_pos(c, m, near(c)));
                 let seen = |c: usize, v: DVec3| project(v).is_some_and(|q| visible(c, q));
                 let split = (0..classes).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
                     (Some(va), Some(vb)) if !seen(c, va) && !seen(c, vb) => false,
@@ -107,9 +109,15 @@ pub fn adaptive(
                         None => dist(project(pos[a as usize]), project(pos[b as usize])) > tolerance,
                     },
                 });
+                // The new vertex's virtual vertices: a class with a path at neither end has none
+                // at the midpoint either (as the test above assumes: such an edge is not judged by
+                // it), so only the classes seen at an end are solved, each from an end's answer.
                 split.then(|| {
                     (0..classes)
-                        .map(|c| vm[c].unwrap_or_else(|| virtual_pos(c, m)))
+                        .map(|c| match near(c) {
+                            Some(v) => vm[c].unwrap_or_else(|| virtual_pos(c, m, Some(v))),
+                            None => None,
+                        })
                         .collect()
                 })
             })
@@ -118,11 +126,11 @@ pub fn adaptive(
             break;
         }
         let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-        for (k, &(a, b)) in edges.iter().enumerate() {
-            if judged[k].is_none() {
+        for (&(a, b), judged) in edges.iter().zip(judged) {
+            if judged.is_none() {
                 settled.insert((a, b));
             }
-            if let Some(v) = judged[k].clone() {
+            if let Some(v) = judged {
                 vp.push(v);
                 pos.push(0.5 * (pos[a as usize] + pos[b as usize]));
                 let (p, q) = (uv[a as usize], uv[b as usize]);
@@ -194,7 +202,8 @@ mod tests {
             DVec3::new(-2.0, 2.0, 5.0),
         ];
         let tris = [[0, 1, 2], [0, 2, 3]];
-        let bend = |_c: usize, p: DVec3| Some(DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z));
+        let bend =
+            |_c: usize, p: DVec3, _near: Option<DVec3>| Some(DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z));
         let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
         let (p, _, t, vp) = adaptive(
             &pos,
@@ -211,7 +220,7 @@ mod tests {
         assert!(t.len() > 2, "no split");
         // The virtual vertices come with the vertices.
         assert_eq!(vp.len(), p.len());
-        assert!(vp.iter().zip(&p).all(|(v, q)| v[0] == bend(0, *q)));
+        assert!(vp.iter().zip(&p).all(|(v, q)| v[0] == bend(0, *q, None)));
         assert!((area(&p, &t) - 16.0).abs() < 1e-9, "area {}", area(&p, &t));
         // Conforming: every edge is shared by at most two triangles, and no vertex lies inside
         // another triangle's edge (a T-junction, where a crack would open).
