@@ -483,8 +483,7 @@ pub fn virtual_vertex(
     }
     let toward = near.map(|v| (v - eye).normalize()).filter(|t| t.is_finite());
     let s = match (g.primitive, toward) {
-        (Primitive::Cylinder(c), Some(t)) => c.solve_toward(eye, p, &class.key, opts, Some(t)),
-        (Primitive::Cylinder(c), None) => c.solve(eye, p, &class.key, opts),
+        (Primitive::Cylinder(c), t) => c.solve_toward(eye, p, &class.key, opts, t),
         (Primitive::Cuboid(c), _) => c.solve(eye, p, &class.key, opts),
         (Primitive::Sphere(b), t) => b.solve_toward(eye, p, &class.key, opts, t),
     };
@@ -634,11 +633,10 @@ pub fn tessellate_meshes(
 }
 
 /// The virtual vertices of a class the GPU does not solve, by the core (f64), relative to the eye
-/// in `xyz`, `w` 0 where solved and 1 where not: in chunks of neighbouring vertices, a cylinder's
-/// each warm-started from the one before.
-/// `known(i)`: vertex `i`'s virtual vertex as already solved by [`virtual_vertex`] (by the
-/// tessellation), used where the core's solve would be the same (a ball's and a box's; a
-/// cylinder's is warm-started here, so solved again).
+/// in `xyz`, `w` 0 where solved and 1 where not. `known(i)`: vertex `i`'s virtual vertex as the
+/// adaptive tessellation solved it ([`virtual_vertex`], each midpoint from an end's answer), used
+/// as it is; without it, solved here in chunks of neighbouring vertices, a cylinder's each
+/// warm-started from the one before.
 pub fn solve_on_cpu(
     scene: &Scene,
     class: &KeptClass,
@@ -650,7 +648,7 @@ pub fn solve_on_cpu(
     let Some(g) = scene.glass.get(class.prim) else {
         return vec![[0.0, 0.0, 0.0, 1.0]; positions.len()];
     };
-    if let Some(known) = known.filter(|_| !matches!(g.primitive, Primitive::Cylinder(_))) {
+    if let Some(known) = known {
         return (0..positions.len())
             .into_par_iter()
             .map(|i| match known(i) {

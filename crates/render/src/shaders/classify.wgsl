@@ -82,6 +82,13 @@ fn quantize(w: f32) -> u32 {
     return u32(round(clamp(w, 0.0, 1.0) * 65535.0));
 }
 
+// Whether packed entry a would go to the background before b.
+fn lighter(a: u32, b: u32) -> bool {
+    let wa = a & 0xffffu;
+    let wb = b & 0xffffu;
+    return wa < wb || (wa == wb && (a >> 16u) > (b >> 16u));
+}
+
 fn add(slot: u32, w: f32) {
     if slot == params.background {
         rest += w;
@@ -93,19 +100,20 @@ fn add(slot: u32, w: f32) {
         n_out += 1u;
         return;
     }
-    // Full: the lightest of the entries and this one goes to the background.
+    // Full: the lightest of the entries and this one goes to the background (of equal weights,
+    // the higher slot: the pixel keeps its heaviest, the lower slot first, as `pack` does).
     var light = 0u;
-    var lw = 0x10000u;
+    var le = 0u;
     for (var k = 0u; k < PARTS - 1u; k++) {
-        let q = parts[base + k] & 0xffffu;
-        if q < lw {
-            lw = q;
+        let x = parts[base + k];
+        if k == 0u || lighter(x, le) {
+            le = x;
             light = k;
         }
     }
-    if (e & 0xffffu) > lw {
+    if lighter(le, e) {
         parts[base + light] = e;
-        rest += f32(lw) / 65535.0;
+        rest += f32(le & 0xffffu) / 65535.0;
     } else {
         rest += w;
     }
@@ -131,73 +139,93 @@ fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
     return s;
 }
 
-// The eye ray's tree of branches, followed depth first with a stack: any glass.
+// The eye ray's tree of branches, any glass: its leaves visited depth first without a stack
+// (llvmpipe indexes a private array by a ladder of branches). A leaf is named by its choices,
+// bit i of `path` set where event i reflects; each leaf is followed from the eye, and the next
+// one turns the deepest refraction of the last into a reflection and drops the choices after it.
 fn tree(d0: vec3<f32>) {
-    var stack: array<Branch, 18>;
-    var top = 1u;
-    stack[0] = Branch(vec3<f32>(0.0), d0, 1.0, 0u, 0u, NO_SURFACE, 0u, NONE);
-    var pow13 = array<u32, 9>(1u, 13u, 169u, 2197u, 28561u, 371293u, 4826809u, 62748517u, 815730721u);
+    var path = 0u;
     loop {
-        if top == 0u {
+        var o = vec3<f32>(0.0);
+        var d = d0;
+        var w = 1.0;
+        var code = 0u;
+        var p13 = 1u;
+        var len = 0u;
+        var from_face = NO_SURFACE;
+        var in_glass = false;
+        // The primitive the path has met (NONE: none yet).
+        var prim = NONE;
+        loop {
+            // The nearest surface: of the primitive the ray is in, else of any.
+            var h = no_hit();
+            var hp = NONE;
+            for (var k = 0u; k < params.prims; k++) {
+                if in_glass && k != prim {
+                    continue;
+                }
+                var ff = NO_SURFACE;
+                if k == prim { ff = from_face; }
+                let hk = first_hit(prims[k], o, d, ff);
+                if hk.face != NO_SURFACE && hk.t < h.t {
+                    h = hk;
+                    hp = k;
+                }
+            }
+            if hp == NONE {
+                // Left the glass for good (or missed it).
+                add(slot_of(prim, code, len), w);
+                break;
+            }
+            if len > 0u && hp != prim {
+                // On to a second primitive: a path of two, which no class draws.
+                add(params.background, w);
+                break;
+            }
+            if len >= params.max_events {
+                add(slot_of(prim, code, len), w);
+                break;
+            }
+            o = o + h.t * d;
+            let n = sides(prims[hp], in_glass);
+            let c = crossing(d, h.normal, n.x, n.y);
+            let ws = split(w, c, n.x, n.y);
+            if ((path >> len) & 1u) == 1u {
+                w = ws.x;
+                d = normalize(d - 2.0 * dot(d, h.normal) * h.normal);
+                code += (2u * h.face + 2u) * p13;
+            } else {
+                // Refracted: no branch on total reflection (with Fresnel off `split` weighs it w).
+                w = select(0.0, ws.y, c.cos2_t >= 0.0);
+                if c.cos2_t >= 0.0 {
+                    d = refracted(d, c);
+                }
+                code += (2u * h.face + 1u) * p13;
+                in_glass = !in_glass;
+            }
+            len += 1u;
+            p13 *= 13u;
+            prim = hp;
+            from_face = h.face;
+            if w < params.min_weight {
+                if w > 0.0 {
+                    add(params.background, w);
+                }
+                break;
+            }
+        }
+        // The leaf's choices are bits 0..len; the next leaf: the deepest refraction reflects.
+        var j = i32(len) - 1;
+        loop {
+            if j < 0 || ((path >> u32(j)) & 1u) == 0u {
+                break;
+            }
+            j -= 1;
+        }
+        if j < 0 {
             break;
         }
-        top -= 1u;
-        let b = stack[top];
-        // The nearest surface: of the primitive the ray is in, else of any.
-        var h = no_hit();
-        var hp = NONE;
-        for (var k = 0u; k < params.prims; k++) {
-            if b.in_glass == 1u && k != b.prim {
-                continue;
-            }
-            var from_face = NO_SURFACE;
-            if k == b.prim { from_face = b.from_face; }
-            let hk = first_hit(prims[k], b.o, b.d, from_face);
-            if hk.face != NO_SURFACE && hk.t < h.t {
-                h = hk;
-                hp = k;
-            }
-        }
-        if hp == NONE {
-            // Left the glass for good (or missed it).
-            add(slot_of(b.prim, b.code, b.len), b.w);
-            continue;
-        }
-        if b.len > 0u && hp != b.prim {
-            // On to a second primitive: a path of two, which no class draws.
-            add(params.background, b.w);
-            continue;
-        }
-        if b.len >= params.max_events {
-            add(slot_of(b.prim, b.code, b.len), b.w);
-            continue;
-        }
-        let o = b.o + h.t * b.d;
-        let n = sides(prims[hp], b.in_glass == 1u);
-        // Refraction (vector Snell) unless total internal reflection.
-        let c = crossing(b.d, h.normal, n.x, n.y);
-        let tir = c.cos2_t < 0.0;
-        let ws = split(b.w, c, n.x, n.y);
-        let w_r = ws.x;
-        let w_t = ws.y;
-        let refl_code = b.code + (2u * h.face + 2u) * pow13[b.len];
-        let refr_code = b.code + (2u * h.face + 1u) * pow13[b.len];
-        if !tir {
-            let t_dir = refracted(b.d, c);
-            if w_t >= params.min_weight && w_t > 0.0 && top < 18u {
-                stack[top] = Branch(o, t_dir, w_t, refr_code, b.len + 1u, h.face, 1u - b.in_glass, hp);
-                top += 1u;
-            } else if w_t > 0.0 {
-                add(params.background, w_t);
-            }
-        }
-        let r_dir = normalize(b.d - 2.0 * dot(b.d, h.normal) * h.normal);
-        if w_r >= params.min_weight && w_r > 0.0 && top < 18u {
-            stack[top] = Branch(o, r_dir, w_r, refl_code, b.len + 1u, h.face, b.in_glass, hp);
-            top += 1u;
-        } else if w_r > 0.0 {
-            add(params.background, w_r);
-        }
+        path = (path & ((1u << u32(j)) - 1u)) | (1u << u32(j));
     }
 }
 

@@ -169,6 +169,46 @@ fn quadric_roots(q: vec3<f32>, d: vec3<f32>, r: f32, on_surface: bool) -> vec2<f
     return vec2<f32>(select(-1.0, t2, t2 > 0.0), -1.0);
 }
 
+// The first crossing, nearer than best.t, of a wall of radius r (surface s) that lies on the
+// finite wall z in [z_lo, height] (a ray into a tube's open end crosses the inner wall's surface
+// first above the rim); `sign` turns the normal outward of the glass.
+fn wall_hit(best: Hit, oh: vec3<f32>, dh: vec3<f32>, oz: f32, dz: f32, r: f32, z_lo: f32, height: f32, tol: f32, s: u32, sign: f32, from_face: u32) -> Hit {
+    var out = best;
+    let roots = quadric_roots(oh, dh, r, from_face == s);
+    let z1 = oz + roots.x * dz;
+    let z2 = oz + roots.y * dz;
+    let on1 = roots.x > 0.0 && z1 >= z_lo - tol && z1 <= height + tol;
+    let on2 = roots.y > 0.0 && z2 >= z_lo - tol && z2 <= height + tol;
+    var t = -1.0;
+    if on1 {
+        t = roots.x;
+    } else if on2 {
+        t = roots.y;
+    }
+    if t > 0.0 && t < best.t {
+        out.t = t;
+        out.face = s;
+        out.normal = sign * normalize(oh + t * dh);
+    }
+    return out;
+}
+
+// The crossing, nearer than best.t, of the cap plane z = zf (surface s) within radii
+// [r_lo, r_hi]; `sign` turns the normal outward of the glass.
+fn cap_hit(best: Hit, oh: vec3<f32>, dh: vec3<f32>, oz: f32, dz: f32, ax: vec3<f32>, zf: f32, r_lo: f32, r_hi: f32, tol: f32, s: u32, sign: f32) -> Hit {
+    var out = best;
+    let t = (zf - oz) / dz;
+    if dz != 0.0 && t > 0.0 && t < best.t {
+        let r = length(oh + t * dh);
+        if r >= r_lo - tol && r <= r_hi + tol {
+            out.t = t;
+            out.face = s;
+            out.normal = sign * ax;
+        }
+    }
+    return out;
+}
+
 // A cylinder's surfaces: 0 outer wall, 1 inner wall, 2 top, 3 bottom, 4 the cup's floor.
 fn cylinder_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
     let ax = p.axis0.xyz;
@@ -183,65 +223,19 @@ fn cylinder_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
     let bottom = p.size.w;
     let hollow = p.shape.y != 0u;
     let tol = 64.0 * EPS * (radius + height);
-    var best = no_hit();
-    for (var s = 0u; s < 2u; s++) {
-        if s == 1u && !hollow {
-            break;
-        }
-        var r = radius;
-        var z_lo = 0.0;
-        var sign = 1.0;
-        if s == 1u {
-            r = ri;
-            z_lo = bottom;
-            sign = -1.0;
-        }
-        // The first crossing of the wall's surface that lies on the finite wall: a ray into a
-        // tube's open end crosses the inner wall's surface first above the rim.
-        let roots = quadric_roots(oh, dh, r, from_face == s);
-        for (var k = 0u; k < 2u; k++) {
-            let t = roots[k];
-            if !(t > 0.0) || t >= best.t {
-                break;
-            }
-            let z = oz + t * dz;
-            if z >= z_lo - tol && z <= height + tol {
-                best.t = t;
-                best.face = s;
-                best.normal = sign * normalize(oh + t * dh);
-                break;
-            }
-        }
+    var best = wall_hit(no_hit(), oh, dh, oz, dz, radius, 0.0, height, tol, 0u, 1.0, from_face);
+    if hollow {
+        best = wall_hit(best, oh, dh, oz, dz, ri, bottom, height, tol, 1u, -1.0, from_face);
     }
     let tube = hollow && bottom == 0.0;
-    for (var s = 2u; s < 5u; s++) {
-        if s == from_face || dz == 0.0 || (s == 4u && !(bottom > 0.0)) {
-            continue;
-        }
-        var zf = height;
-        var sign = 1.0;
-        var r_lo = ri;
-        var r_hi = radius;
-        if s == 3u {
-            zf = 0.0;
-            sign = -1.0;
-            r_lo = select(0.0, ri, tube);
-        }
-        if s == 4u {
-            zf = bottom;
-            r_lo = 0.0;
-            r_hi = ri;
-        }
-        let t = (zf - oz) / dz;
-        if !(t > 0.0) || t >= best.t {
-            continue;
-        }
-        let r = length(oh + t * dh);
-        if r >= r_lo - tol && r <= r_hi + tol {
-            best.t = t;
-            best.face = s;
-            best.normal = sign * ax;
-        }
+    if from_face != 2u {
+        best = cap_hit(best, oh, dh, oz, dz, ax, height, ri, radius, tol, 2u, 1.0);
+    }
+    if from_face != 3u {
+        best = cap_hit(best, oh, dh, oz, dz, ax, 0.0, select(0.0, ri, tube), radius, tol, 3u, -1.0);
+    }
+    if from_face != 4u && bottom > 0.0 {
+        best = cap_hit(best, oh, dh, oz, dz, ax, bottom, 0.0, ri, tol, 4u, 1.0);
     }
     return best;
 }
