@@ -64,9 +64,23 @@ pub fn adaptive(
     let mut pos = positions.to_vec();
     let mut uv = uvs.to_vec();
     let mut tris = tris.to_vec();
+    // The given vertices in chunks of neighbours (in the mesh's order), each class's solve started
+    // from the last answer of the chunk.
     let mut vp: Vec<Vec<Option<DVec3>>> = pos
-        .par_iter()
-        .map(|p| (0..classes).map(|c| virtual_pos(c, *p, None)).collect())
+        .par_chunks(64)
+        .flat_map_iter(|chunk| {
+            let mut last: Vec<Option<DVec3>> = vec![None; classes];
+            chunk
+                .iter()
+                .map(|p| {
+                    let v: Vec<Option<DVec3>> = (0..classes).map(|c| virtual_pos(c, *p, last[c])).collect();
+                    for (l, x) in last.iter_mut().zip(&v) {
+                        *l = x.or(*l);
+                    }
+                    v
+                })
+                .collect::<Vec<_>>()
+        })
         .collect();
     let dist = |a: Option<[f64; 2]>, b: Option<[f64; 2]>| match (a, b) {
         (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt(),
@@ -111,7 +125,7 @@ pub fn adaptive(
                 });
                 // The new vertex's virtual vertices: a class with a path at neither end has none
                 // at the midpoint either (as the test above assumes: such an edge is not judged by
-                // it), so only the classes seen at an end are solved, each from an end's answer.
+                // it), so only the classes with a path at an end are solved, from an end's answer.
                 split.then(|| {
                     (0..classes)
                         .map(|c| match near(c) {
