@@ -282,6 +282,83 @@ fn bad_transforms_glass_and_cameras_are_refused_naming_the_node_and_the_field() 
     }
 }
 
+/// `load` on another thread: its answer, or a failure if it takes more than 10 s (a load that
+/// does not end).
+fn within_10s(
+    case: &str,
+    load: impl FnOnce() -> Result<Scene, SceneError> + Send + 'static,
+) -> Result<Scene, SceneError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(load());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(10))
+        .unwrap_or_else(|_| panic!("{case}: the load did not end within 10 s"))
+}
+
+#[test]
+fn node_graphs_that_are_not_disjoint_trees_are_refused_naming_the_node() {
+    let dir = tmp("graph");
+    let v = base(&dir);
+    let index = |v: &Value, name: &str| {
+        v["nodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .position(|n| n["name"] == name)
+            .unwrap()
+    };
+    let (card, cube, camera) = (index(&v, "card"), index(&v, "cube"), index(&v, "camera"));
+    let cases: Vec<(&str, Value, Vec<&str>)> = vec![
+        (
+            "a node its own child",
+            {
+                let mut b = v.clone();
+                node(&mut b, "card")["children"] = json!([card]);
+                b
+            },
+            vec!["card"],
+        ),
+        (
+            "two nodes each the other's child",
+            {
+                let mut b = v.clone();
+                node(&mut b, "card")["children"] = json!([cube]);
+                node(&mut b, "cube")["children"] = json!([card]);
+                b
+            },
+            vec!["child of"],
+        ),
+        (
+            "a ring of two that no root reaches",
+            {
+                let mut b = v.clone();
+                b["scenes"][0]["nodes"] = json!([camera]);
+                node(&mut b, "camera")["children"] = json!([]);
+                node(&mut b, "card")["children"] = json!([cube]);
+                node(&mut b, "cube")["children"] = json!([card]);
+                b
+            },
+            vec!["its own descendant"],
+        ),
+        (
+            "a node with two parents",
+            {
+                let mut b = v.clone();
+                b["scenes"][0]["nodes"] = json!([camera, cube]);
+                node(&mut b, "camera")["children"] = json!([card]);
+                node(&mut b, "cube")["children"] = json!([card]);
+                b
+            },
+            vec!["card", "two nodes", "camera", "cube"],
+        ),
+    ];
+    for (case, doc, places) in cases {
+        let dir = dir.clone();
+        refused(case, within_10s(case, move || load_doc(&dir, &doc)), &places);
+    }
+}
+
 /// A PNG of `w` x `h` grey texels, written row by row (a 16384 x 16384 image never exists in this
 /// process's memory).
 fn grey_png(path: &Path, w: u32, h: u32) {

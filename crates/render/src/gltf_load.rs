@@ -170,6 +170,70 @@ fn node_name(n: &gltf::Node) -> String {
     n.name().map_or_else(|| format!("#{}", n.index()), str::to_string)
 }
 
+/// Refuses a node graph that is not a set of disjoint trees (glTF 2.0 requires it): a node that
+/// is the child of two nodes (it would be drawn twice), a root of the scene that is some node's
+/// child, a node that is its own descendant (the walk down the graph would not end). In time
+/// linear in the nodes.
+fn check_node_graph(doc: &gltf::Document, gscene: &gltf::Scene) -> Result<(), SceneError> {
+    let nodes: Vec<gltf::Node> = doc.nodes().collect();
+    let name = |k: usize| node_name(&nodes[k]);
+    let mut parent: Vec<Option<usize>> = vec![None; nodes.len()];
+    for node in &nodes {
+        for child in node.children() {
+            let c = child.index();
+            if let Some(p) = parent[c] {
+                return Err(SceneError::node(
+                    &name(c),
+                    "children",
+                    format!(
+                        "the child of two nodes, {:?} and {:?}: a glTF node graph is disjoint trees",
+                        name(p),
+                        node_name(node)
+                    ),
+                ));
+            }
+            parent[c] = Some(node.index());
+        }
+    }
+    for root in gscene.nodes() {
+        if let Some(p) = parent[root.index()] {
+            return Err(SceneError::node(
+                &name(root.index()),
+                "scene.nodes",
+                format!("a root of the scene and the child of {:?}", name(p)),
+            ));
+        }
+    }
+    // With one parent each, a cycle is a ring of parents: walk up from every node, marking the
+    // walk with its start, and stop at a node an earlier walk has cleared.
+    const CLEAR: usize = usize::MAX;
+    let mut mark = vec![None; nodes.len()];
+    for start in 0..nodes.len() {
+        let mut k = Some(start);
+        while let Some(n) = k {
+            match mark[n] {
+                Some(CLEAR) => break,
+                Some(m) if m == start => {
+                    return Err(SceneError::node(
+                        &name(n),
+                        "children",
+                        "its own descendant: a glTF node graph has no cycles",
+                    ));
+                }
+                _ => {}
+            }
+            mark[n] = Some(start);
+            k = parent[n];
+        }
+        let mut k = Some(start);
+        while let Some(n) = k.filter(|&n| mark[n] == Some(start)) {
+            mark[n] = Some(CLEAR);
+            k = parent[n];
+        }
+    }
+    Ok(())
+}
+
 fn extras(raw: &gltf::json::Extras) -> Option<Value> {
     raw.as_ref()
         .and_then(|r| serde_json::from_str::<Value>(r.get()).ok())
@@ -188,6 +252,7 @@ fn build(
             path: name.into(),
             message: "the file has no scene".into(),
         })?;
+    check_node_graph(doc, &gscene)?;
     let settings = extras(gscene.extras()).and_then(|v| v.get("vitreous").cloned());
     let (background, medium_ior, fresnel) = parse_settings(settings.as_ref())?;
     let mut out = Scene {

@@ -199,3 +199,143 @@ pub struct Scene {
     /// The Fresnel model.
     pub fresnel: FresnelModel,
 }
+
+impl Scene {
+    /// Checks what the renderer relies on, however the scene was made (the glTF loader checks the
+    /// same as it reads): a finite camera with a field of view in `(0, pi)`, outside the glass;
+    /// meshes whose positions are finite, with one texture coordinate per position, triangles
+    /// that index their positions and a texture that exists; textures whose pixels fill them; a
+    /// positive medium index that every glass primitive shares (one medium surrounds the glass).
+    pub fn validate(&self) -> Result<(), crate::SceneError> {
+        use crate::SceneError;
+        let c = &self.camera;
+        if !(c.eye.is_finite() && c.forward.is_finite() && c.up.is_finite()) {
+            return Err(SceneError::Camera("its eye or orientation is not finite".into()));
+        }
+        if c.forward.length() < 0.5 || c.up.length() < 0.5 || c.forward.cross(c.up).length() < 1e-9 {
+            return Err(SceneError::Camera(
+                "forward and up must be unit vectors, not parallel".into(),
+            ));
+        }
+        if !(c.yfov > 0.0 && c.yfov < std::f64::consts::PI) {
+            return Err(SceneError::Camera(format!("yfov {} is not in (0, pi)", c.yfov)));
+        }
+        if !(self.medium_ior.is_finite() && self.medium_ior > 0.0) {
+            return Err(SceneError::Settings {
+                field: "medium_ior".into(),
+                problem: format!("{} is not a positive index", self.medium_ior),
+            });
+        }
+        for m in &self.meshes {
+            let bad = |field: &str, problem: String| SceneError::node(&m.name, field, problem);
+            if let Some(p) = m.positions.iter().find(|p| !p.is_finite()) {
+                return Err(bad("positions", format!("{p} is not finite")));
+            }
+            if m.uvs.len() != m.positions.len() {
+                return Err(bad(
+                    "uvs",
+                    format!(
+                        "{} texture coordinates for {} positions",
+                        m.uvs.len(),
+                        m.positions.len()
+                    ),
+                ));
+            }
+            if m.uvs.iter().flatten().any(|x| !x.is_finite()) {
+                return Err(bad("uvs", "a texture coordinate is not finite".into()));
+            }
+            if let Some(t) = m
+                .indices
+                .iter()
+                .find(|t| t.iter().any(|&i| i as usize >= m.positions.len()))
+            {
+                return Err(bad(
+                    "indices",
+                    format!("triangle {t:?} indexes past the {} positions", m.positions.len()),
+                ));
+            }
+            if m.texture >= self.textures.len() {
+                return Err(bad(
+                    "texture",
+                    format!("texture {} of the scene's {}", m.texture, self.textures.len()),
+                ));
+            }
+            if m.factor.iter().any(|x| !x.is_finite()) {
+                return Err(bad("factor", "not finite".into()));
+            }
+        }
+        for (k, t) in self.textures.iter().enumerate() {
+            if t.width == 0 || t.height == 0 || t.rgba.len() as u64 != t.width as u64 * t.height as u64 {
+                return Err(SceneError::Settings {
+                    field: format!("textures[{k}]"),
+                    problem: format!("{} pixels for {} x {}", t.rgba.len(), t.width, t.height),
+                });
+            }
+        }
+        for g in &self.glass {
+            let n = g.primitive.glass().n_medium();
+            if (n - self.medium_ior).abs() > 1e-12 * self.medium_ior {
+                return Err(SceneError::node(
+                    &g.name,
+                    "n_medium",
+                    format!(
+                        "{n}, where the scene's medium_ior is {}: one medium surrounds the glass",
+                        self.medium_ior
+                    ),
+                ));
+            }
+            if g.primitive.glass().encloses(c.eye) {
+                return Err(SceneError::Camera(format!(
+                    "the camera is inside the glass {:?}; vitreous draws glass seen from outside",
+                    g.name
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assets;
+
+    /// Every built-in scene is valid, and each way of breaking one made in code (the ways a new
+    /// user broke them: a texture index past the textures, no texture coordinates, a second
+    /// medium, the camera in the glass) is refused, naming what is wrong.
+    #[test]
+    fn scenes_made_in_code_are_validated() {
+        for (name, _) in assets::SCENES {
+            assets::builtin(name).unwrap().validate().unwrap();
+        }
+        let base = assets::builtin("cube-graphics").unwrap();
+        type Break = Box<dyn Fn(&mut Scene)>;
+        let broken: Vec<(&str, Break)> = vec![
+            ("texture", Box::new(|s| s.meshes[0].texture = 7)),
+            ("uvs", Box::new(|s| s.meshes[0].uvs.clear())),
+            ("indices", Box::new(|s| s.meshes[0].indices.push([0, 1, 1 << 20]))),
+            ("positions", Box::new(|s| s.meshes[0].positions[0].x = f64::NAN)),
+            ("medium_ior", Box::new(|s| s.medium_ior = 1.33)),
+            (
+                "inside the glass",
+                Box::new(|s| match s.glass[0].primitive {
+                    Primitive::Cuboid(c) => s.camera.eye = c.center,
+                    _ => unreachable!("cube-graphics' glass is a box"),
+                }),
+            ),
+            ("yfov", Box::new(|s| s.camera.yfov = 0.0)),
+            (
+                "pixels",
+                Box::new(|s| {
+                    s.textures[0].rgba.pop();
+                }),
+            ),
+        ];
+        for (what, f) in broken {
+            let mut s = base.clone();
+            f(&mut s);
+            let e = s.validate().expect_err(what).to_string();
+            assert!(e.contains(what), "{what}: {e}");
+        }
+    }
+}

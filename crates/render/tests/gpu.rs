@@ -877,3 +877,32 @@ fn the_same_scene_renders_the_same_bits() {
         );
     }
 }
+
+/// A scene made in code that the renderer cannot draw is refused with the reason, not a panic
+/// (these panicked in the tessellation and the texture upload before `Scene::validate`).
+#[test]
+fn an_invalid_scene_made_in_code_is_refused_not_a_panic() {
+    use vitreous_render::gpu::render::{RenderOptions, Renderer};
+    let Some(gpu) = gpu() else { return };
+    let opts = RenderOptions {
+        width: 64,
+        height: 48,
+        ..RenderOptions::default()
+    };
+    let base = assets::builtin("cube-graphics").unwrap();
+    let mut no_texture = base.clone();
+    no_texture.meshes[0].texture = 9;
+    let mut no_uvs = base.clone();
+    no_uvs.meshes[0].uvs.clear();
+    let mut two_media = base.clone();
+    two_media.medium_ior = 1.33;
+    for (what, scene) in [
+        ("texture", no_texture),
+        ("uvs", no_uvs),
+        ("medium_ior", two_media),
+    ] {
+        let e = Renderer::new(&gpu, &scene, &opts).err().expect(what).to_string();
+        eprintln!("{what}: {e}");
+        assert!(e.contains(what), "{what}: {e}");
+    }
+}

@@ -54,6 +54,9 @@ pub enum GpuError {
         /// The driver's reason.
         reason: String,
     },
+    /// The scene is not one the renderer can draw ([`crate::Scene::validate`]).
+    #[error("{0}")]
+    Scene(#[from] crate::SceneError),
 }
 
 /// A device and its queue, with what was chosen. Cloning shares the device.

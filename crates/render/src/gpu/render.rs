@@ -152,6 +152,7 @@ pub fn render_reviving(gpu: &mut Gpu, scene: &Scene, opts: &RenderOptions) -> Re
 }
 
 fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, GpuError> {
+    scene.validate()?;
     let ss = opts.supersample.clamp(1, 4);
     let (w, h) = (opts.width * ss, opts.height * ss);
     let eye = scene.camera.eye;
