@@ -144,6 +144,7 @@ impl GlassClassifier {
             ("FRESNEL", model as f64),
             ("CHAIN", if chain { 1.0 } else { 0.0 }),
             ("SEVERAL", if prims.len() > 1 { 1.0 } else { 0.0 }),
+            ("DEEP_SLOTS", DEEP_SLOTS as f64),
         ];
         let kinds: Vec<&str> = ["box", "cylinder", "ball"]
             .into_iter()
@@ -204,9 +205,7 @@ impl GlassClassifier {
         // Branches are followed as deep as the deepest drawn class.
         let depth = if deep.is_empty() { MAX_EVENTS } else { DEEP_EVENTS };
         let n_deep = deep.len() as u32;
-        if deep.is_empty() {
-            deep.push([u32::MAX; 4]);
-        }
+        let deep = deep_table(&deep);
         let eye = camera.eye;
         let v4 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
         let t = (0.5 * camera.yfov).tan();
@@ -279,6 +278,30 @@ impl GlassClassifier {
     }
 }
 
+/// The entries of the shader's table of deep classes (the override `DEEP_SLOTS` of
+/// `classify.wgsl`, set from here).
+pub const DEEP_SLOTS: usize = 128;
+
+/// The table's hash of a class (as `deep_hash` in `classify.wgsl`).
+fn deep_hash(prim: u32, code: u32) -> usize {
+    ((code ^ prim.wrapping_mul(0x9e37_79b9)).wrapping_mul(0x85eb_ca6b) >> 25) as usize
+}
+
+/// The deep classes `(prim, code, slot, 0)` in an open-addressed table, probed linearly from
+/// their hash; empty entries have slot `u32::MAX`. At most `DEEP_SLOTS / 4` classes
+/// ([`super::prepare::MAX_DEEP`]).
+fn deep_table(deep: &[[u32; 4]]) -> Vec<[u32; 4]> {
+    let mut table = vec![[u32::MAX; 4]; DEEP_SLOTS];
+    for e in deep.iter().take(DEEP_SLOTS - 1) {
+        let mut k = deep_hash(e[0], e[1]);
+        while table[k][2] != u32::MAX {
+            k = (k + 1) % DEEP_SLOTS;
+        }
+        table[k] = *e;
+    }
+    table
+}
+
 /// Reads a buffer of `u32` back.
 pub fn read_u32(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u32>, GpuError> {
     let size = buffer.size();
@@ -295,4 +318,35 @@ pub fn read_u32(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u32>, GpuError> 
     gpu.queue.submit([enc.finish()]);
     let bytes = gpu.read_mapped(&read)?;
     Ok(bytemuck::cast_slice(&bytes).to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Probing as the shader does finds every class of a full table of deep classes at its slot,
+    /// and an absent class at an empty entry.
+    #[test]
+    fn the_deep_table_finds_what_it_holds() {
+        let deep: Vec<[u32; 4]> = (0..super::super::prepare::MAX_DEEP as u32)
+            .map(|k| [k % 3, 28_561 * (k + 1) + 7 * k, k + 2, 0])
+            .collect();
+        let table = deep_table(&deep);
+        let find = |prim: u32, code: u32| {
+            let mut k = deep_hash(prim, code);
+            for _ in 0..DEEP_SLOTS {
+                let e = table[k];
+                if e[2] == u32::MAX || (e[0] == prim && e[1] == code) {
+                    return e[2];
+                }
+                k = (k + 1) % DEEP_SLOTS;
+            }
+            u32::MAX
+        };
+        for e in &deep {
+            assert_eq!(find(e[0], e[1]), e[2]);
+        }
+        assert_eq!(find(5, 123), u32::MAX);
+        const { assert!(super::super::prepare::MAX_DEEP * 4 <= DEEP_SLOTS) };
+    }
 }

@@ -32,7 +32,8 @@ struct Params {
 @group(0) @binding(1) var<storage, read> slots: array<u32>;
 @group(0) @binding(2) var<storage, read_write> parts: array<u32>;
 @group(0) @binding(3) var<storage, read> prims: array<Prim>;
-// The drawn classes of 5 to 8 events: (prim, code, slot, 0); `params.deep` of them.
+// The drawn classes of 5 to 8 events: (prim, code, slot, 0) in an open-addressed table of
+// DEEP_SLOTS entries (slot 0xffffffff: empty).
 @group(0) @binding(4) var<storage, read> deep: array<vec4<u32>>;
 const PARTS: u32 = 8u;
 const NONE: u32 = 0xffffffffu;
@@ -119,6 +120,13 @@ fn add(slot: u32, w: f32) {
     }
 }
 
+// The deep table's entries, set from `classify::DEEP_SLOTS`.
+override DEEP_SLOTS: u32 = 128u;
+
+fn deep_hash(prim: u32, code: u32) -> u32 {
+    return ((code ^ (prim * 0x9e3779b9u)) * 0x85ebca6bu) >> 25u;
+}
+
 fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
     if len == 0u {
         return 0u;
@@ -127,10 +135,16 @@ fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
     if len <= 4u {
         s = slots[prim * CODES + code];
     } else {
-        for (var k = 0u; k < params.deep; k++) {
-            if deep[k].x == prim && deep[k].y == code {
-                s = deep[k].z;
+        // An open-addressed table of DEEP_SLOTS entries, probed linearly from the key's hash
+        // (`classify.rs` fills it the same way; at most a quarter full).
+        var k = deep_hash(prim, code);
+        for (var probe = 0u; probe < DEEP_SLOTS; probe++) {
+            let e = deep[k];
+            if e.z == NONE || (e.x == prim && e.y == code) {
+                s = e.z;
+                break;
             }
+            k = (k + 1u) % DEEP_SLOTS;
         }
     }
     if s == NONE {
