@@ -209,6 +209,32 @@ fn primitives(c: &mut Criterion) {
             }
         })
     });
+    // The same, each solve started from a neighbouring point's eye ray (1e-3 away), as the
+    // renderer's tessellation starts a midpoint from an edge's end.
+    let near = d::Vec3::new(1e-3, -7e-4, 5e-4);
+    let bhints: Vec<_> = bpts
+        .iter()
+        .map(|p| ball.solve(beye, *p + near, &through, &opts).direction)
+        .collect();
+    g.bench_function("sphere_transmission_toward_f64", |b| {
+        b.iter(|| {
+            for (p, h) in bpts.iter().zip(&bhints) {
+                black_box(ball.solve_toward(black_box(beye), *p, &through, &opts, Some(*h)));
+            }
+        })
+    });
+    let chints: Vec<_> = cpts
+        .iter()
+        .map(|p| cup.solve(ceye, *p + near, &four, &opts).direction)
+        .collect();
+    g.throughput(Throughput::Elements(cpts.len() as u64));
+    g.bench_function("cylinder_four_refractions_toward_f64", |b| {
+        b.iter(|| {
+            for (p, h) in cpts.iter().zip(&chints) {
+                black_box(cup.solve_toward(black_box(ceye), *p, &four, &opts, Some(*h)));
+            }
+        })
+    });
     // The exact per-ray classifier (every branch to 4 events), and the class listing per eye.
     let rays: Vec<_> = (0..N)
         .map(|i| {

@@ -193,9 +193,8 @@ impl Sphere {
         };
         let rho = m.length();
         let ring = self.rings();
-        let near = toward
-            .filter(|t| t.is_finite())
-            .and_then(|t| self.secant(&ring, d, steps, rho, psi, d * t.dot(ey)));
+        let toward = toward.filter(|t| t.is_finite());
+        let near = toward.and_then(|t| self.secant(&ring, d, steps, rho, psi, d * t.dot(ey)));
         let (b, branch, images, evaluations) = match near {
             Some((b, branch, evaluations)) => (b, branch, 1, evaluations),
             None => {
@@ -212,11 +211,19 @@ impl Sphere {
                 (b, branch, roots.count as u8, roots.evaluations)
             }
         };
+        // Where the secant's answer does not stand, the full search decides.
+        let failed = |why: NoPath| {
+            if near.is_some() {
+                self.solve_toward(eye, point, key, opts, None)
+            } else {
+                Solution::failed(why, eye, point, evaluations)
+            }
+        };
         let (Some(w), hy) = (ring.walk(d, b, steps), b / d) else {
-            return Solution::failed(NoPath::NotConverged, eye, point, evaluations);
+            return failed(NoPath::NotConverged);
         };
         let Some(arr) = ring.arrive(&w, rho, psi, branch as usize) else {
-            return Solution::failed(NoPath::NotConverged, eye, point, evaluations);
+            return failed(NoPath::NotConverged);
         };
         let dir = -math::sqrt((1.0 - hy * hy).max(0.0)) * ex + hy * ey;
         let length: Real = arr.lens.iter().sum();
@@ -246,10 +253,13 @@ impl Sphere {
                 )
             })
             .validated(eye, point, miss_of);
+        if !s.is_solved() {
+            return failed(NoPath::NotConverged);
+        }
         if s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite() {
             s
         } else {
-            Solution::failed(NoPath::NotConverged, eye, point, evaluations)
+            failed(NoPath::NotConverged)
         }
     }
 
@@ -295,9 +305,12 @@ impl Sphere {
                     break;
                 };
                 (a, fa, b, fb) = (b, fb, next, fn_);
-                // Near the rounding floor of the residual (an angle): the polish below takes the
-                // answer the rest of the way.
-                if math::abs(b - a) <= 1e3 * Real::EPSILON * (1.0 + math::abs(b)) || math::abs(fb) <= 1e3 * Real::EPSILON {
+                // Near the rounding floor of the residual (an angle; the polish below takes the
+                // answer the rest of the way), or at a step of rounding with a small residual
+                // (not the jump of the wrapped angle at +-pi, where steps shrink too).
+                let small = math::abs(fb) <= 1e3 * Real::EPSILON;
+                let still = math::abs(b - a) <= 1e3 * Real::EPSILON * (1.0 + math::abs(b));
+                if small || (still && math::abs(fb) <= 1e-9) {
                     root = Some(b);
                     break;
                 }

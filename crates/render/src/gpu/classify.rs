@@ -12,7 +12,8 @@ use crate::scene::{Camera, Primitive};
 pub const PARTS: usize = 8;
 /// The most events of the classes in the direct code table.
 pub const MAX_EVENTS: usize = 4;
-/// The most events the GPU classifier follows (classes of 5 to 8 events are looked up in a list).
+/// The most events the GPU classifier follows (classes of 5 to 8 events are looked up in a hash
+/// table).
 pub const DEEP_EVENTS: usize = 8;
 /// The size of the class-code table (13^4).
 pub const CODES: usize = 28_561;
@@ -284,7 +285,7 @@ pub const DEEP_SLOTS: usize = 128;
 
 /// The table's hash of a class (as `deep_hash` in `classify.wgsl`).
 fn deep_hash(prim: u32, code: u32) -> usize {
-    ((code ^ prim.wrapping_mul(0x9e37_79b9)).wrapping_mul(0x85eb_ca6b) >> 25) as usize
+    ((code ^ prim.wrapping_mul(0x9e37_79b9)).wrapping_mul(0x85eb_ca6b) >> 16) as usize % DEEP_SLOTS
 }
 
 /// The deep classes `(prim, code, slot, 0)` in an open-addressed table, probed linearly from

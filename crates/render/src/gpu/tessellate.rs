@@ -123,9 +123,12 @@ pub fn adaptive(
                         None => dist(project(pos[a as usize]), project(pos[b as usize])) > tolerance,
                     },
                 });
-                // The new vertex's virtual vertices: a class with a path at neither end has none
-                // at the midpoint either (as the test above assumes: such an edge is not judged by
-                // it), so only the classes with a path at an end are solved, from an end's answer.
+                // The new vertex's virtual vertices, solved from an end's answer for the classes
+                // with a path at an end. A class with a path at neither end is not solved at the
+                // midpoint (`None`), as the test above does not judge the edge by it: an image
+                // narrower than the edge that crosses it between its ends is lost there (it was
+                // lost with the edge's own triangles before; a triangle of three such midpoints
+                // now loses it too).
                 split.then(|| {
                     (0..classes)
                         .map(|c| match near(c) {

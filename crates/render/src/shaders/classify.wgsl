@@ -3,8 +3,8 @@
 // every surface into the reflected branch (Fresnel R, or 1 on total internal reflection) and the
 // refracted one (1 - R), down to `max_events` events or `min_weight`. Each branch's class is its
 // primitive and its event sequence, coded as sum_i digit_i 13^i with digit = 2 surface + (1 if
-// reflect) + 1, and looked up in `slots` at prim * 13^4 + code for up to 4 events, in the short
-// list `deep` (prim, code, slot) for up to 8; a branch whose class is not drawn,
+// reflect) + 1, and looked up in `slots` at prim * 13^4 + code for up to 4 events, in the hash
+// table `deep` (prim, code, slot) for up to 8; a branch whose class is not drawn,
 // or whose path goes on to a second primitive, goes to the background slot. Each pixel writes up
 // to `PARTS - 1` slots packed as `slot << 16 | weight * 65535` in the order its branches end (the
 // heaviest kept where more end), then the background's, then 0xffffffff: as `composite.wgsl`
@@ -124,7 +124,7 @@ fn add(slot: u32, w: f32) {
 override DEEP_SLOTS: u32 = 128u;
 
 fn deep_hash(prim: u32, code: u32) -> u32 {
-    return ((code ^ (prim * 0x9e3779b9u)) * 0x85ebca6bu) >> 25u;
+    return (((code ^ (prim * 0x9e3779b9u)) * 0x85ebca6bu) >> 16u) % DEEP_SLOTS;
 }
 
 fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
@@ -245,8 +245,8 @@ fn tree(d0: vec3<f32>) {
 
 // The variant for convex glass only (no hollow cylinder): a branch that leaves a primitive does
 // not meet it again, so the tree is a chain inside the glass with a leaf at each exit, followed
-// without a stack. (Should rounding make a leaving branch meet its own primitive again, its light
-// goes to the background.)
+// without a stack. A leaving branch is not tested against its own primitive (only rounding could
+// make it meet it again): its light is its class's.
 override CHAIN: bool = false;
 // More than one primitive: a branch that leaves one may meet another.
 override SEVERAL: bool = true;
@@ -321,7 +321,9 @@ fn chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
         } else {
             leave(k, refl_code, len + 1u, o, r_dir, ws.x);
             go = t_dir;
-            go_w = ws.y;
+            // No refracted branch on total reflection (a medium denser than the glass; with
+            // Fresnel off `split` weighs it w).
+            go_w = select(0.0, ws.y, !tir);
             go_code = refr_code;
         }
         w = go_w;

@@ -71,13 +71,14 @@ fn fs_main(in: Out) -> Targets {
     var best = 0xffffffffu;
     for (var k = 0u; k < frame.parts; k++) {
         let e = parts[base + k];
-        // The entries come heaviest first, then none.
+        // The entries in the order the pixel's branches ended, then none.
         if e == 0xffffffffu {
             break;
         }
         let s = min(e >> 16u, frame.slots - 1u);
         let q = e & 0xffffu;
-        if q > best_w {
+        // The heaviest names the pixel (of equal weights, the lower slot: whatever the order).
+        if q > 0u && (q > best_w || (q == best_w && s < best)) {
             best_w = q;
             best = s;
         }

@@ -88,7 +88,9 @@ fn no_hit() -> Hit {
 
 // The first face of a box met by o + t d, t > 0, leaving face `from_face` (faces 2a: +half on
 // axis a, 2a + 1: -half). The slabs' entry and exit: from outside the nearer entry, from inside
-// (or the face left, inward) the exit, which is never the face left.
+// (or the face left, inward) the exit, which is never the face left. A ray within 64 ulp of the
+// exit's distance past an edge (t_near <= t_far (1 + 64 eps)) still meets the box; a ray
+// parallel to a slab is within it to 64 ulp of its half extent.
 fn box_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
     let q = o - p.center.xyz;
     let lo = vec3<f32>(dot(q, p.axis0.xyz), dot(q, p.axis1.xyz), dot(q, p.axis2.xyz));
