@@ -369,7 +369,8 @@ impl Cylinder {
         opts: &SolveOptions,
         toward: Option<Vec3>,
     ) -> Solution {
-        self.solve_from(eye, point, key, opts, Some(toward.filter(|t| t.is_finite()))).0
+        self.solve_from(eye, point, key, opts, Some(toward.filter(|t| t.is_finite())))
+            .0
     }
 
     fn solve_from(

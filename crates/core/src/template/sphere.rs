@@ -267,7 +267,15 @@ impl Sphere {
     /// on `s` (`b = R sin(s)`) from `b0`, on each branch of the last segment, the root nearest
     /// `b0` kept; `None` where neither converges within 0.05 rad of `s` (then the full search
     /// decides). With the walks evaluated.
-    fn secant(&self, ring: &Rings, d: Real, steps: &[Step], rho: Real, psi: Real, b0: Real) -> Option<(Real, u8, u32)> {
+    fn secant(
+        &self,
+        ring: &Rings,
+        d: Real,
+        steps: &[Step],
+        rho: Real,
+        psi: Real,
+        b0: Real,
+    ) -> Option<(Real, u8, u32)> {
         let r0 = self.radius;
         let edge = 0.5 * (PI as Real) * (1.0 - 8.0 * Real::EPSILON);
         let b0c = b0.clamp(-r0, r0);
