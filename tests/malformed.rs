@@ -352,6 +352,16 @@ fn node_graphs_that_are_not_disjoint_trees_are_refused_naming_the_node() {
             },
             vec!["card", "two nodes", "camera", "cube"],
         ),
+        (
+            "a root listed twice",
+            {
+                let mut b = v.clone();
+                b["scenes"][0]["nodes"] = json!([camera, card, cube, card]);
+                node(&mut b, "camera")["children"] = json!([]);
+                b
+            },
+            vec!["card", "twice"],
+        ),
     ];
     for (case, doc, places) in cases {
         let dir = dir.clone();

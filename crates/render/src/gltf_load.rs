@@ -172,7 +172,7 @@ fn node_name(n: &gltf::Node) -> String {
 
 /// Refuses a node graph that is not a set of disjoint trees (glTF 2.0 requires it): a node that
 /// is the child of two nodes (it would be drawn twice), a root of the scene that is some node's
-/// child, a node that is its own descendant (the walk down the graph would not end). In time
+/// child or is listed twice, a node that is its own descendant (the walk down the graph would not end). In time
 /// linear in the nodes.
 fn check_node_graph(doc: &gltf::Document, gscene: &gltf::Scene) -> Result<(), SceneError> {
     let nodes: Vec<gltf::Node> = doc.nodes().collect();
@@ -195,7 +195,15 @@ fn check_node_graph(doc: &gltf::Document, gscene: &gltf::Scene) -> Result<(), Sc
             parent[c] = Some(node.index());
         }
     }
+    let mut rooted = vec![false; nodes.len()];
     for root in gscene.nodes() {
+        if std::mem::replace(&mut rooted[root.index()], true) {
+            return Err(SceneError::node(
+                &name(root.index()),
+                "scene.nodes",
+                "listed twice among the scene's roots (it would be drawn twice)",
+            ));
+        }
         if let Some(p) = parent[root.index()] {
             return Err(SceneError::node(
                 &name(root.index()),
