@@ -21,6 +21,17 @@ use vitreous_core::{ClassKey, ClassOptions, ClassSet, Interaction};
 
 use crate::scene::Scene;
 
+/// Why the tracer cannot trace a scene.
+#[derive(Debug, thiserror::Error)]
+pub enum TraceError {
+    /// The scene is not one it can draw ([`Scene::validate`]).
+    #[error("{0}")]
+    Scene(#[from] crate::SceneError),
+    /// A glass primitive's classes cannot be listed for the camera.
+    #[error("the glass: {0}")]
+    Glass(#[from] vitreous_core::NoPath),
+}
+
 /// Where a branch ends: the mesh and the texture coordinates it meets (`None`: the background).
 pub type Landing = Option<(usize, [f64; 2])>;
 
@@ -167,8 +178,10 @@ pub struct Tracer<'a> {
 }
 
 impl<'a> Tracer<'a> {
-    /// Builds the BVH and the class sets.
-    pub fn new(scene: &'a Scene, opts: TraceOptions) -> Result<Self, vitreous_core::NoPath> {
+    /// Builds the BVH and the class sets; refuses a scene that [`Scene::validate`] refuses (made in
+    /// code with a triangle past its positions, say) with the reason.
+    pub fn new(scene: &'a Scene, opts: TraceOptions) -> Result<Self, TraceError> {
+        scene.validate()?;
         let mut tris = Vec::new();
         let mut owner = Vec::new();
         let mut lo = scene.camera.eye;

@@ -421,3 +421,16 @@ fn lettering_in_total_reflection_regions_is_mirrored() {
     expect("front>tir(left)>back", 'x', true);
     expect("front>tir(bottom)>back", 'y', true);
 }
+
+/// A scene made in code that the tracer cannot draw is refused with the reason, not a panic (a
+/// triangle past its positions panicked in the BVH's build before `Scene::validate`).
+#[test]
+fn an_invalid_scene_made_in_code_is_refused_by_the_tracer() {
+    let mut scene = assets::builtin("cube-graphics").unwrap();
+    scene.meshes[0].indices.push([0, 1, 1 << 20]);
+    let e = Tracer::new(&scene, small(32, 24))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("indices"), "{e}");
+}
