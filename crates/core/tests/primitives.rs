@@ -641,11 +641,13 @@ fn cylinder_solves_follow_their_class() {
     t.at_most("cylinder", "f32 not held: at the f32 floor", "solved", 0.005);
 }
 
-/// `Sphere::solve_toward`, started from the eye ray of a point 1e-3 radii away (as the renderer's
-/// tessellation starts a midpoint from an edge's end), on the same instances as the full search:
-/// every answer traced by the oracle, and solved wherever the full search solves.
-#[test]
-fn sphere_solves_toward_a_neighbour_follow_their_class() {
+/// The solver under test: `(ball, eye, point, key, aside)`, `aside` a unit vector drawn with the
+/// instance (a direction to a neighbouring point).
+type BallSolve<'a> = &'a (dyn Fn(&Sphere, Vec3, Vec3, &ClassKey, Vec3) -> Solution + Sync);
+
+/// Random balls, eyes and points (the eye 1e-6 to 20 radii from the surface), each class a ray
+/// takes solved by `solve` and checked by `check_ray`.
+fn sphere_instances(name: &str, cases: u32, solve: BallSolve) -> Tally {
     let dims = (0.1f64..5.0, n_glass(), n_medium());
     let eye = (
         0.0f64..3.1,
@@ -656,10 +658,7 @@ fn sphere_solves_toward_a_neighbour_follow_their_class() {
         (0.0f64..3.1, 0.0f64..6.2, 0.0f64..1.0),
         prop_oneof![1 => log10(-6.0, -3.0), 3 => log10(-3.0, 1.0)],
     );
-    let cases = common::cases(500);
-    // Answers the secant found (the full search walks at least 129 rays).
-    let (hinted, near) = (AtomicUsize::new(0), AtomicUsize::new(0));
-    let t = common::run("sphere toward", cases, (dims, eye, aim), |v, t| {
+    common::run(name, cases, (dims, eye, aim), |v, t| {
         let ((r, n, nm), (ea, eb, er), ((ta, tb, tr), dist)) = v;
         let ball = Sphere::new(Vec3::new(-0.3, 0.2, 0.5), r, n, nm).unwrap();
         let eye = ball.center + (1.0 + er) * r * unit(ea, eb);
@@ -682,17 +681,7 @@ fn sphere_solves_toward_a_neighbour_follow_their_class() {
             size: r,
             tol: BALL_TOL,
             f32_miss: F32_MISS_CURVED,
-            solve: &|e, p, k| {
-                let n = ball.solve(e, p + 1e-3 * r * aside, k, &OPTS);
-                let s = ball.solve_toward(e, p, k, &OPTS, n.is_solved().then_some(n.direction));
-                if n.is_solved() {
-                    near.fetch_add(1, Ordering::Relaxed);
-                    if s.iterations < 129 {
-                        hinted.fetch_add(1, Ordering::Relaxed);
-                    }
-                }
-                s
-            },
+            solve: &|e, p, k| solve(&ball, e, p, k, aside),
             solve32: &|e, p, k, d64| {
                 let b32 = vitreous_core::twin::sphere(&ball, e).unwrap();
                 let (e32, p32) = rel32(e, p);
@@ -701,6 +690,27 @@ fn sphere_solves_toward_a_neighbour_follow_their_class() {
             clearance: &|p| ((p - ball.center).length() - r).abs(),
         };
         check_ray(&sub, eye, (target - eye).normalize(), dist, t)
+    })
+}
+
+/// `Sphere::solve_toward`, started from the eye ray of a point 1e-3 radii away (as the renderer's
+/// tessellation starts a midpoint from an edge's end), on the same instances as the full search:
+/// every answer traced by the oracle, and solved wherever the full search solves.
+#[test]
+fn sphere_solves_toward_a_neighbour_follow_their_class() {
+    let cases = common::cases(500);
+    // Answers the secant found (the full search walks at least 129 rays).
+    let (hinted, near) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let t = sphere_instances("sphere toward", cases, &|ball, e, p, k, aside| {
+        let n = ball.solve(e, p + 1e-3 * ball.radius * aside, k, &OPTS);
+        let s = ball.solve_toward(e, p, k, &OPTS, n.is_solved().then_some(n.direction));
+        if n.is_solved() {
+            near.fetch_add(1, Ordering::Relaxed);
+            if s.iterations < 129 {
+                hinted.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        s
     });
     assert!(t.get("solved") >= cases as usize, "{} solved", t.get("solved"));
     let (hinted, near) = (hinted.into_inner(), near.into_inner());
@@ -711,50 +721,8 @@ fn sphere_solves_toward_a_neighbour_follow_their_class() {
 
 #[test]
 fn sphere_solves_follow_their_class() {
-    let dims = (0.1f64..5.0, n_glass(), n_medium());
-    // The eye 1e-6 to 20 radii from the surface.
-    let eye = (
-        0.0f64..3.1,
-        0.0f64..6.2,
-        prop_oneof![1 => log10(-6.0, -2.0), 3 => log10(-2.0, 1.3)],
-    );
-    let aim = (
-        (0.0f64..3.1, 0.0f64..6.2, 0.0f64..1.0),
-        prop_oneof![1 => log10(-6.0, -3.0), 3 => log10(-3.0, 1.0)],
-    );
     let cases = common::cases(1500);
-    let t = common::run("sphere", cases, (dims, eye, aim), |v, t| {
-        let ((r, n, nm), (ea, eb, er), ((ta, tb, tr), dist)) = v;
-        let ball = Sphere::new(Vec3::new(-0.3, 0.2, 0.5), r, n, nm).unwrap();
-        let eye = ball.center + (1.0 + er) * r * unit(ea, eb);
-        let set = ball.classes(eye, &LISTING).unwrap();
-        let target = ball.center + tr * r * unit(ta, tb);
-        let big = Sphere::new(ball.center, r * (1.0 + 1e-9), n, nm).unwrap();
-        let off = (ball.center - eye).any_orthonormal_vector();
-        let moved = Sphere::new(ball.center + 1e-9 * (ball.center - eye).length() * off, r, n, nm).unwrap();
-        let sub = Subject {
-            set,
-            oracle: ball.oracle(),
-            model: &|k| ball.extended(k).unwrap(),
-            perturbed: &|_| {
-                vec![
-                    Model::Glass(Box::new(big.oracle())),
-                    Model::Glass(Box::new(moved.oracle())),
-                ]
-            },
-            size: r,
-            tol: BALL_TOL,
-            f32_miss: F32_MISS_CURVED,
-            solve: &|e, p, k| ball.solve(e, p, k, &OPTS),
-            solve32: &|e, p, k, d64| {
-                let b32 = vitreous_core::twin::sphere(&ball, e).unwrap();
-                let (e32, p32) = rel32(e, p);
-                solved32(&b32, b32.solve(e32, p32, k, &OPTS), e, k, p, d64)
-            },
-            clearance: &|p| ((p - ball.center).length() - r).abs(),
-        };
-        check_ray(&sub, eye, (target - eye).normalize(), dist, t)
-    });
+    let t = sphere_instances("sphere", cases, &|ball, e, p, k, _| ball.solve(e, p, k, &OPTS));
     assert!(t.get("solved") >= cases as usize, "{} solved", t.get("solved"));
     assert_eq!(t.get("branches of unlisted classes"), 0);
     assert_eq!(t.get("branches of unsupported classes"), 0);
