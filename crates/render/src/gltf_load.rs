@@ -340,14 +340,9 @@ fn build(
         }
     }
     out.camera = camera.ok_or_else(|| SceneError::Camera("the scene has no perspective camera".into()))?;
-    for g in &out.glass {
-        if g.primitive.glass().encloses(out.camera.eye) {
-            return Err(SceneError::Camera(format!(
-                "the camera is inside the glass {:?}; vitreous draws glass seen from outside",
-                g.name
-            )));
-        }
-    }
+    // What the renderer and the tracer check of any scene (the camera outside the glass, one
+    // medium, ...), the same for a loaded one.
+    out.validate()?;
     Ok(out)
 }
 
