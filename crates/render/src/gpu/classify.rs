@@ -45,7 +45,7 @@ struct Params {
     min_weight: f32,
     background: u32,
     prims: u32,
-    deep: u32,
+    _pad1: u32,
 }
 
 /// One primitive as `glass_lib.wgsl` reads it (relative to the eye).
@@ -205,7 +205,6 @@ impl GlassClassifier {
         }
         // Branches are followed as deep as the deepest drawn class.
         let depth = if deep.is_empty() { MAX_EVENTS } else { DEEP_EVENTS };
-        let n_deep = deep.len() as u32;
         let deep = deep_table(&deep);
         let eye = camera.eye;
         let v4 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
@@ -222,7 +221,7 @@ impl GlassClassifier {
             min_weight,
             background,
             prims: prims.len() as u32,
-            deep: n_deep,
+            _pad1: 0,
         };
         let mut data: Vec<PrimU> = prims.iter().map(|p| prim_u(p, eye)).collect();
         if data.is_empty() {

@@ -26,7 +26,7 @@ struct Params {
     min_weight: f32,
     background: u32,
     prims: u32,
-    deep: u32,
+    _pad1: u32,
 }
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> slots: array<u32>;
