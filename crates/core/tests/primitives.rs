@@ -719,6 +719,34 @@ fn sphere_solves_toward_a_neighbour_follow_their_class() {
     assert!(hinted * 10 >= near * 9, "{hinted} of {near} by the secant");
 }
 
+/// `Sphere::solve_beside` from the same neighbours (the renderer's solve of a midpoint from an
+/// edge's end): it keeps to the neighbour's sheet and searches only near its ray where the secant
+/// does not converge. Every answer is traced by the oracle; where it finds none, the full search
+/// must find the point's image (a ray reaches it) and does, and that may happen only rarely: where
+/// the point's ray is far from the neighbour's (the eye or the point very near the glass).
+#[test]
+fn sphere_solves_beside_a_neighbour_follow_their_class() {
+    let cases = common::cases(500);
+    let (beside, missed) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let t = sphere_instances("sphere beside", cases, &|ball, e, p, k, aside| {
+        let n = ball.solve(e, p + 1e-3 * ball.radius * aside, k, &OPTS);
+        if !n.is_solved() {
+            return ball.solve_toward(e, p, k, &OPTS, None);
+        }
+        beside.fetch_add(1, Ordering::Relaxed);
+        let s = ball.solve_beside(e, p, k, &OPTS, n.direction);
+        if s.is_solved() {
+            return s;
+        }
+        missed.fetch_add(1, Ordering::Relaxed);
+        ball.solve(e, p, k, &OPTS)
+    });
+    assert!(t.get("solved") >= cases as usize, "{} solved", t.get("solved"));
+    let (beside, missed) = (beside.into_inner(), missed.into_inner());
+    eprintln!("sphere beside: {missed} of {beside} points not found near the neighbour's ray");
+    assert!(missed * 100 <= beside, "{missed} of {beside} not found beside");
+}
+
 #[test]
 fn sphere_solves_follow_their_class() {
     let cases = common::cases(1500);

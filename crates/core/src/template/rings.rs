@@ -251,6 +251,21 @@ impl Rings {
     /// bisection: grazing and critical limits), brackets the sign changes of the residual and
     /// refines each by the Illinois method.
     pub fn solve(&self, d: Real, steps: &[Step], rho: Real, psi: Real, samples: usize) -> Roots {
+        self.solve_within(d, steps, rho, psi, samples, [-0.5 * PI, 0.5 * PI])
+    }
+
+    /// [`Rings::solve`] over a window of `s` (`b = R sin(s)`), `window[0] < window[1]`, clamped to
+    /// the rays that meet the outer circle: the roots whose rays lie in it, by the same sampling,
+    /// edges and refinement, `samples` spread over the window.
+    pub fn solve_within(
+        &self,
+        d: Real,
+        steps: &[Step],
+        rho: Real,
+        psi: Real,
+        samples: usize,
+        window: [Real; 2],
+    ) -> Roots {
         let mut roots = Roots::NONE;
         let r0 = self.radii[0];
         if !(d > r0) || steps.is_empty() {
@@ -259,6 +274,10 @@ impl Rings {
         let n = samples.clamp(8, MAX_SAMPLES);
         let half_pi = 0.5 * PI;
         let edge = half_pi * (1.0 - 8.0 * Real::EPSILON);
+        let (lo, hi) = (window[0].max(-edge), window[1].min(edge));
+        if !(lo < hi) {
+            return roots;
+        }
         // One walk per sample serves both branches of the last segment.
         let mut pts2: [[(Real, Option<Real>); 3 * MAX_SAMPLES + 3]; 2] =
             [[(0.0, None); 3 * MAX_SAMPLES + 3]; 2];
@@ -266,7 +285,7 @@ impl Rings {
         {
             let mut prev: [Option<(Real, Option<Real>)>; 2] = [None, None];
             for i in 0..=n {
-                let s = -edge + 2.0 * edge * (i as Real) / (n as Real);
+                let s = lo + (hi - lo) * (i as Real) / (n as Real);
                 roots.evaluations += 1;
                 let w = self.walk(d, r0 * math::sin(s), steps);
                 for branch in 0..2 {

@@ -15,6 +15,25 @@ pub const SAMPLES: usize = 64;
 
 const PI: Real = core::f64::consts::PI as Real;
 
+/// How far [`Sphere::solve_beside`] searches from its neighbour's ray, in `s` (`b = R sin(s)`).
+/// (0.5: the renderer's images equal those of the full search to 4 digits of FLIP on the asset
+/// scenes, 0.15 lost parts of them.)
+pub const BESIDE: Real = 0.5;
+
+/// The samples of [`Sphere::solve_beside`]'s search.
+const BESIDE_SAMPLES: usize = 16;
+
+/// Where a solve starts.
+#[derive(Clone, Copy, Debug)]
+enum Start {
+    /// Secant steps from a neighbour's eye ray.
+    Secant(Vec3),
+    /// The search within [`BESIDE`] of a neighbour's eye ray.
+    Window(Vec3),
+    /// The search of every impact parameter.
+    Search,
+}
+
 /// A solid glass ball.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sphere {
@@ -165,6 +184,47 @@ impl Sphere {
         opts: &SolveOptions,
         toward: Option<Vec3>,
     ) -> Solution {
+        match toward.filter(|t| t.is_finite()) {
+            Some(t) => self.solve_by(eye, point, key, opts, &[Start::Secant(t), Start::Search]),
+            None => self.solve_by(eye, point, key, opts, &[Start::Search]),
+        }
+    }
+
+    /// The image on the sheet of a neighbouring point's: as [`Sphere::solve_toward`] from the
+    /// neighbour's eye ray `toward`, but where the secant steps do not converge, a search of the
+    /// impact parameters within [`BESIDE`] rad of that ray's (in `s`, `b = R sin(s)`) instead of
+    /// all of them. `NoPath::Unreachable` there means that no image of the class lies near the
+    /// neighbour's: its sheet ends between the two points, as along the edge of a class's image,
+    /// where a mesh's vertex is solved from its edge's end. `images` is 1, not counted.
+    pub fn solve_beside(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        key: &ClassKey,
+        opts: &SolveOptions,
+        toward: Vec3,
+    ) -> Solution {
+        if !toward.is_finite() {
+            return Solution::failed(InvalidInput::NonFinite.into(), eye, point, 0);
+        }
+        self.solve_by(
+            eye,
+            point,
+            key,
+            opts,
+            &[Start::Secant(toward), Start::Window(toward)],
+        )
+    }
+
+    /// Tries each start in turn until one gives an answer that stands.
+    fn solve_by(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        key: &ClassKey,
+        opts: &SolveOptions,
+        starts: &[Start],
+    ) -> Solution {
         if !eye.is_finite() || !point.is_finite() {
             return Solution::failed(InvalidInput::NonFinite.into(), eye, point, 0);
         }
@@ -175,6 +235,9 @@ impl Sphere {
         let Some(k) = rings::steps_of(key, &mut steps).filter(|&k| k > 0 && key.events().all(|e| e.0 == 0))
         else {
             return Solution::failed(InvalidInput::ForeignClass.into(), eye, point, 0);
+        };
+        let Some((&start, rest)) = starts.split_first() else {
+            return Solution::failed(NoPath::Unreachable, eye, point, 0);
         };
         let steps = &steps[..k];
         let ce = eye - self.center;
@@ -193,30 +256,50 @@ impl Sphere {
         };
         let rho = m.length();
         let ring = self.rings();
-        let toward = toward.filter(|t| t.is_finite());
-        let near = toward.and_then(|t| self.secant(&ring, d, steps, rho, psi, d * t.dot(ey)));
-        let (b, branch, images, evaluations) = match near {
-            Some((b, branch, evaluations)) => (b, branch, 1, evaluations),
-            None => {
-                let roots = ring.solve(d, steps, rho, psi, SAMPLES);
-                let u = point - eye;
-                let b_direct = if u.length() > 0.0 {
-                    d * u.dot(ey) / u.length()
+        let found = match start {
+            Start::Secant(t) => self.secant(&ring, d, steps, rho, psi, d * t.dot(ey)).ok_or(0),
+            Start::Search | Start::Window(_) => {
+                let (roots, b0) = match start {
+                    Start::Window(t) => {
+                        let s0 = self.angle_of(d * t.dot(ey));
+                        let window = [s0 - BESIDE, s0 + BESIDE];
+                        let roots = ring.solve_within(d, steps, rho, psi, BESIDE_SAMPLES, window);
+                        (roots, d * t.dot(ey))
+                    }
+                    _ => {
+                        let u = point - eye;
+                        let b_direct = if u.length() > 0.0 {
+                            d * u.dot(ey) / u.length()
+                        } else {
+                            0.0
+                        };
+                        (ring.solve(d, steps, rho, psi, SAMPLES), b_direct)
+                    }
+                };
+                let images = if matches!(start, Start::Search) {
+                    roots.count as u8
                 } else {
-                    0.0
+                    1
                 };
-                let Some((b, branch)) = roots.nearest(b_direct) else {
-                    return Solution::failed(NoPath::Unreachable, eye, point, roots.evaluations);
-                };
-                (b, branch, roots.count as u8, roots.evaluations)
+                roots
+                    .nearest(b0)
+                    .map(|(b, branch)| (b, branch, roots.evaluations, images))
+                    .ok_or(roots.evaluations)
             }
         };
-        // Where the secant's answer does not stand, the full search decides.
+        let (b, branch, evaluations, images) = match found {
+            Ok(x) => x,
+            Err(evaluations) if rest.is_empty() => {
+                return Solution::failed(NoPath::Unreachable, eye, point, evaluations);
+            }
+            Err(_) => return self.solve_by(eye, point, key, opts, rest),
+        };
+        // Where an answer does not stand, the next start decides.
         let failed = |why: NoPath| {
-            if near.is_some() {
-                self.solve_toward(eye, point, key, opts, None)
-            } else {
+            if rest.is_empty() {
                 Solution::failed(why, eye, point, evaluations)
+            } else {
+                self.solve_by(eye, point, key, opts, rest)
             }
         };
         let (Some(w), hy) = (ring.walk(d, b, steps), b / d) else {
@@ -275,7 +358,7 @@ impl Sphere {
         rho: Real,
         psi: Real,
         b0: Real,
-    ) -> Option<(Real, u8, u32)> {
+    ) -> Option<(Real, u8, u32, u8)> {
         let r0 = self.radius;
         let edge = 0.5 * (PI as Real) * (1.0 - 8.0 * Real::EPSILON);
         let b0c = b0.clamp(-r0, r0);
@@ -330,7 +413,14 @@ impl Sphere {
                 }
             }
         }
-        best.map(|(b, branch)| (b, branch, evaluations))
+        best.map(|(b, branch)| (b, branch, evaluations, 1))
+    }
+
+    /// `s` of an impact parameter, `b = R sin(s)`, clamped to the rays that meet the ball.
+    fn angle_of(&self, b: Real) -> Real {
+        let r0 = self.radius;
+        let bc = b.clamp(-r0, r0);
+        math::atan2(bc, math::sqrt(((r0 - bc) * (r0 + bc)).max(0.0)))
     }
 }
 

@@ -13,7 +13,7 @@ use vitreous_core::{ClassKey, ClassOptions, SolveOptions};
 
 use super::classify::{GlassClassifier, PARTS, read_u32};
 use super::solve::StackClass;
-use super::tessellate::{adaptive, tessellate};
+use super::tessellate::{Hint, adaptive, tessellate};
 use super::{Gpu, GpuError};
 use crate::scene::{Primitive, Scene};
 
@@ -456,8 +456,9 @@ pub struct Meshes {
 /// the finite faces; `unfolded`: its path unfolded, for any point), else the core's solve; `None`
 /// without a path, or where the point is on the wrong side of the glass for the class (inside for
 /// a class that ends outside, and back). `near`: a neighbouring point's virtual vertex for the
-/// class, from which a ball's or a cylinder's solve starts (`solve_toward`) instead of searching.
-/// Without it a ball's is the full search, a cylinder's its two fast starts (the straight line's
+/// class, from which a ball's or a cylinder's solve starts (`solve_toward`) instead of searching;
+/// from an edge's end ([`Hint::EdgeEnd`]) a ball's keeps to that end's sheet (`solve_beside`: no
+/// image there where the sheet ends along the edge). Without it a ball's is the full search, a cylinder's its two fast starts (the straight line's
 /// elevation and the horizontal, as `solve_near` without a solution: a cylinder's class that
 /// exists only in a narrow window of elevations may be missed at such a vertex).
 pub fn virtual_vertex(
@@ -466,7 +467,7 @@ pub fn virtual_vertex(
     unfolded: Option<&vitreous_core::f64::Unfolded>,
     p: DVec3,
     opts: &SolveOptions,
-    near: Option<DVec3>,
+    near: Hint,
 ) -> Option<DVec3> {
     let g = scene.glass.get(class.prim)?;
     let eye = scene.camera.eye;
@@ -484,11 +485,19 @@ pub fn virtual_vertex(
         .ok()
         .map(|r| r.virtual_vertex);
     }
-    let toward = near.map(|v| (v - eye).normalize()).filter(|t| t.is_finite());
-    let s = match (g.primitive, toward) {
-        (Primitive::Cylinder(c), t) => c.solve_toward(eye, p, &class.key, opts, t),
+    let toward = |v: DVec3| Some((v - eye).normalize()).filter(|t| t.is_finite());
+    let s = match (g.primitive, near) {
         (Primitive::Cuboid(c), _) => c.solve(eye, p, &class.key, opts),
-        (Primitive::Sphere(b), t) => b.solve_toward(eye, p, &class.key, opts, t),
+        (Primitive::Cylinder(c), Hint::Cold) => c.solve_toward(eye, p, &class.key, opts, None),
+        (Primitive::Cylinder(c), Hint::Earlier(v) | Hint::EdgeEnd(v)) => {
+            c.solve_toward(eye, p, &class.key, opts, toward(v))
+        }
+        (Primitive::Sphere(b), Hint::Cold) => b.solve_toward(eye, p, &class.key, opts, None),
+        (Primitive::Sphere(b), Hint::Earlier(v)) => b.solve_toward(eye, p, &class.key, opts, toward(v)),
+        (Primitive::Sphere(b), Hint::EdgeEnd(v)) => match toward(v) {
+            Some(t) => b.solve_beside(eye, p, &class.key, opts, t),
+            None => b.solve_toward(eye, p, &class.key, opts, None),
+        },
     };
     s.is_solved().then_some(s.virtual_vertex)
 }
@@ -556,9 +565,8 @@ pub fn tessellate_meshes(
         .iter()
         .map(|c| stack_path(scene, c).map(|p| p.unfold(eye)))
         .collect();
-    let virtual_pos = |c: usize, p: DVec3, near: Option<DVec3>| {
-        virtual_vertex(scene, drawn[c], unfolded[c].as_ref(), p, opts, near)
-    };
+    let virtual_pos =
+        |c: usize, p: DVec3, near: Hint| virtual_vertex(scene, drawn[c], unfolded[c].as_ref(), p, opts, near);
     // Where each drawn class has weight, on a grid of cells of CELL pixels, grown by a cell: the
     // adaptive tessellation refines a class's image only where some pixel shows it.
     const CELL: u32 = 4;
@@ -732,7 +740,8 @@ fn traced_weights(
                         return Some(0.0);
                     }
                     if let Some(path) = &path {
-                        let Some(v) = virtual_vertex(scene, class, stack.as_ref(), *p, opts, None) else {
+                        let Some(v) = virtual_vertex(scene, class, stack.as_ref(), *p, opts, Hint::Cold)
+                        else {
                             return Some(0.0);
                         };
                         return vitreous_core::f64::trace(path, eye, (v - eye).normalize(), opts.fresnel)

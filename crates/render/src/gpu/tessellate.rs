@@ -34,6 +34,19 @@ pub fn tessellate(
     (pos, uv, out)
 }
 
+/// Where a vertex's solve for a class starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Hint {
+    /// Nowhere: the solver searches.
+    Cold,
+    /// The virtual vertex of a vertex earlier in the mesh's order, maybe far away: a start, and
+    /// where it leads nowhere the solver searches.
+    Earlier(DVec3),
+    /// The virtual vertex of an end of the edge whose midpoint this is: the image on that end's
+    /// sheet of the class's image, or none where the sheet ends along the edge.
+    EdgeEnd(DVec3),
+}
+
 /// Adaptive tessellation: an edge is split when, seen through any class, the displaced image of
 /// its midpoint lies more than `tolerance` pixels from where the rasteriser puts it: the
 /// projection of the midpoint of its displaced ends (perspective-correct interpolation puts the
@@ -43,7 +56,7 @@ pub fn tessellate(
 /// triangles split by how many of their edges are split (1: two triangles, 2: three, 3: four), so
 /// neighbours agree and no crack opens. `virtual_pos(class, p, near)` is the virtual vertex (`None`:
 /// no path), cached per vertex; `near` is a neighbouring vertex's for the same class, where it has
-/// one (a midpoint's: an end's), a start for solvers that search; `project` maps it to pixels; `visible(class, pixel)` says whether the
+/// one (a midpoint's: an end's, [`Hint::EdgeEnd`]), a start for solvers that search; `project` maps it to pixels; `visible(class, pixel)` says whether the
 /// class shows anywhere near the pixel (an edge whose ends' images are not is left alone). Stops after `max_levels` rounds or at
 /// `max_triangles`.
 #[allow(clippy::too_many_arguments)]
@@ -52,7 +65,7 @@ pub fn adaptive(
     uvs: &[[f64; 2]],
     tris: &[[u32; 3]],
     classes: usize,
-    virtual_pos: &(dyn Fn(usize, DVec3, Option<DVec3>) -> Option<DVec3> + Sync),
+    virtual_pos: &(dyn Fn(usize, DVec3, Hint) -> Option<DVec3> + Sync),
     project: &(dyn Fn(DVec3) -> Option<[f64; 2]> + Sync),
     visible: &(dyn Fn(usize, [f64; 2]) -> bool + Sync),
     tolerance: f64,
@@ -73,7 +86,9 @@ pub fn adaptive(
             chunk
                 .iter()
                 .map(|p| {
-                    let v: Vec<Option<DVec3>> = (0..classes).map(|c| virtual_pos(c, *p, last[c])).collect();
+                    let v: Vec<Option<DVec3>> = (0..classes)
+                        .map(|c| virtual_pos(c, *p, last[c].map_or(Hint::Cold, Hint::Earlier)))
+                        .collect();
                     for (l, x) in last.iter_mut().zip(&v) {
                         *l = x.or(*l);
                     }
@@ -106,7 +121,8 @@ pub fn adaptive(
                 let m = 0.5 * (pos[a as usize] + pos[b as usize]);
                 let mut vm: Vec<Option<Option<DVec3>>> = vec![None; classes];
                 let near = |c: usize| vp[a as usize][c].or(vp[b as usize][c]);
-                let mut at = |c: usize| *vm[c].get_or_insert_with(|| virtual_pos(c, m, near(c)));
+                let hint = |c: usize| near(c).map_or(Hint::Cold, Hint::EdgeEnd);
+                let mut at = |c: usize| *vm[c].get_or_insert_with(|| virtual_pos(c, m, hint(c)));
                 let seen = |c: usize, v: DVec3| project(v).is_some_and(|q| visible(c, q));
                 let split = (0..classes).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
                     (Some(va), Some(vb)) if !seen(c, va) && !seen(c, vb) => false,
@@ -132,7 +148,7 @@ pub fn adaptive(
                 split.then(|| {
                     (0..classes)
                         .map(|c| match near(c) {
-                            Some(v) => vm[c].unwrap_or_else(|| virtual_pos(c, m, Some(v))),
+                            Some(v) => vm[c].unwrap_or_else(|| virtual_pos(c, m, Hint::EdgeEnd(v))),
                             None => None,
                         })
                         .collect()
@@ -219,8 +235,7 @@ mod tests {
             DVec3::new(-2.0, 2.0, 5.0),
         ];
         let tris = [[0, 1, 2], [0, 2, 3]];
-        let bend =
-            |_c: usize, p: DVec3, _near: Option<DVec3>| Some(DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z));
+        let bend = |_c: usize, p: DVec3, _near: Hint| Some(DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z));
         let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
         let (p, _, t, vp) = adaptive(
             &pos,
@@ -237,7 +252,7 @@ mod tests {
         assert!(t.len() > 2, "no split");
         // The virtual vertices come with the vertices.
         assert_eq!(vp.len(), p.len());
-        assert!(vp.iter().zip(&p).all(|(v, q)| v[0] == bend(0, *q, None)));
+        assert!(vp.iter().zip(&p).all(|(v, q)| v[0] == bend(0, *q, Hint::Cold)));
         assert!((area(&p, &t) - 16.0).abs() < 1e-9, "area {}", area(&p, &t));
         // Conforming: every edge is shared by at most two triangles, and no vertex lies inside
         // another triangle's edge (a T-junction, where a crack would open).
