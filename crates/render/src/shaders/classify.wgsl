@@ -105,7 +105,7 @@ fn add(slot: u32, w: f32) {
     // the higher slot: the pixel keeps its heaviest, the lower slot first, as `pack` does).
     var light = 0u;
     var le = 0u;
-    for (var k = 0u; k < PARTS - 1u; k++) {
+    for (var k = 0u; k < n_out; k++) {
         let x = parts[base + k];
         if k == 0u || lighter(x, le) {
             le = x;
@@ -136,15 +136,17 @@ fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
         s = slots[prim * CODES + code];
     } else {
         // An open-addressed table of DEEP_SLOTS entries, probed linearly from the key's hash
-        // (`classify.rs` fills it the same way; at most a quarter full).
+        // (`classify.rs` fills it the same way; at most a quarter full, so an empty entry ends
+        // every probe). The loop's condition is the lane's own: llvmpipe runs a loop of a fixed
+        // count to its end for lanes that do not take it too, masked.
         var k = deep_hash(prim, code);
-        for (var probe = 0u; probe < DEEP_SLOTS; probe++) {
-            let e = deep[k];
-            if e.z == NONE || (e.x == prim && e.y == code) {
-                s = e.z;
-                break;
-            }
+        var e = deep[k];
+        for (var probe = 1u; probe < DEEP_SLOTS && e.z != NONE && !(e.x == prim && e.y == code); probe++) {
             k = (k + 1u) % DEEP_SLOTS;
+            e = deep[k];
+        }
+        if e.x == prim && e.y == code {
+            s = e.z;
         }
     }
     if s == NONE {
@@ -171,33 +173,41 @@ fn tree(d0: vec3<f32>) {
         // The primitive the path has met (NONE: none yet).
         var prim = NONE;
         loop {
+            // Where the leaf ends (one call of `add` for every way: llvmpipe runs each inlined
+            // copy, masked): its light to its class (`own`) or to the background, where it is
+            // too light (0: a refraction past the critical angle, which adds nothing), has left
+            // the glass for good (or missed it), goes on to a second primitive (a path of two,
+            // which no class draws), or is out of events.
+            var ends = w < params.min_weight;
+            var own = false;
             // The nearest surface: of the primitive the ray is in, else of any.
             var h = no_hit();
             var hp = NONE;
-            for (var k = 0u; k < params.prims; k++) {
-                if in_glass && k != prim {
-                    continue;
+            if !ends {
+                for (var k = 0u; k < params.prims; k++) {
+                    if in_glass && k != prim {
+                        continue;
+                    }
+                    var ff = NO_SURFACE;
+                    if k == prim { ff = from_face; }
+                    let hk = first_hit(prims[k], o, d, ff);
+                    if hk.face != NO_SURFACE && hk.t < h.t {
+                        h = hk;
+                        hp = k;
+                    }
                 }
-                var ff = NO_SURFACE;
-                if k == prim { ff = from_face; }
-                let hk = first_hit(prims[k], o, d, ff);
-                if hk.face != NO_SURFACE && hk.t < h.t {
-                    h = hk;
-                    hp = k;
+                if hp == NONE {
+                    ends = true;
+                    own = true;
+                } else if len > 0u && hp != prim {
+                    ends = true;
+                } else if len >= params.max_events {
+                    ends = true;
+                    own = true;
                 }
             }
-            if hp == NONE {
-                // Left the glass for good (or missed it).
-                add(slot_of(prim, code, len), w);
-                break;
-            }
-            if len > 0u && hp != prim {
-                // On to a second primitive: a path of two, which no class draws.
-                add(params.background, w);
-                break;
-            }
-            if len >= params.max_events {
-                add(slot_of(prim, code, len), w);
+            if ends {
+                add(select(params.background, slot_of(prim, code, len), own), w);
                 break;
             }
             o = o + h.t * d;
@@ -221,12 +231,6 @@ fn tree(d0: vec3<f32>) {
             p13 *= 13u;
             prim = hp;
             from_face = h.face;
-            if w < params.min_weight {
-                if w > 0.0 {
-                    add(params.background, w);
-                }
-                break;
-            }
         }
         // The leaf's choices are bits 0..len; the next leaf: the deepest refraction reflects.
         var j = i32(len) - 1;
@@ -270,19 +274,18 @@ fn leave(prim: u32, code: u32, len: u32, o: vec3<f32>, d: vec3<f32>, w: f32) {
     if w <= 0.0 {
         return;
     }
-    if w < params.min_weight {
-        add(params.background, w);
-        return;
-    }
-    if SEVERAL {
+    // One call of `add` (llvmpipe runs every inlined copy of it, masked, where its lanes do not
+    // all skip it).
+    var met = w < params.min_weight;
+    if SEVERAL && !met {
         for (var k = 0u; k < params.prims; k++) {
             if k != prim && first_hit(prims[k], o, d, NO_SURFACE).face != NO_SURFACE {
-                add(params.background, w);
-                return;
+                met = true;
+                break;
             }
         }
     }
-    add(slot_of(prim, code, len), w);
+    add(select(slot_of(prim, code, len), params.background, met), w);
 }
 
 // The chain of primitive `k` (the first the eye ray meets, at h0): `k` is the same in every
@@ -310,22 +313,23 @@ fn chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
         if !tir {
             t_dir = refracted(d, c);
         }
-        // The branch that leaves the glass, and the one that goes on inside it.
-        var go = r_dir;
-        var go_w = ws.x;
-        var go_code = refl_code;
-        if in_glass {
-            if !tir {
-                leave(k, refr_code, len + 1u, o, t_dir, ws.y);
-            }
-        } else {
-            leave(k, refl_code, len + 1u, o, r_dir, ws.x);
-            go = t_dir;
-            // No refracted branch on total reflection (a medium denser than the glass; with
-            // Fresnel off `split` weighs it w).
-            go_w = select(0.0, ws.y, !tir);
-            go_code = refr_code;
-        }
+        // The branch that leaves the glass (refracted out from inside, reflected off from
+        // outside), and the one that goes on inside it. No refracted branch on total reflection
+        // (from outside: a medium denser than the glass; with Fresnel off `split` weighs it w).
+        // One call of `leave` for either side: llvmpipe runs both sides of a branch that its
+        // lanes do not all take, masked.
+        let t_w = select(0.0, ws.y, !tir);
+        leave(
+            k,
+            select(refl_code, refr_code, in_glass),
+            len + 1u,
+            o,
+            select(r_dir, t_dir, in_glass),
+            select(ws.x, t_w, in_glass),
+        );
+        let go = select(t_dir, r_dir, in_glass);
+        let go_w = select(t_w, ws.x, in_glass);
+        let go_code = select(refr_code, refl_code, in_glass);
         w = go_w;
         if w < params.min_weight {
             break;
@@ -341,11 +345,9 @@ fn chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
             break;
         }
     }
-    if w >= params.min_weight {
-        // Out of events (or of glass): the branch's own class.
-        add(slot_of(k, code, len), w);
-    } else if w > 0.0 {
-        add(params.background, w);
+    if w > 0.0 {
+        // Out of events (or of glass): the branch's own class, if it carries enough light.
+        add(select(params.background, slot_of(k, code, len), w >= params.min_weight), w);
     }
 }
 
