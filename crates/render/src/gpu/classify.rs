@@ -316,8 +316,7 @@ pub fn read_u32(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u32>, GpuError> 
         .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
     enc.copy_buffer_to_buffer(buffer, 0, &read, 0, size);
     gpu.queue.submit([enc.finish()]);
-    let bytes = gpu.read_mapped(&read)?;
-    Ok(bytemuck::cast_slice(&bytes).to_vec())
+    gpu.read_mapped_as(&read)
 }
 
 #[cfg(test)]

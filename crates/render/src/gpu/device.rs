@@ -229,6 +229,12 @@ impl Gpu {
 
     /// Maps a `MAP_READ` buffer after the submitted work, waits, and returns its bytes.
     pub fn read_mapped(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+        self.read_mapped_as(buffer)
+    }
+
+    /// [`Gpu::read_mapped`] as values of `T`, copied once out of the mapping (which is aligned for
+    /// any `T` of at most 16 bytes: wgpu maps at offsets of `MAP_ALIGNMENT`).
+    pub fn read_mapped_as<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer) -> Result<Vec<T>, GpuError> {
         let slice = buffer.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -240,12 +246,16 @@ impl Gpu {
         rx.recv()
             .map_err(|e| GpuError::Work(e.to_string()))?
             .map_err(|e| GpuError::Work(e.to_string()))?;
-        let bytes = slice
-            .get_mapped_range()
-            .map_err(|e| GpuError::Work(e.to_string()))?
-            .to_vec();
+        let out = {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| GpuError::Work(e.to_string()))?;
+            bytemuck::try_cast_slice::<u8, T>(&view)
+                .map(<[T]>::to_vec)
+                .map_err(|e| GpuError::Work(format!("a mapped buffer: {e}")))
+        };
         buffer.unmap();
-        Ok(bytes)
+        out
     }
 
     /// A 2-D texture of one level and one sample (a render target, a layer, a presented frame).

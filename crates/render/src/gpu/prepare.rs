@@ -318,7 +318,7 @@ pub fn classify_pixels_timed(
     let all = kept.len() + 2;
     // First pass: provisional slot k + 1 for kept class k.
     let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
-    let packed: Vec<u32> = if let Some(classifier) = classifier.filter(|_| !prims.is_empty()) {
+    let mut packed: Vec<u32> = if let Some(classifier) = classifier.filter(|_| !prims.is_empty()) {
         let table: Vec<(usize, ClassKey, u32)> = kept
             .iter()
             .enumerate()
@@ -344,19 +344,37 @@ pub fn classify_pixels_timed(
     } else {
         (0..width * height).flat_map(|_| pack(&[1.0], 1)).collect()
     };
-    let mut taken = vec![false; all];
-    let mut bounds_of = vec![[u32::MAX, u32::MAX, 0, 0]; all];
-    for (k, chunk) in packed.chunks_exact(PARTS).enumerate() {
-        let (x, y) = (k as u32 % width, k as u32 / width);
-        for &e in chunk {
-            if e != u32::MAX && (e & 0xffff) > 0 {
-                let s = ((e >> 16) as usize).min(all - 1);
-                taken[s] = true;
-                let b = &mut bounds_of[s];
-                *b = [b[0].min(x), b[1].min(y), b[2].max(x + 1), b[3].max(y + 1)];
-            }
-        }
-    }
+    // Which classes some pixel takes, and the bounds of their pixels: by rows in parallel, merged.
+    let row = width as usize * PARTS;
+    let empty = [u32::MAX, u32::MAX, 0, 0];
+    let bounds_of: Vec<[u32; 4]> = packed
+        .par_chunks(row.max(1))
+        .enumerate()
+        .fold(
+            || vec![empty; all],
+            |mut bounds, (y, line)| {
+                for (x, chunk) in line.chunks_exact(PARTS).enumerate() {
+                    for &e in chunk {
+                        if e != u32::MAX && (e & 0xffff) > 0 {
+                            let b = &mut bounds[((e >> 16) as usize).min(all - 1)];
+                            let (x, y) = (x as u32, y as u32);
+                            *b = [b[0].min(x), b[1].min(y), b[2].max(x + 1), b[3].max(y + 1)];
+                        }
+                    }
+                }
+                bounds
+            },
+        )
+        .reduce(
+            || vec![empty; all],
+            |a, b| {
+                a.iter()
+                    .zip(&b)
+                    .map(|(p, q)| [p[0].min(q[0]), p[1].min(q[1]), p[2].max(q[2]), p[3].max(q[3])])
+                    .collect()
+            },
+        );
+    let taken: Vec<bool> = bounds_of.iter().map(|b| b[2] > 0).collect();
     // The slots: every taken class, and the inside prefixes of each.
     let index: HashMap<(usize, ClassKey), usize> = kept
         .iter()
@@ -401,16 +419,11 @@ pub fn classify_pixels_timed(
             s => kept[s - 1].slot.unwrap_or(bg),
         }
     };
-    let packed: Vec<u32> = packed
-        .into_par_iter()
-        .map(|e| {
-            if e == u32::MAX {
-                e
-            } else {
-                (new_slot(e >> 16) << 16) | (e & 0xffff)
-            }
-        })
-        .collect();
+    packed.par_iter_mut().for_each(|e| {
+        if *e != u32::MAX {
+            *e = (new_slot(*e >> 16) << 16) | (*e & 0xffff);
+        }
+    });
     let mut overlays = vec![Vec::new(); of_slot.len() + 2];
     let mut active = vec![taken[0]; 1];
     let mut bounds = vec![bounds_of[0]];

@@ -215,8 +215,7 @@ impl StackSolver {
         }
         enc.copy_buffer_to_buffer(&ob, 0, &rb, 0, out_size);
         gpu.queue.submit([enc.finish()]);
-        let bytes = gpu.read_mapped(&rb)?;
-        Ok(bytemuck::cast_slice(&bytes).to_vec())
+        gpu.read_mapped_as(&rb)
     }
 }
 

@@ -82,8 +82,7 @@ impl Timer {
         enc.resolve_query_set(&self.set, 0..STAMPS, &self.resolve, 0);
         enc.copy_buffer_to_buffer(&self.resolve, 0, &self.read, 0, 8 * STAMPS as u64);
         gpu.queue.submit([enc.finish()]);
-        let bytes = gpu.read_mapped(&self.read)?;
-        let t: &[u64] = bytemuck::cast_slice(&bytes);
+        let t: Vec<u64> = gpu.read_mapped_as(&self.read)?;
         let period = gpu.queue.get_timestamp_period() as f64;
         let mut ms = [0.0; 3];
         for s in 0..3 {
