@@ -311,10 +311,12 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             })
             .count()
     };
+    // Every slot's count at once, the slots in parallel.
+    let counts: Vec<usize> = (0..n_slots).into_par_iter().map(drawable).collect();
     let mut classes = vec![ClassRow {
         id: crate::reference::DIRECT,
         label: "direct".to_string(),
-        triangles: drawable(0),
+        triangles: counts[0],
         solved_on_gpu: false,
         drawn: slots.active[0],
     }];
@@ -323,7 +325,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             Some(s) => ClassRow {
                 id: c.id,
                 label: c.label.clone(),
-                triangles: drawable(s as usize),
+                triangles: counts[s as usize],
                 solved_on_gpu: on_gpu[s as usize],
                 drawn: slots.active[s as usize],
             },
