@@ -339,7 +339,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         other => return Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
     };
     let scene = scene(&a.scene)?;
-    let mut gpu = Gpu::new(backend, a.adapter.as_deref())?;
+    let mut gpu = crate::quiet::quietly(|| Gpu::new(backend, a.adapter.as_deref()))?;
     let opts = RenderOptions {
         width: a.width,
         height: a.height,
@@ -569,7 +569,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), Failure> {
     };
     // Every scene is loaded before any work: a wrong name fails at once.
     let scenes = names.iter().map(|n| scene(n)).collect::<Result<Vec<_>, _>>()?;
-    let gpu = Gpu::new(backend, a.adapter.as_deref())?;
+    let gpu = crate::quiet::quietly(|| Gpu::new(backend, a.adapter.as_deref()))?;
     let opts = BenchOptions {
         frames: a.frames,
         width: a.width,

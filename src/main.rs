@@ -11,6 +11,9 @@ use vitreous::stability;
     about = "Virtual-vertex reflection and refraction through glass"
 )]
 struct Cli {
+    /// Show the drivers' own messages (hidden by default: they say nothing about the work).
+    #[arg(short, long, global = true)]
+    verbose: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -47,10 +50,12 @@ enum Command {
 }
 
 mod commands;
+mod quiet;
 mod report;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    quiet::set_verbose(cli.verbose);
     match cli.command {
         Command::Stability { json, seed } => run_stability(json, seed),
         Command::Trace(a) => commands::report(commands::trace(&a)),

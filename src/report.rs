@@ -146,7 +146,7 @@ pub fn run(a: &ReportArgs) -> Result<(), Failure> {
         assets::SCENES.iter().map(|s| s.0.to_string()).collect()
     };
     std::fs::create_dir_all(&a.out).map_err(|e| Failure(format!("{}: {e}", a.out.display())))?;
-    let gpu = Gpu::new(Backend::Auto, None)?;
+    let gpu = crate::quiet::quietly(|| Gpu::new(Backend::Auto, None))?;
     let per_scene = plan.tracer_spp.len() + 1 + 2 * (plan.tolerances.len() + plan.iterations.len()) + 1;
     let steps = names.len() * per_scene + plan.edges.len() + plan.resolutions.len() + 3;
     let bar = ProgressBar::new(steps as u64);
