@@ -160,19 +160,14 @@ pub fn orbit(cam: &Camera, target: DVec3, angle: f64) -> Camera {
     }
 }
 
+/// A median for the JSON: 0 where nothing was measured (no frame traced).
 fn median(v: &[f64]) -> f64 {
-    percentile(v, 0.5)
+    crate::stats::median(v).unwrap_or(0.0)
 }
 
-/// The `p` quantile of `v` (nearest rank).
+/// A quantile for the JSON, 0 where nothing was measured.
 fn percentile(v: &[f64], p: f64) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    if s.is_empty() {
-        return 0.0;
-    }
-    let k = ((p * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1;
-    s[k]
+    crate::stats::percentile(v, p).unwrap_or(0.0)
 }
 
 /// Benchmarks one scene on `gpu`; `progress` is told what runs.
@@ -336,14 +331,5 @@ mod tests {
                 assert!((turned - deg.abs().to_radians()).abs() < 1e-9, "{name}: {turned}");
             }
         }
-    }
-
-    #[test]
-    fn percentiles_by_nearest_rank() {
-        let v: Vec<f64> = (1..=20).map(f64::from).collect();
-        assert_eq!(percentile(&v, 0.95), 19.0);
-        assert_eq!(median(&v), 10.0);
-        assert_eq!(percentile(&[3.0], 0.95), 3.0);
-        assert_eq!(median(&[]), 0.0);
     }
 }

@@ -320,11 +320,6 @@ pub struct RenderArgs {
     pub json: bool,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    if v.is_empty() { 0.0 } else { v[v.len() / 2] }
-}
-
 /// Runs `vitreous render`.
 pub fn render(a: &RenderArgs) -> Result<(), Failure> {
     use vitreous::render::gpu::{Backend, Gpu, render::RenderOptions};
@@ -415,7 +410,9 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         }
         save_png(&dir.join("combined.png"), &frame.rgba, a.width, a.height)?;
     }
-    let med = |f: fn(&vitreous::render::gpu::render::Timing) -> f64| median(times.iter().map(f).collect());
+    let med = |f: fn(&vitreous::render::gpu::render::Timing) -> f64| {
+        vitreous::stats::median(&times.iter().map(f).collect::<Vec<_>>()).unwrap_or(0.0)
+    };
     let (solve_ms, classify_ms, raster_ms, total_ms) = (
         med(|t| t.solve_ms),
         med(|t| t.classify_ms),

@@ -8,3 +8,4 @@ pub use vitreous_render as render;
 
 pub mod bench;
 pub mod stability;
+pub mod stats;

@@ -114,9 +114,9 @@ fn mode_name(m: Mode) -> &'static str {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+/// A median for the report's tables: NaN (printed as such) where nothing was measured.
+fn median(v: &[f64]) -> f64 {
+    vitreous::stats::median(v).unwrap_or(f64::NAN)
 }
 
 /// Prepares, warms up, times `frames` frames (median, ms) and reads the image back.
@@ -132,7 +132,7 @@ fn measure(
     for _ in 0..frames.max(1) {
         t.push(r.frame_by_stage(gpu)?.total_ms);
     }
-    Ok((median(t), r.image(gpu)?))
+    Ok((median(&t), r.image(gpu)?))
 }
 
 /// Runs `vitreous report`.
@@ -520,7 +520,7 @@ fn vertex_section(plan: &Plan, out: &Path) -> Result<String, Failure> {
             let m32: Vec<f64> = att.iter().map(|a| a.miss_f32.unwrap_or(1.0).max(1e-18)).collect();
             let s64 = att.iter().filter(|a| a.miss_f64.is_some()).count();
             let s32 = att.iter().filter(|a| a.miss_f32.is_some()).count();
-            let (a, b) = (median(m64), median(m32));
+            let (a, b) = (median(&m64), median(&m32));
             p64.push((budget as f64, a));
             p32.push((budget as f64, b));
             let _ = writeln!(
@@ -709,8 +709,9 @@ fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result
                     .collect::<Result<_, _>>()?;
                 let f = r.image(gpu)?;
                 let nv = 3 * f.tessellated_triangles / 2;
-                let med =
-                    |g: fn(&vitreous::render::gpu::render::Timing) -> f64| median(t.iter().map(g).collect());
+                let med = |g: fn(&vitreous::render::gpu::render::Timing) -> f64| {
+                    median(&t.iter().map(g).collect::<Vec<_>>())
+                };
                 let _ = writeln!(
                     md,
                     "| ~{nv} | {} | {:.1} | {:.2} | {:.1} | {:.1} |",
@@ -758,8 +759,9 @@ fn cost_section(gpu: &Gpu, plan: &Plan, out: &Path, bar: &ProgressBar) -> Result
                 let t: Vec<_> = (0..plan.frames.max(1))
                     .map(|_| r.frame_by_stage(gpu))
                     .collect::<Result<_, _>>()?;
-                let med =
-                    |g: fn(&vitreous::render::gpu::render::Timing) -> f64| median(t.iter().map(g).collect());
+                let med = |g: fn(&vitreous::render::gpu::render::Timing) -> f64| {
+                    median(&t.iter().map(g).collect::<Vec<_>>())
+                };
                 let _ = writeln!(
                     md,
                     "| {n} | {:.1} | {:.2} | {:.1} | {:.1} | {prep:.0} |",
