@@ -34,6 +34,20 @@ enum Start {
     Search,
 }
 
+/// The plane of the eye, the centre and the point, where a ball's path lies: the steps of the
+/// class, the eye at `d` from the centre along `ex`, `ey` the plane's other axis, the point at
+/// radius `rho` and polar angle `psi`, and the ball's circle.
+#[derive(Clone, Copy)]
+struct PathPlane<'a> {
+    steps: &'a [Step],
+    d: Real,
+    ex: Vec3,
+    ey: Vec3,
+    rho: Real,
+    psi: Real,
+    ring: Rings,
+}
+
 /// A solid glass ball.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sphere {
@@ -216,7 +230,8 @@ impl Sphere {
         )
     }
 
-    /// Tries each start in turn until one gives an answer that stands.
+    /// Tries each start in turn until one gives an answer that stands; else the last one's
+    /// failure (its reason and its walks).
     fn solve_by(
         &self,
         eye: Vec3,
@@ -236,10 +251,6 @@ impl Sphere {
         else {
             return Solution::failed(InvalidInput::ForeignClass.into(), eye, point, 0);
         };
-        let Some((&start, rest)) = starts.split_first() else {
-            return Solution::failed(NoPath::Unreachable, eye, point, 0);
-        };
-        let steps = &steps[..k];
         let ce = eye - self.center;
         let d = ce.length();
         let ex = ce / d;
@@ -254,59 +265,86 @@ impl Sphere {
         } else {
             (ex.any_orthonormal_vector(), if along < 0.0 { PI } else { 0.0 })
         };
-        let rho = m.length();
-        let ring = self.rings();
+        let plane = PathPlane {
+            steps: &steps[..k],
+            d,
+            ex,
+            ey,
+            rho: m.length(),
+            psi,
+            ring: self.rings(),
+        };
+        let mut last = Solution::failed(NoPath::Unreachable, eye, point, 0);
+        for &start in starts {
+            match self.solve_from(&plane, eye, point, key, opts, start) {
+                Ok(s) => return s,
+                Err(failed) => last = failed,
+            }
+        }
+        last
+    }
+
+    /// One start's answer in the path's plane, polished and validated; `Err`: the failure (no
+    /// root found: unreachable; an answer that does not stand: not converged), with its walks.
+    fn solve_from(
+        &self,
+        plane: &PathPlane,
+        eye: Vec3,
+        point: Vec3,
+        key: &ClassKey,
+        opts: &SolveOptions,
+        start: Start,
+    ) -> Result<Solution, Solution> {
+        let PathPlane {
+            steps,
+            d,
+            ex,
+            ey,
+            rho,
+            psi,
+            ring,
+        } = *plane;
+        // The root nearest `b0` of a search, with its images counted (`count`) or not.
+        let nearest = |roots: rings::Roots, b0: Real, count: bool| {
+            let images = if count { roots.count as u8 } else { 1 };
+            roots
+                .nearest(b0)
+                .map(|(b, branch)| (b, branch, roots.evaluations, images))
+                .ok_or(roots.evaluations)
+        };
         let found = match start {
-            Start::Secant(t) => self.secant(&ring, d, steps, rho, psi, d * t.dot(ey)).ok_or(0),
-            Start::Search | Start::Window(_) => {
-                let (roots, b0) = match start {
-                    Start::Window(t) => {
-                        let s0 = self.angle_of(d * t.dot(ey));
-                        let window = [s0 - BESIDE, s0 + BESIDE];
-                        let roots = ring.solve_within(d, steps, rho, psi, BESIDE_SAMPLES, window);
-                        (roots, d * t.dot(ey))
-                    }
-                    _ => {
-                        let u = point - eye;
-                        let b_direct = if u.length() > 0.0 {
-                            d * u.dot(ey) / u.length()
-                        } else {
-                            0.0
-                        };
-                        (ring.solve(d, steps, rho, psi, SAMPLES), b_direct)
-                    }
-                };
-                let images = if matches!(start, Start::Search) {
-                    roots.count as u8
+            Start::Secant(t) => self
+                .secant(&ring, d, steps, rho, psi, d * t.dot(ey))
+                .map(|(b, branch, evaluations)| (b, branch, evaluations, 1))
+                .ok_or(0),
+            Start::Window(t) => {
+                let b0 = d * t.dot(ey);
+                let s0 = self.angle_of(b0);
+                let window = [s0 - BESIDE, s0 + BESIDE];
+                nearest(
+                    ring.solve_within(d, steps, rho, psi, BESIDE_SAMPLES, window),
+                    b0,
+                    false,
+                )
+            }
+            Start::Search => {
+                let u = point - eye;
+                let b_direct = if u.length() > 0.0 {
+                    d * u.dot(ey) / u.length()
                 } else {
-                    1
+                    0.0
                 };
-                roots
-                    .nearest(b0)
-                    .map(|(b, branch)| (b, branch, roots.evaluations, images))
-                    .ok_or(roots.evaluations)
+                nearest(ring.solve(d, steps, rho, psi, SAMPLES), b_direct, true)
             }
         };
-        let (b, branch, evaluations, images) = match found {
-            Ok(x) => x,
-            Err(evaluations) if rest.is_empty() => {
-                return Solution::failed(NoPath::Unreachable, eye, point, evaluations);
-            }
-            Err(_) => return self.solve_by(eye, point, key, opts, rest),
-        };
-        // Where an answer does not stand, the next start decides.
-        let failed = |why: NoPath| {
-            if rest.is_empty() {
-                Solution::failed(why, eye, point, evaluations)
-            } else {
-                self.solve_by(eye, point, key, opts, rest)
-            }
-        };
+        let (b, branch, evaluations, images) =
+            found.map_err(|evaluations| Solution::failed(NoPath::Unreachable, eye, point, evaluations))?;
+        let failed = || Solution::failed(NoPath::NotConverged, eye, point, evaluations);
         let (Some(w), hy) = (ring.walk(d, b, steps), b / d) else {
-            return failed(NoPath::NotConverged);
+            return Err(failed());
         };
         let Some(arr) = ring.arrive(&w, rho, psi, branch as usize) else {
-            return failed(NoPath::NotConverged);
+            return Err(failed());
         };
         let dir = -math::sqrt((1.0 - hy * hy).max(0.0)) * ex + hy * ey;
         let length: Real = arr.lens.iter().sum();
@@ -336,14 +374,9 @@ impl Sphere {
                 )
             })
             .validated(eye, point, miss_of);
-        if !s.is_solved() {
-            return failed(NoPath::NotConverged);
-        }
-        if s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite() {
-            s
-        } else {
-            failed(NoPath::NotConverged)
-        }
+        let stands =
+            s.is_solved() && s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite();
+        if stands { Ok(s) } else { Err(failed()) }
     }
 
     /// The impact parameter near `b0` whose ray reaches `(rho, psi)` along `steps`: secant steps
@@ -358,11 +391,10 @@ impl Sphere {
         rho: Real,
         psi: Real,
         b0: Real,
-    ) -> Option<(Real, u8, u32, u8)> {
+    ) -> Option<(Real, u8, u32)> {
         let r0 = self.radius;
         let edge = 0.5 * (PI as Real) * (1.0 - 8.0 * Real::EPSILON);
-        let b0c = b0.clamp(-r0, r0);
-        let s0 = math::atan2(b0c, math::sqrt(((r0 - b0c) * (r0 + b0c)).max(0.0))).clamp(-edge, edge);
+        let s0 = self.angle_of(b0).clamp(-edge, edge);
         let mut evaluations = 0u32;
         let mut best: Option<(Real, u8)> = None;
         for branch in 0..2usize {
@@ -413,7 +445,7 @@ impl Sphere {
                 }
             }
         }
-        best.map(|(b, branch)| (b, branch, evaluations, 1))
+        best.map(|(b, branch)| (b, branch, evaluations))
     }
 
     /// `s` of an impact parameter, `b = R sin(s)`, clamped to the rays that meet the ball.

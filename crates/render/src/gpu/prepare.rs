@@ -471,9 +471,10 @@ pub struct Meshes {
 /// a class that ends outside, and back). `near`: a neighbouring point's virtual vertex for the
 /// class, from which a ball's or a cylinder's solve starts (`solve_toward`) instead of searching;
 /// from an edge's end ([`Hint::EdgeEnd`]) a ball's keeps to that end's sheet (`solve_beside`: no
-/// image there where the sheet ends along the edge). Without it a ball's is the full search, a cylinder's its two fast starts (the straight line's
-/// elevation and the horizontal, as `solve_near` without a solution: a cylinder's class that
-/// exists only in a narrow window of elevations may be missed at such a vertex).
+/// image there where the sheet ends along the edge). Without it a ball's is the full search, a
+/// cylinder's its two fast starts (the straight line's elevation and the horizontal, as
+/// `solve_near` without a solution: a cylinder's class that exists only in a narrow window of
+/// elevations may be missed at such a vertex).
 pub fn virtual_vertex(
     scene: &Scene,
     class: &KeptClass,
