@@ -1,4 +1,5 @@
 //! What the root package's test binaries share.
+use std::io::Write as _;
 use vitreous::render::gpu::{Backend, Gpu};
 
 /// The best GPU adapter (`WGPU_ADAPTER_NAME` narrows the choice), or `None` with a loud notice
@@ -11,7 +12,12 @@ pub fn gpu() -> Option<Gpu> {
         }
         Err(e) if std::env::var_os("CI").is_some() => panic!("CI is set and there is no GPU: {e}"),
         Err(e) => {
-            eprintln!("\n*** SKIPPED (the GPU checks): no GPU adapter: {e} ***\n");
+            // Straight to the process's stderr, not `eprintln!`: the test harness captures that and
+            // shows it only for a failing test, so a skip would pass as a plain `ok`.
+            let _ = writeln!(
+                std::io::stderr(),
+                "\n*** SKIPPED (the GPU checks): no GPU adapter: {e} ***\n"
+            );
             None
         }
     }

@@ -151,7 +151,7 @@ pub enum Model {
 }
 
 impl Model {
-    /// [`crate::follow`] or [`follow_planes`] (the planes ignore `steps`: they are the path).
+    /// [`crate::follow()`] or [`follow_planes`] (the planes ignore `steps`: they are the path).
     pub fn follow(&self, steps: &[Step], eye: DVec3, dir: DVec3, fresnel: Fresnel) -> Result<Followed, Stop> {
         match self {
             Model::Glass(g) => crate::follow(g, steps, eye, dir, fresnel),

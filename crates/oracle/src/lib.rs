@@ -6,7 +6,7 @@
 //! reference tracer at once. This crate is the second opinion: the solids' boundaries come from
 //! parry3d's ray casts (the cylinder's by GJK) refined on each face's own equation
 //! ([`solid`]), Snell's law and the Fresnel equations are written out from the textbook forms
-//! ([`optics`]), rays are followed along a path or split into every branch ([`follow`]), and
+//! ([`optics`]), rays are followed along a path or split into every branch ([`follow`](mod@follow)), and
 //! meshes are ray cast by parry's BVH ([`mesh`]). Surfaces are numbered as the core numbers
 //! them so that paths compare; [`convert`] reads the core's primitives and classes as data (their
 //! fields, a class's events) and calls none of its geometry or optics.

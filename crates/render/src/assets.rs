@@ -47,12 +47,14 @@ pub const SCENES: &[(&str, &str)] = &[
 /// The default scene.
 pub const DEFAULT_SCENE: &str = "cube-graphics";
 
-/// A built-in scene by name, else a `.gltf` / `.glb` file by path.
+/// A built-in scene by name, else (with the `gltf` feature) a `.gltf` / `.glb` file by path.
 pub fn open(name_or_path: &str) -> Result<Scene, SceneError> {
     if SCENES.iter().any(|(n, _)| *n == name_or_path) {
         return builtin(name_or_path);
     }
+    #[cfg(feature = "gltf")]
     let path = std::path::Path::new(name_or_path);
+    #[cfg(feature = "gltf")]
     if path.extension().is_some_and(|e| e == "gltf" || e == "glb") || path.exists() {
         return crate::load(path);
     }

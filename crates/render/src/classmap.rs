@@ -1,5 +1,11 @@
-//! False-colour class maps with a legend.
+//! Class ids, shared by the tracer and the GPU renderer, and false-colour class maps with a legend.
 use crate::font;
+
+/// The class id of rays that meet no glass.
+pub const DIRECT: u32 = 0;
+/// The class id of paths not in the class sets: more events than enumerated, or through more than
+/// one primitive.
+pub const OTHER: u32 = u32::MAX;
 
 /// The colour of a class in class maps: [`vitreous_core::classes::NO_GLASS`] is dark grey, others
 /// cycle through a palette of distinct hues, by id.

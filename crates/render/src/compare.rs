@@ -86,14 +86,14 @@ pub fn class_agreement(a: &[u8], b: &[u8], width: u32, height: u32) -> Result<f6
 }
 
 /// The pixels where glass is: every pixel whose class in `classes` (the reference tracer's, row
-/// major) is not [`crate::reference::DIRECT`], and their neighbours within one pixel (the glass's
+/// major) is not [`crate::classmap::DIRECT`], and their neighbours within one pixel (the glass's
 /// silhouette). Mean FLIP over a whole image hides the glass where most pixels never see it.
 pub fn glass_mask(classes: &[u32], width: u32, height: u32) -> Vec<bool> {
     let (w, h) = (width as usize, height as usize);
     let glass = |x: usize, y: usize| {
         classes
             .get(y * w + x)
-            .is_some_and(|c| *c != crate::reference::DIRECT)
+            .is_some_and(|c| *c != crate::classmap::DIRECT)
     };
     (0..w * h)
         .map(|i| {

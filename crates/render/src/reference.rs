@@ -35,11 +35,7 @@ pub enum TraceError {
 /// Where a branch ends: the mesh and the texture coordinates it meets (`None`: the background).
 pub type Landing = Option<(usize, [f64; 2])>;
 
-/// The class id of rays that meet no glass.
-pub const DIRECT: u32 = 0;
-/// The class id of paths not in the class sets: more events than enumerated, or through more than
-/// one primitive.
-pub const OTHER: u32 = u32::MAX;
+pub use crate::classmap::{DIRECT, OTHER};
 
 /// How to trace.
 #[derive(Clone, Copy, Debug, PartialEq)]

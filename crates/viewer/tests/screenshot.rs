@@ -3,6 +3,7 @@
 //! `vitreous render` of the same view, and it must match the reference tracer's image of the view
 //! as closely as the renderer's own image does. Without `xvfb-run` or an adapter the test says so
 //! loudly, and fails when `CI` is set.
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -16,7 +17,9 @@ fn skip(why: &str) {
     if std::env::var_os("CI").is_some() {
         panic!("CI is set and {why}");
     }
-    eprintln!("\n*** SKIPPED: {why} ***\n");
+    // Straight to the process's stderr, not `eprintln!`: the test harness captures that and
+    // shows it only for a failing test, so a skip would pass as a plain `ok`.
+    let _ = writeln!(std::io::stderr(), "\n*** SKIPPED: {why} ***\n");
 }
 
 fn on_path(tool: &str) -> bool {

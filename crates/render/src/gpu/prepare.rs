@@ -8,7 +8,6 @@
 use std::collections::HashMap;
 
 use glam::DVec3;
-use rayon::prelude::*;
 use vitreous_core::{ClassKey, ClassOptions, SolveOptions};
 
 use super::classify::{GlassClassifier, PARTS, read_u32};
@@ -82,9 +81,9 @@ impl Slots {
     /// The reference tracer's id of a slot.
     pub fn id(&self, slot: u32) -> u32 {
         if slot == 0 {
-            crate::reference::DIRECT
+            crate::classmap::DIRECT
         } else {
-            self.class(slot).map_or(crate::reference::OTHER, |c| c.id)
+            self.class(slot).map_or(crate::classmap::OTHER, |c| c.id)
         }
     }
 }
@@ -196,7 +195,7 @@ pub const DEEP_LIGHT: f64 = 2.0;
 /// plate's side faces show light totally reflected between its faces several times. Found by the
 /// exact classification of a 160 x 120 grid of eye rays; kept, the brightest first, where they
 /// carry [`DEEP_LIGHT`], leave the glass and are a parallel stack (which the GPU solves). Their id
-/// is the reference tracer's for paths beyond its listing, [`crate::reference::OTHER`].
+/// is the reference tracer's for paths beyond its listing, [`crate::classmap::OTHER`].
 pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
     use vitreous_core::f64::glass::{ClassifyLimits, classify};
     let listing = ClassOptions::default().max_events;
@@ -211,29 +210,27 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
         let Primitive::Cuboid(cube) = g.primitive else {
             continue;
         };
-        let found: Vec<Vec<(ClassKey, f64)>> = (0..gh)
-            .into_par_iter()
-            .map(|j| {
-                let mut keys: Vec<(ClassKey, f64)> = Vec::new();
-                for i in 0..gw {
-                    let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, gw, gh);
-                    let Ok(b) = classify(&cube, scene.camera.eye, d, &limits) else {
-                        continue;
-                    };
-                    for br in b
-                        .as_slice()
-                        .iter()
-                        .filter(|br| br.key.len() > listing && br.escaped)
-                    {
-                        match keys.iter_mut().find(|k| k.0 == br.key) {
-                            Some(k) => k.1 += br.weight,
-                            None => keys.push((br.key, br.weight)),
-                        }
+        let found: Vec<Vec<(ClassKey, f64)>> = crate::par::map_range(gh as usize, |j| {
+            let j = j as u32;
+            let mut keys: Vec<(ClassKey, f64)> = Vec::new();
+            for i in 0..gw {
+                let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, gw, gh);
+                let Ok(b) = classify(&cube, scene.camera.eye, d, &limits) else {
+                    continue;
+                };
+                for br in b
+                    .as_slice()
+                    .iter()
+                    .filter(|br| br.key.len() > listing && br.escaped)
+                {
+                    match keys.iter_mut().find(|k| k.0 == br.key) {
+                        Some(k) => k.1 += br.weight,
+                        None => keys.push((br.key, br.weight)),
                     }
                 }
-                keys
-            })
-            .collect();
+            }
+            keys
+        });
         let mut keys: Vec<(ClassKey, f64)> = Vec::new();
         for (k, w) in found.into_iter().flatten() {
             match keys.iter_mut().find(|e| e.0 == k) {
@@ -251,7 +248,7 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
             let class = KeptClass {
                 prim: pi,
                 key,
-                id: crate::reference::OTHER,
+                id: crate::classmap::OTHER,
                 label: scene_label(scene, pi, &g.primitive.label(&key)),
                 inside: false,
                 slot: None,
@@ -347,33 +344,28 @@ pub fn classify_pixels_timed(
     // Which classes some pixel takes, and the bounds of their pixels: by rows in parallel, merged.
     let row = width as usize * PARTS;
     let empty = [u32::MAX, u32::MAX, 0, 0];
-    let bounds_of: Vec<[u32; 4]> = packed
-        .par_chunks(row.max(1))
-        .enumerate()
-        .fold(
-            || vec![empty; all],
-            |mut bounds, (y, line)| {
-                for (x, chunk) in line.chunks_exact(PARTS).enumerate() {
-                    for &e in chunk {
-                        if e != u32::MAX && (e & 0xffff) > 0 {
-                            let b = &mut bounds[((e >> 16) as usize).min(all - 1)];
-                            let (x, y) = (x as u32, y as u32);
-                            *b = [b[0].min(x), b[1].min(y), b[2].max(x + 1), b[3].max(y + 1)];
-                        }
+    let band = 16 * row.max(1);
+    let merge = |a: [u32; 4], b: [u32; 4]| [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])];
+    let bounds_of: Vec<[u32; 4]> = crate::par::flat_map_chunks(&packed, band, |k, lines| {
+        let mut bounds = vec![empty; all];
+        for (dy, line) in lines.chunks(row.max(1)).enumerate() {
+            let y = (k * 16 + dy) as u32;
+            for (x, chunk) in line.chunks_exact(PARTS).enumerate() {
+                for &e in chunk {
+                    if e != u32::MAX && (e & 0xffff) > 0 {
+                        let b = &mut bounds[((e >> 16) as usize).min(all - 1)];
+                        let x = x as u32;
+                        *b = merge(*b, [x, y, x + 1, y + 1]);
                     }
                 }
-                bounds
-            },
-        )
-        .reduce(
-            || vec![empty; all],
-            |a, b| {
-                a.iter()
-                    .zip(&b)
-                    .map(|(p, q)| [p[0].min(q[0]), p[1].min(q[1]), p[2].max(q[2]), p[3].max(q[3])])
-                    .collect()
-            },
-        );
+            }
+        }
+        vec![bounds]
+    })
+    .into_iter()
+    .fold(vec![empty; all], |a, b| {
+        a.iter().zip(&b).map(|(p, q)| merge(*p, *q)).collect()
+    });
     let taken: Vec<bool> = bounds_of.iter().map(|b| b[2] > 0).collect();
     // The slots: every taken class, and the inside prefixes of each.
     let index: HashMap<(usize, ClassKey), usize> = kept
@@ -419,7 +411,7 @@ pub fn classify_pixels_timed(
             s => kept[s - 1].slot.unwrap_or(bg),
         }
     };
-    packed.par_iter_mut().for_each(|e| {
+    crate::par::for_each_mut(&mut packed, |e| {
         if *e != u32::MAX {
             *e = (new_slot(*e >> 16) << 16) | (*e & 0xffff);
         }
@@ -470,7 +462,7 @@ pub struct Meshes {
 /// without a path, or where the point is on the wrong side of the glass for the class (inside for
 /// a class that ends outside, and back). `near`: a neighbouring point's virtual vertex for the
 /// class, from which a ball's or a cylinder's solve starts (`solve_toward`) instead of searching;
-/// from an edge's end ([`Hint::EdgeEnd`]) a ball's keeps to that end's sheet (`solve_beside`: no
+/// from an edge's end (`Hint::EdgeEnd`) a ball's keeps to that end's sheet (`solve_beside`: no
 /// image there where the sheet ends along the edge). Without it a ball's is the full search, a
 /// cylinder's its two fast starts (the straight line's elevation and the horizontal, as
 /// `solve_near` without a solution: a cylinder's class that exists only in a narrow window of
@@ -674,37 +666,31 @@ pub fn solve_on_cpu(
         return vec![[0.0, 0.0, 0.0, 1.0]; positions.len()];
     };
     if let Some(known) = known {
-        return (0..positions.len())
-            .into_par_iter()
-            .map(|i| match known(i) {
-                Some(v) => {
-                    let r = (v - eye).as_vec3();
-                    [r.x, r.y, r.z, 0.0]
-                }
-                None => [0.0, 0.0, 0.0, 1.0],
-            })
-            .collect();
+        return crate::par::map_range(positions.len(), |i| match known(i) {
+            Some(v) => {
+                let r = (v - eye).as_vec3();
+                [r.x, r.y, r.z, 0.0]
+            }
+            None => [0.0, 0.0, 0.0, 1.0],
+        });
     }
-    positions
-        .par_chunks(64)
-        .flat_map_iter(|chunk| {
-            let mut last: Option<vitreous_core::f64::Solution> = None;
-            chunk
-                .iter()
-                .map(|p| {
-                    if !on_side(scene, class, *p) {
-                        return [0.0, 0.0, 0.0, 1.0];
-                    }
-                    let s = core_solve(&g.primitive, eye, *p, &class.key, opts, last.as_ref());
-                    if s.is_solved() {
-                        last = Some(s);
-                    }
-                    let r = (s.virtual_vertex - eye).as_vec3();
-                    [r.x, r.y, r.z, if s.is_solved() { 0.0 } else { 1.0 }]
-                })
-                .collect::<Vec<_>>()
-        })
-        .collect()
+    crate::par::flat_map_chunks(positions, 64, |_, chunk| {
+        let mut last: Option<vitreous_core::f64::Solution> = None;
+        chunk
+            .iter()
+            .map(|p| {
+                if !on_side(scene, class, *p) {
+                    return [0.0, 0.0, 0.0, 1.0];
+                }
+                let s = core_solve(&g.primitive, eye, *p, &class.key, opts, last.as_ref());
+                if s.is_solved() {
+                    last = Some(s);
+                }
+                let r = (s.virtual_vertex - eye).as_vec3();
+                [r.x, r.y, r.z, if s.is_solved() { 0.0 } else { 1.0 }]
+            })
+            .collect::<Vec<_>>()
+    })
 }
 
 /// The Fresnel weight of a class's path at each vertex, by the core (f64): for a box's class the
@@ -743,36 +729,32 @@ fn traced_weights(
         _ => None,
     };
     let stack = stack_path(scene, class).map(|p| p.unfold(eye));
-    positions
-        .par_chunks(64)
-        .flat_map_iter(|chunk| {
-            let mut last: Option<vitreous_core::f64::Solution> = None;
-            chunk
-                .iter()
-                .map(|p| {
-                    if !on_side(scene, class, *p) {
+    crate::par::flat_map_chunks(positions, 64, |_, chunk| {
+        let mut last: Option<vitreous_core::f64::Solution> = None;
+        chunk
+            .iter()
+            .map(|p| {
+                if !on_side(scene, class, *p) {
+                    return Some(0.0);
+                }
+                if let Some(path) = &path {
+                    let Some(v) = virtual_vertex(scene, class, stack.as_ref(), *p, opts, Hint::Cold) else {
                         return Some(0.0);
-                    }
-                    if let Some(path) = &path {
-                        let Some(v) = virtual_vertex(scene, class, stack.as_ref(), *p, opts, Hint::Cold)
-                        else {
-                            return Some(0.0);
-                        };
-                        return vitreous_core::f64::trace(path, eye, (v - eye).normalize(), opts.fresnel)
-                            .ok()
-                            .map(|t| t.weight as f32);
-                    }
-                    let s = core_solve(&g.primitive, eye, *p, &class.key, opts, last.as_ref());
-                    if s.is_solved() {
-                        last = Some(s);
-                        Some(s.weight as f32)
-                    } else {
-                        Some(0.0)
-                    }
-                })
-                .collect::<Vec<_>>()
-        })
-        .collect()
+                    };
+                    return vitreous_core::f64::trace(path, eye, (v - eye).normalize(), opts.fresnel)
+                        .ok()
+                        .map(|t| t.weight as f32);
+                }
+                let s = core_solve(&g.primitive, eye, *p, &class.key, opts, last.as_ref());
+                if s.is_solved() {
+                    last = Some(s);
+                    Some(s.weight as f32)
+                } else {
+                    Some(0.0)
+                }
+            })
+            .collect::<Vec<_>>()
+    })
 }
 
 /// The core's solve of a class at a point (f64); a cylinder's warm-started from `last`, the

@@ -13,7 +13,6 @@
 //!   adds each pixel's classes' layers weighted by the class's share of its eye ray.
 use std::time::Instant;
 
-use rayon::prelude::*;
 use vitreous_core::SolveOptions;
 use wgpu::util::DeviceExt;
 
@@ -92,7 +91,7 @@ impl Default for RenderOptions {
 /// A class kept for the eye, as a frame lists it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ClassRow {
-    /// The tracer's id ([`crate::reference::DIRECT`] for the direct view).
+    /// The tracer's id ([`crate::classmap::DIRECT`] for the direct view).
     pub id: u32,
     /// Its label.
     pub label: String,
@@ -237,10 +236,9 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         .collect();
     // Slot 0, the direct view: w is 2 + p for a point inside solid primitive p (no direct ray
     // sees it; the vertex shader reads the mark for every slot).
-    let mark: Vec<f32> = positions
-        .par_iter()
-        .map(|p| prepare::solid_containing(scene, *p).map_or(0.0, |q| 2.0 + q as f32))
-        .collect();
+    let mark: Vec<f32> = crate::par::map(positions, |p| {
+        prepare::solid_containing(scene, *p).map_or(0.0, |q| 2.0 + q as f32)
+    });
     let mut vv: Vec<[f32; 4]> = Vec::with_capacity(n_slots * nv);
     vv.extend(rel.iter().zip(&mark).map(|(r, m)| [r[0], r[1], r[2], *m]));
     // The stack classes on the GPU (one dispatch), the others on the CPU.
@@ -312,9 +310,9 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             .count()
     };
     // Every slot's count at once, the slots in parallel.
-    let counts: Vec<usize> = (0..n_slots).into_par_iter().map(drawable).collect();
+    let counts: Vec<usize> = crate::par::map_range(n_slots, drawable);
     let mut classes = vec![ClassRow {
-        id: crate::reference::DIRECT,
+        id: crate::classmap::DIRECT,
         label: "direct".to_string(),
         triangles: counts[0],
         solved_on_gpu: false,
@@ -524,7 +522,7 @@ pub struct Renderer {
 pub struct SlotInfo {
     /// The slot.
     pub slot: u32,
-    /// The tracer's id of its class ([`crate::reference::OTHER`] for classes beyond the listing).
+    /// The tracer's id of its class ([`crate::classmap::OTHER`] for classes beyond the listing).
     pub id: u32,
     /// Its label.
     pub label: String,
@@ -759,7 +757,7 @@ impl Renderer {
     }
 
     /// Each drawn slot's contribution alone (the chapter's Figs. 15 and 17): the slot (its id,
-    /// which classes beyond the listing share as [`crate::reference::OTHER`], and its label, which
+    /// which classes beyond the listing share as [`crate::classmap::OTHER`], and its label, which
     /// is its own; the background's is the light no drawn class carries) and sRGB RGBA. Runs a
     /// frame per slot.
     pub fn layers(&self, gpu: &Gpu) -> Result<Vec<(SlotInfo, Vec<u8>)>, GpuError> {
@@ -966,7 +964,7 @@ impl Renderer {
                     .fold((0, -1.0), |b, e| if e.1 > b.1 { *e } else { b })
                     .0;
                 out.push(match best {
-                    0 => crate::reference::OTHER,
+                    0 => crate::classmap::OTHER,
                     v => self.slots.id(v - 1),
                 });
             }

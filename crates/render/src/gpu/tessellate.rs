@@ -72,31 +72,27 @@ pub fn adaptive(
     max_triangles: usize,
     max_levels: usize,
 ) -> Adaptive {
-    use rayon::prelude::*;
     use std::collections::HashMap;
     let mut pos = positions.to_vec();
     let mut uv = uvs.to_vec();
     let mut tris = tris.to_vec();
     // The given vertices in chunks of neighbours (in the mesh's order), each class's solve started
     // from the last answer of the chunk.
-    let mut vp: Vec<Vec<Option<DVec3>>> = pos
-        .par_chunks(64)
-        .flat_map_iter(|chunk| {
-            let mut last: Vec<Option<DVec3>> = vec![None; classes];
-            chunk
-                .iter()
-                .map(|p| {
-                    let v: Vec<Option<DVec3>> = (0..classes)
-                        .map(|c| virtual_pos(c, *p, last[c].map_or(Hint::Cold, Hint::Earlier)))
-                        .collect();
-                    for (l, x) in last.iter_mut().zip(&v) {
-                        *l = x.or(*l);
-                    }
-                    v
-                })
-                .collect::<Vec<_>>()
-        })
-        .collect();
+    let mut vp: Vec<Vec<Option<DVec3>>> = crate::par::flat_map_chunks(&pos, 64, |_, chunk| {
+        let mut last: Vec<Option<DVec3>> = vec![None; classes];
+        chunk
+            .iter()
+            .map(|p| {
+                let v: Vec<Option<DVec3>> = (0..classes)
+                    .map(|c| virtual_pos(c, *p, last[c].map_or(Hint::Cold, Hint::Earlier)))
+                    .collect();
+                for (l, x) in last.iter_mut().zip(&v) {
+                    *l = x.or(*l);
+                }
+                v
+            })
+            .collect::<Vec<_>>()
+    });
     let dist = |a: Option<[f64; 2]>, b: Option<[f64; 2]>| match (a, b) {
         (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt(),
         _ => 0.0,
@@ -115,46 +111,43 @@ pub fn adaptive(
         edges.dedup();
         // Per edge: whether to split it, and the midpoint's virtual vertices when it is split
         // (solved once: the test needs them, and so does the new vertex).
-        let judged: Vec<Option<Vec<Option<DVec3>>>> = edges
-            .par_iter()
-            .map(|&(a, b)| {
-                let m = 0.5 * (pos[a as usize] + pos[b as usize]);
-                let mut vm: Vec<Option<Option<DVec3>>> = vec![None; classes];
-                let near = |c: usize| vp[a as usize][c].or(vp[b as usize][c]);
-                let hint = |c: usize| near(c).map_or(Hint::Cold, Hint::EdgeEnd);
-                let mut at = |c: usize| *vm[c].get_or_insert_with(|| virtual_pos(c, m, hint(c)));
-                let seen = |c: usize, v: DVec3| project(v).is_some_and(|q| visible(c, q));
-                let split = (0..classes).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
-                    (Some(va), Some(vb)) if !seen(c, va) && !seen(c, vb) => false,
-                    (Some(v), None) | (None, Some(v)) if !seen(c, v) => false,
-                    (Some(va), Some(vb)) => match at(c) {
-                        Some(v) => dist(project(v), project(0.5 * (va + vb))) > tolerance,
-                        None => true,
-                    },
-                    (None, None) => false,
-                    // The class's image ends along the edge: split while the edge is longer than
-                    // the tolerance on screen (its image's half, or the edge itself seen directly).
-                    (Some(v), None) | (None, Some(v)) => match at(c) {
-                        Some(v2) => dist(project(v2), project(v)) > tolerance,
-                        None => dist(project(pos[a as usize]), project(pos[b as usize])) > tolerance,
-                    },
-                });
-                // The new vertex's virtual vertices, solved from an end's answer for the classes
-                // with a path at an end. A class with a path at neither end is not solved at the
-                // midpoint (`None`), as the test above does not judge the edge by it: an image
-                // narrower than the edge that crosses it between its ends is lost there (it was
-                // lost with the edge's own triangles before; a triangle of three such midpoints
-                // now loses it too).
-                split.then(|| {
-                    (0..classes)
-                        .map(|c| match near(c) {
-                            Some(v) => vm[c].unwrap_or_else(|| virtual_pos(c, m, Hint::EdgeEnd(v))),
-                            None => None,
-                        })
-                        .collect()
-                })
+        let judged: Vec<Option<Vec<Option<DVec3>>>> = crate::par::map(&edges, |&(a, b)| {
+            let m = 0.5 * (pos[a as usize] + pos[b as usize]);
+            let mut vm: Vec<Option<Option<DVec3>>> = vec![None; classes];
+            let near = |c: usize| vp[a as usize][c].or(vp[b as usize][c]);
+            let hint = |c: usize| near(c).map_or(Hint::Cold, Hint::EdgeEnd);
+            let mut at = |c: usize| *vm[c].get_or_insert_with(|| virtual_pos(c, m, hint(c)));
+            let seen = |c: usize, v: DVec3| project(v).is_some_and(|q| visible(c, q));
+            let split = (0..classes).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
+                (Some(va), Some(vb)) if !seen(c, va) && !seen(c, vb) => false,
+                (Some(v), None) | (None, Some(v)) if !seen(c, v) => false,
+                (Some(va), Some(vb)) => match at(c) {
+                    Some(v) => dist(project(v), project(0.5 * (va + vb))) > tolerance,
+                    None => true,
+                },
+                (None, None) => false,
+                // The class's image ends along the edge: split while the edge is longer than
+                // the tolerance on screen (its image's half, or the edge itself seen directly).
+                (Some(v), None) | (None, Some(v)) => match at(c) {
+                    Some(v2) => dist(project(v2), project(v)) > tolerance,
+                    None => dist(project(pos[a as usize]), project(pos[b as usize])) > tolerance,
+                },
+            });
+            // The new vertex's virtual vertices, solved from an end's answer for the classes
+            // with a path at an end. A class with a path at neither end is not solved at the
+            // midpoint (`None`), as the test above does not judge the edge by it: an image
+            // narrower than the edge that crosses it between its ends is lost there (it was
+            // lost with the edge's own triangles before; a triangle of three such midpoints
+            // now loses it too).
+            split.then(|| {
+                (0..classes)
+                    .map(|c| match near(c) {
+                        Some(v) => vm[c].unwrap_or_else(|| virtual_pos(c, m, Hint::EdgeEnd(v))),
+                        None => None,
+                    })
+                    .collect()
             })
-            .collect();
+        });
         if judged.iter().all(Option::is_none) {
             break;
         }
