@@ -43,8 +43,9 @@ pub struct TraceArgs {
     /// Samples per pixel per axis (N x N stratified).
     #[arg(long, default_value_t = 1)]
     pub spp: u32,
-    /// The largest number of glass events on a path.
-    #[arg(long, default_value_t = 10)]
+    /// The largest number of glass events on a path (a cap for light trapped by total reflection:
+    /// paths end when their weight drops under 1e-4).
+    #[arg(long, default_value_t = 256)]
     pub depth: usize,
     /// Also write the path-class map, with a legend, here.
     #[arg(long)]
@@ -81,19 +82,18 @@ fn save_png(path: &Path, rgba: &[u8], w: u32, h: u32) -> Result<(), Failure> {
 
 /// Runs `vitreous trace`.
 pub fn trace(a: &TraceArgs) -> Result<(), Failure> {
-    check_size(a.width, a.height)?;
-    if a.spp == 0 || a.spp > 64 {
-        return Err(Failure(format!("--spp {}: must be in 1..=64", a.spp)));
-    }
-    let scene = scene(&a.scene)?;
     let opts = TraceOptions {
         width: a.width,
         height: a.height,
         spp: a.spp,
-        max_depth: a.depth.clamp(1, 16),
+        max_depth: a.depth,
         progress: !a.json,
         ..TraceOptions::default()
     };
+    // Refused before the scene is read; the tracer checks them again.
+    opts.validate()
+        .map_err(|e| Failure(format!("trace options: {e}")))?;
+    let scene = scene(&a.scene)?;
     let tracer = Tracer::new(&scene, opts).map_err(|e| Failure(format!("scene {}: {e}", scene.name)))?;
     let img = tracer.render();
     save_png(&a.output, &img.rgba8(), a.width, a.height)?;
@@ -324,17 +324,12 @@ pub struct RenderArgs {
 pub fn render(a: &RenderArgs) -> Result<(), Failure> {
     use vitreous::render::gpu::{Backend, Gpu, render::RenderOptions};
     check_size(a.width, a.height)?;
-    if !(a.max_edge > 0.0 && a.max_edge <= 1.0) {
-        return Err(Failure(format!("--max-edge {}: must be in (0, 1]", a.max_edge)));
-    }
     let backend = match a.backend.as_str() {
         "auto" => Backend::Auto,
         "vulkan" => Backend::Vulkan,
         "gl" => Backend::Gl,
         other => return Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
     };
-    let scene = scene(&a.scene)?;
-    let mut gpu = crate::quiet::quietly(|| Gpu::new(backend, a.adapter.as_deref()))?;
     let opts = RenderOptions {
         width: a.width,
         height: a.height,
@@ -346,7 +341,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             "vertex" => vitreous::render::gpu::render::Mode::Vertex,
             other => return Err(Failure(format!("--mode {other}: must be compute or vertex"))),
         },
-        max_iterations: a.iterations.clamp(1, 64),
+        max_iterations: a.iterations,
         max_events: a.max_events,
         vertex_fresnel: match a.fresnel_weights.as_str() {
             "pixel" => false,
@@ -365,15 +360,13 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
             a.tolerance
         )));
     }
-    if !(1..=4).contains(&a.supersample) {
-        return Err(Failure(format!(
-            "--supersample {}: must be in 1..=4",
-            a.supersample
-        )));
-    }
+    opts.validate()
+        .map_err(|e| Failure(format!("render options: {e}")))?;
     if a.repeat == 0 || a.repeat > 10_000 {
         return Err(Failure(format!("--repeat {}: must be in 1..=10000", a.repeat)));
     }
+    let scene = scene(&a.scene)?;
+    let mut gpu = crate::quiet::quietly(|| Gpu::new(backend, a.adapter.as_deref()))?;
     let prepare = std::time::Instant::now();
     use vitreous::render::gpu::{GpuError, render::Renderer};
     let mut renderer = Renderer::new(&gpu, &scene, &opts)?;
@@ -541,12 +534,14 @@ pub fn bench(a: &BenchArgs) -> Result<(), Failure> {
     use vitreous::bench::{BenchOptions, bench_scene};
     use vitreous::render::gpu::{Backend, Gpu};
     check_size(a.width, a.height)?;
-    if !(1..=4).contains(&a.supersample) {
-        return Err(Failure(format!(
-            "--supersample {}: must be in 1..=4",
-            a.supersample
-        )));
+    vitreous::render::gpu::render::RenderOptions {
+        width: a.width,
+        height: a.height,
+        supersample: a.supersample,
+        ..Default::default()
     }
+    .validate()
+    .map_err(|e| Failure(format!("render options: {e}")))?;
     if !(a.sweep.is_finite() && a.sweep.abs() <= 360.0) {
         return Err(Failure(format!(
             "--sweep {}: must be a number of degrees in [-360, 360]",

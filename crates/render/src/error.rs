@@ -62,3 +62,36 @@ impl SceneError {
         }
     }
 }
+
+/// An option outside the values it can take; the renderer and the tracer refuse it (neither clamps
+/// an option silently).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{option} = {value}: must be {allowed}")]
+pub struct OptionError {
+    /// The option's field name.
+    pub option: &'static str,
+    /// The value given.
+    pub value: String,
+    /// What it may be.
+    pub allowed: String,
+}
+
+impl OptionError {
+    /// `Err` naming `option` unless `ok`.
+    pub(crate) fn check(
+        ok: bool,
+        option: &'static str,
+        value: impl std::fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Result<(), OptionError> {
+        if ok {
+            Ok(())
+        } else {
+            Err(OptionError {
+                option,
+                value: value.to_string(),
+                allowed: allowed.into(),
+            })
+        }
+    }
+}

@@ -69,7 +69,7 @@ mod par;
 pub mod reference;
 mod scene;
 
-pub use error::SceneError;
+pub use error::{OptionError, SceneError};
 #[cfg(feature = "gltf")]
 pub use gltf_load::{MAX_FILE_BYTES, MAX_TEXTURE_PIXELS, MAX_TRIANGLES, load, load_slice};
 #[cfg(feature = "gltf")]

@@ -30,7 +30,15 @@ pub enum TraceError {
     /// A glass primitive's classes cannot be listed for the camera.
     #[error("the glass: {0}")]
     Glass(#[from] vitreous_core::NoPath),
+    /// An option is outside its range.
+    #[error("trace options: {0}")]
+    Options(#[from] crate::OptionError),
 }
+
+/// The largest [`TraceOptions::max_depth`]: a bound on the work of light that total reflection
+/// would trap for ever (a ray in a box of n > sqrt(3)); light is otherwise followed until its weight
+/// drops below [`TraceOptions::min_weight`].
+pub const MAX_DEPTH: usize = 1024;
 
 /// Where a branch ends: the mesh and the texture coordinates it meets (`None`: the background).
 pub type Landing = Option<(usize, [f64; 2])>;
@@ -46,14 +54,56 @@ pub struct TraceOptions {
     pub height: u32,
     /// Samples per pixel per axis: `spp x spp` stratified samples.
     pub spp: u32,
-    /// The most glass events on a path (default 10).
+    /// The most glass events on a path, 1 to [`MAX_DEPTH`] (default 256): a cap on light trapped
+    /// by total reflection, which keeps its weight at every bounce. Paths end on weight: on every
+    /// built-in scene the default gives the image of depth 1024 (a plate at depth 10 lost FLIP
+    /// 0.007 of its light).
     pub max_depth: usize,
-    /// Branches lighter than this are dropped (default 1e-4).
+    /// Branches lighter than this are dropped, 0 to 1 (default 1e-4): where light ends.
     pub min_weight: f64,
-    /// The events of the enumerated classes (ids); deeper paths are [`OTHER`] (default 4).
+    /// The events of the enumerated classes (ids), 1 to [`vitreous_core::MAX_EVENTS`]; deeper
+    /// paths are [`OTHER`] (default 4).
     pub class_events: usize,
     /// Draw a progress bar on a terminal.
     pub progress: bool,
+}
+
+impl TraceOptions {
+    /// The options, or the first one outside its range.
+    pub fn validate(&self) -> Result<(), crate::OptionError> {
+        use crate::OptionError as E;
+        E::check(
+            (1..=16384).contains(&self.width),
+            "width",
+            self.width,
+            "1 to 16384",
+        )?;
+        E::check(
+            (1..=16384).contains(&self.height),
+            "height",
+            self.height,
+            "1 to 16384",
+        )?;
+        E::check((1..=64).contains(&self.spp), "spp", self.spp, "1 to 64")?;
+        E::check(
+            (1..=MAX_DEPTH).contains(&self.max_depth),
+            "max_depth",
+            self.max_depth,
+            format!("1 to {MAX_DEPTH}"),
+        )?;
+        E::check(
+            (0.0..1.0).contains(&self.min_weight),
+            "min_weight",
+            self.min_weight,
+            "at least 0 and under 1",
+        )?;
+        E::check(
+            (1..=vitreous_core::MAX_EVENTS).contains(&self.class_events),
+            "class_events",
+            self.class_events,
+            format!("1 to {}", vitreous_core::MAX_EVENTS),
+        )
+    }
 }
 
 impl Default for TraceOptions {
@@ -62,7 +112,7 @@ impl Default for TraceOptions {
             width: 640,
             height: 480,
             spp: 1,
-            max_depth: 10,
+            max_depth: 256,
             min_weight: 1e-4,
             class_events: 4,
             progress: false,
@@ -177,6 +227,7 @@ impl<'a> Tracer<'a> {
     /// Builds the BVH and the class sets; refuses a scene that [`Scene::validate`] refuses (made in
     /// code with a triangle past its positions, say) with the reason.
     pub fn new(scene: &'a Scene, opts: TraceOptions) -> Result<Self, TraceError> {
+        opts.validate()?;
         scene.validate()?;
         let mut tris = Vec::new();
         let mut owner = Vec::new();

@@ -239,8 +239,10 @@ const FIDELITY: &[(&str, f64, f64, f64)] = &[
     ("cube-three-faces", 0.007, 0.010, 0.996),
     // 0.0442 0.0988 99.73 %.
     ("cylinder-eraser", 0.058, 0.130, 0.995),
-    // 0.0228 0.0269 99.88 %.
-    ("plate", 0.030, 0.035, 0.997),
+    // 0.0289 0.0366 99.88 % against the tracer ending paths on weight (0.0228 0.0269 against its
+    // old fixed depth of 10, which cut the light trapped by total reflection that the renderer's
+    // 8 events cut too).
+    ("plate", 0.038, 0.048, 0.997),
     // 0.0223 0.0368 99.58 %.
     ("water-tank", 0.029, 0.048, 0.994),
     // 0.0268 0.0666 99.84 %.

@@ -201,3 +201,70 @@ fn the_largest_number_of_events_cuts_the_classes() {
         assert!(r.is_err(), "max_events {bad}");
     }
 }
+
+#[test]
+fn options_out_of_range_are_refused_by_name_not_clamped() {
+    let Some(gpu) = gpu() else { return };
+    let scene = assets::builtin("cube-graphics").unwrap();
+    let cases: [(&str, RenderOptions); 7] = [
+        (
+            "width",
+            RenderOptions {
+                width: 0,
+                ..small(64, 48)
+            },
+        ),
+        (
+            "supersample",
+            RenderOptions {
+                supersample: 0,
+                ..small(64, 48)
+            },
+        ),
+        (
+            "supersample",
+            RenderOptions {
+                supersample: 5,
+                ..small(64, 48)
+            },
+        ),
+        (
+            "max_iterations",
+            RenderOptions {
+                max_iterations: 0,
+                ..small(64, 48)
+            },
+        ),
+        (
+            "tolerance",
+            RenderOptions {
+                tolerance: Some(f64::NAN),
+                ..small(64, 48)
+            },
+        ),
+        (
+            "max_edge",
+            RenderOptions {
+                max_edge: 0.0,
+                ..small(64, 48)
+            },
+        ),
+        (
+            "max_events",
+            RenderOptions {
+                max_events: 9,
+                ..small(64, 48)
+            },
+        ),
+    ];
+    for (field, opts) in cases {
+        match Renderer::new(&gpu, &scene, &opts) {
+            Err(e @ GpuError::Options(_)) => {
+                let m = e.to_string();
+                assert!(m.starts_with(&format!("render options: {field} = ")), "{m}");
+            }
+            Err(e) => panic!("{field}: refused for another reason: {e}"),
+            Ok(_) => panic!("{field}: accepted"),
+        }
+    }
+}

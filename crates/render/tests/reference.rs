@@ -434,3 +434,99 @@ fn an_invalid_scene_made_in_code_is_refused_by_the_tracer() {
         .to_string();
     assert!(e.contains("indices"), "{e}");
 }
+
+#[test]
+fn options_out_of_range_are_refused_by_name() {
+    let scene = assets::builtin("cube-graphics").unwrap();
+    let cases: [(&str, TraceOptions); 6] = [
+        (
+            "width",
+            TraceOptions {
+                width: 0,
+                ..small(8, 8)
+            },
+        ),
+        (
+            "spp",
+            TraceOptions {
+                spp: 0,
+                ..small(8, 8)
+            },
+        ),
+        (
+            "max_depth",
+            TraceOptions {
+                max_depth: 0,
+                ..small(8, 8)
+            },
+        ),
+        (
+            "max_depth",
+            TraceOptions {
+                max_depth: 5000,
+                ..small(8, 8)
+            },
+        ),
+        (
+            "min_weight",
+            TraceOptions {
+                min_weight: f64::NAN,
+                ..small(8, 8)
+            },
+        ),
+        (
+            "class_events",
+            TraceOptions {
+                class_events: 99,
+                ..small(8, 8)
+            },
+        ),
+    ];
+    for (field, opts) in cases {
+        let e = Tracer::new(&scene, opts).err().expect("refused").to_string();
+        assert!(
+            e.starts_with(&format!("trace options: {field} = ")),
+            "{field}: {e}"
+        );
+    }
+    assert!(Tracer::new(&scene, small(8, 8)).is_ok());
+}
+
+/// Light trapped by total reflection in a plate keeps its weight at every bounce: the tracer ends
+/// paths on weight, so its default image is the one of the largest depth (a fixed depth of 10 cut
+/// real light there: 3 % of the pixels over FLIP 0.1 at 256 x 256).
+#[test]
+fn the_default_depth_loses_no_light_of_a_plate() {
+    let scene = assets::builtin("plate").unwrap();
+    let at = |max_depth: usize| {
+        render(
+            &scene,
+            TraceOptions {
+                max_depth,
+                ..small(96, 96)
+            },
+        )
+        .pixels
+        .iter()
+        .map(|p| p.color)
+        .collect::<Vec<_>>()
+    };
+    let deepest = at(vitreous_render::reference::MAX_DEPTH);
+    let worst = |img: &[[f32; 3]]| {
+        img.iter()
+            .zip(&deepest)
+            .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+            .fold(0.0f32, f32::max)
+    };
+    let default = worst(&at(TraceOptions::default().max_depth));
+    let shallow = worst(&at(10));
+    // The test can fail: depth 10 loses visible light here.
+    assert!(
+        shallow > 0.01,
+        "depth 10 differs by {shallow} only: the test no longer tells"
+    );
+    assert!(
+        default < 1e-6,
+        "the default depth differs from the deepest by {default}"
+    );
+}

@@ -57,6 +57,9 @@ pub enum GpuError {
     /// The scene is not one the renderer can draw ([`crate::Scene::validate`]).
     #[error("{0}")]
     Scene(#[from] crate::SceneError),
+    /// An option is outside its range ([`super::render::RenderOptions::validate`]).
+    #[error("render options: {0}")]
+    Options(#[from] crate::OptionError),
 }
 
 /// A device and its queue, with what was chosen. Cloning shares the device.

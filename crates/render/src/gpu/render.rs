@@ -71,6 +71,55 @@ pub struct RenderOptions {
     pub max_events: usize,
 }
 
+impl RenderOptions {
+    /// The options, or the first one outside its range (the adapter's own limits on the image's
+    /// size are checked when the renderer is made).
+    pub fn validate(&self) -> Result<(), crate::OptionError> {
+        use crate::OptionError as E;
+        E::check(self.width > 0, "width", self.width, "at least 1")?;
+        E::check(self.height > 0, "height", self.height, "at least 1")?;
+        E::check(
+            self.max_edge > 0.0 && self.max_edge <= 1.0,
+            "max_edge",
+            self.max_edge,
+            "over 0 and at most 1 (a fraction of the scene's size)",
+        )?;
+        E::check(
+            self.max_triangles > 0,
+            "max_triangles",
+            self.max_triangles,
+            "at least 1",
+        )?;
+        if let Some(t) = self.tolerance {
+            E::check(
+                t > 0.0 && t.is_finite(),
+                "tolerance",
+                t,
+                "a finite number of pixels over 0",
+            )?;
+        }
+        E::check(
+            (1..=4).contains(&self.supersample),
+            "supersample",
+            self.supersample,
+            "1 to 4",
+        )?;
+        E::check(
+            (1..=64).contains(&self.max_iterations),
+            "max_iterations",
+            self.max_iterations,
+            "1 to 64",
+        )?;
+        let deep = super::classify::DEEP_EVENTS;
+        E::check(
+            (1..=deep).contains(&self.max_events),
+            "max_events",
+            self.max_events,
+            format!("1 to {deep}"),
+        )
+    }
+}
+
 impl Default for RenderOptions {
     fn default() -> Self {
         Self {
@@ -151,8 +200,9 @@ pub fn render_reviving(gpu: &mut Gpu, scene: &Scene, opts: &RenderOptions) -> Re
 }
 
 fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, GpuError> {
+    opts.validate()?;
     scene.validate()?;
-    let ss = opts.supersample.clamp(1, 4);
+    let ss = opts.supersample;
     let (w, h) = (opts.width * ss, opts.height * ss);
     let eye = scene.camera.eye;
     let sopts = SolveOptions {
@@ -162,13 +212,6 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     // The classes, and which of them some (sub)pixel's eye ray takes.
     let class_start = Instant::now();
     let mut laps = super::laps::Laps::new();
-    if !(1..=super::classify::DEEP_EVENTS).contains(&opts.max_events) {
-        return Err(GpuError::Work(format!(
-            "the largest number of events must be 1 to {}, not {}",
-            super::classify::DEEP_EVENTS,
-            opts.max_events
-        )));
-    }
     let max_dim = gpu.device.limits().max_texture_dimension_2d;
     if w == 0 || h == 0 || w > max_dim || h > max_dim {
         return Err(GpuError::Limits(format!(
@@ -257,7 +300,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         }
     }
     // With the frame's budget: the frame would solve them to the same answer.
-    let solved = solver.solve(gpu, &stack, &rel, opts.max_iterations.max(1))?;
+    let solved = solver.solve(gpu, &stack, &rel, opts.max_iterations)?;
     laps.lap("stack solve");
     let mut next_stack = 0;
     for (k, &ki) in slots.of_slot.iter().enumerate() {
@@ -398,7 +441,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         &weights,
         &slots,
         vertex_mode.as_ref().map(|(p, d, sc)| (*p, *d, sc)),
-        opts.max_iterations.max(1),
+        opts.max_iterations,
         &mut laps,
     )?;
     let mut shaders: Vec<String> = Vec::new();
@@ -440,7 +483,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         points: points_b,
         shaders,
         left_out: left_out(scene, opts.max_events),
-        iterations: opts.max_iterations.max(1),
+        iterations: opts.max_iterations,
         nv: nv as u32,
         ss,
         out: (opts.width, opts.height),
