@@ -610,3 +610,133 @@ pub fn bench(a: &BenchArgs) -> Result<(), Failure> {
     }
     Ok(())
 }
+
+/// Arguments of `vitreous fidelity`.
+#[derive(clap::Args)]
+pub struct FidelityArgs {
+    /// Built-in scenes or .gltf/.glb files (default: every built-in scene).
+    pub scenes: Vec<String>,
+    /// Width in pixels.
+    #[arg(long, default_value_t = 256)]
+    pub width: u32,
+    /// Height in pixels.
+    #[arg(long, default_value_t = 256)]
+    pub height: u32,
+    /// The renderer's tessellation tolerance in pixels (0: uniform).
+    #[arg(long, default_value_t = 0.5)]
+    pub tolerance: f64,
+    /// The renderer's samples per pixel per axis.
+    #[arg(long, default_value_t = 2)]
+    pub supersample: u32,
+    /// The reference's samples per pixel per axis.
+    #[arg(long, default_value_t = 8)]
+    pub trace_spp: u32,
+    /// `auto`, `vulkan` or `gl`.
+    #[arg(long, default_value = "auto")]
+    pub backend: String,
+    /// Use the adapter whose name contains this.
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// Exit with 1 when a scene's mean FLIP inside the glass is over this.
+    #[arg(long)]
+    pub max_glass_flip: Option<f64>,
+    /// Print one JSON array, an object per scene.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `vitreous fidelity`.
+pub fn fidelity(a: &FidelityArgs) -> Result<(), Failure> {
+    use vitreous::fidelity::{FidelityOptions, measure};
+    use vitreous::render::gpu::render::RenderOptions;
+    use vitreous::render::gpu::{Backend, Gpu};
+    check_size(a.width, a.height)?;
+    if !(a.tolerance >= 0.0 && a.tolerance.is_finite()) {
+        return Err(Failure(format!(
+            "--tolerance {}: must be a finite number >= 0",
+            a.tolerance
+        )));
+    }
+    let opts = FidelityOptions {
+        render: RenderOptions {
+            width: a.width,
+            height: a.height,
+            supersample: a.supersample,
+            tolerance: (a.tolerance > 0.0).then_some(a.tolerance),
+            ..RenderOptions::default()
+        },
+        trace_spp: a.trace_spp,
+    };
+    opts.render
+        .validate()
+        .map_err(|e| Failure(format!("render options: {e}")))?;
+    TraceOptions {
+        width: a.width,
+        height: a.height,
+        spp: a.trace_spp,
+        ..TraceOptions::default()
+    }
+    .validate()
+    .map_err(|e| Failure(format!("trace options: {e}")))?;
+    let backend = match a.backend.as_str() {
+        "auto" => Backend::Auto,
+        "vulkan" => Backend::Vulkan,
+        "gl" => Backend::Gl,
+        other => return Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
+    };
+    let names: Vec<String> = if a.scenes.is_empty() {
+        assets::SCENES.iter().map(|(n, _)| n.to_string()).collect()
+    } else {
+        a.scenes.clone()
+    };
+    // Every scene is loaded before any work: a wrong name fails at once.
+    let scenes = names.iter().map(|n| scene(n)).collect::<Result<Vec<_>, _>>()?;
+    let gpu = crate::quiet::quietly(|| Gpu::new(backend, a.adapter.as_deref()))?;
+    let mut out = Vec::new();
+    for (i, s) in scenes.iter().enumerate() {
+        eprint!("\r{:<60}", format!("{} ({} of {})", s.name, i + 1, scenes.len()));
+        let f = measure(&gpu, s, &opts).map_err(|e| Failure(format!("scene {}: {e}", s.name)))?;
+        eprint!("\r{:<60}\r", "");
+        if !a.json {
+            println!(
+                "{:18} inside the glass mean FLIP {:.4} ({} pixels), whole image {:.4}; light left out {:.2} % of the glass's; {} classes drawn",
+                f.scene,
+                f.glass_flip,
+                f.glass_pixels,
+                f.whole_flip,
+                100.0 * f.left_out_share,
+                f.classes_drawn,
+            );
+        }
+        out.push(f);
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string(&out).map_err(|e| Failure(e.to_string()))?
+        );
+    } else {
+        println!(
+            "{}x{}, against the tracer at {}x{} samples, on {}",
+            a.width,
+            a.height,
+            a.trace_spp,
+            a.trace_spp,
+            gpu.describe()
+        );
+    }
+    if let Some(bound) = a.max_glass_flip {
+        let over: Vec<String> = out
+            .iter()
+            .filter(|f| f.glass_flip.is_nan() || f.glass_flip > bound)
+            .map(|f| format!("{} ({:.4})", f.scene, f.glass_flip))
+            .collect();
+        if !over.is_empty() {
+            return Err(Failure(format!(
+                "mean FLIP inside the glass over {bound}: {}",
+                over.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}

@@ -7,5 +7,6 @@ pub use vitreous_core as core;
 pub use vitreous_render as render;
 
 pub mod bench;
+pub mod fidelity;
 pub mod stability;
 pub mod stats;

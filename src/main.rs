@@ -35,6 +35,9 @@ enum Command {
     Render(commands::RenderArgs),
     /// Moves the camera along an orbit and times every frame as a user feels it, against the tracer.
     Bench(commands::BenchArgs),
+    /// Measures the GPU image against the exact reference inside the glass and over the image,
+    /// and the share of the glass's light the renderer leaves out.
+    Fidelity(commands::FidelityArgs),
     /// Lists the built-in scenes.
     Scenes,
     /// Compares two images: mean FLIP, PSNR, pixels over FLIP 0.1, class agreement.
@@ -61,6 +64,7 @@ fn main() -> ExitCode {
         Command::Trace(a) => commands::report(commands::trace(&a)),
         Command::Render(a) => commands::report(commands::render(&a)),
         Command::Bench(a) => commands::report(commands::bench(&a)),
+        Command::Fidelity(a) => commands::report(commands::fidelity(&a)),
         Command::Scenes => {
             for (name, line) in vitreous::render::assets::SCENES {
                 println!("{name:18} {line}");

@@ -15,6 +15,7 @@ pub mod render;
 pub mod solve;
 mod tessellate;
 pub mod timer;
+pub mod undrawn;
 
 pub use device::{Backend, Gpu, GpuError};
 pub use present::Presenter;

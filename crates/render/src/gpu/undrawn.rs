@@ -1,0 +1,42 @@
+//! The light the renderer leaves out: per pixel, the share of its eye rays' weight that no drawn
+//! class carries (paths of more events than `max_events`, a box's deep classes that carry too
+//! little light to be kept, a drinking glass's paths that mix a wall and a cap, and the lightest
+//! classes of a pixel where more than `PARTS - 1` meet). The renderer draws that light as the
+//! background; the fidelity command reports it beside the error it causes.
+
+use super::render::RenderOptions;
+use super::{Gpu, GpuError, prepare};
+use crate::scene::{Primitive, Scene};
+
+/// Per output pixel (row-major, `opts.width x opts.height`), the share of the light of its
+/// `supersample x supersample` eye rays that the renderer with `opts` leaves out, 0 to 1: the
+/// weight its exact classification (on the GPU, the renderer's own) gives the background slot,
+/// averaged over the pixel's samples.
+pub fn undrawn_light(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Vec<f32>, GpuError> {
+    opts.validate()?;
+    scene.validate()?;
+    let ss = opts.supersample;
+    let (w, h) = (opts.width * ss, opts.height * ss);
+    let kept = prepare::kept_classes(scene, opts.max_events)?;
+    let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
+    let classifier =
+        (!prims.is_empty()).then(|| super::classify::GlassClassifier::new(gpu, &prims, scene.fresnel));
+    let (packed, slots) = gpu.checked("the classification", || {
+        prepare::classify_pixels(gpu, classifier.as_ref(), scene, kept, w, h)
+    })?;
+    let background = slots.background();
+    let parts = super::classify::PARTS;
+    let mut out = vec![0.0f32; (opts.width * opts.height) as usize];
+    for (sample, entries) in packed.chunks_exact(parts).enumerate() {
+        let (sx, sy) = (sample as u32 % w, sample as u32 / w);
+        let left: u32 = entries
+            .iter()
+            .filter(|&&e| e != u32::MAX && e >> 16 == background)
+            .map(|&e| e & 0xffff)
+            .sum();
+        out[((sy / ss) * opts.width + sx / ss) as usize] += left as f32 / 65535.0;
+    }
+    let per = (ss * ss) as f32;
+    out.iter_mut().for_each(|x| *x = (*x / per).min(1.0));
+    Ok(out)
+}

@@ -1,0 +1,114 @@
+//! `vitreous fidelity` and the light the renderer leaves out. The left-out share is the renderer's
+//! own classification (on the GPU); it is checked here against the reference tracer's layers: with
+//! the classes cut to `max_events`, the light it leaves out must be the light the tracer finds on
+//! longer paths.
+use std::process::Command;
+
+use vitreous::render::assets;
+use vitreous::render::gpu::render::RenderOptions;
+use vitreous::render::gpu::undrawn::undrawn_light;
+use vitreous::render::reference::{DIRECT, OTHER, TraceOptions, Tracer};
+
+mod common;
+use common::gpu;
+
+/// The events of a traced class from its label (`top>tir(left)>bottom`: 3, `reflect(top)`: 1);
+/// `None` for paths beyond the listing.
+fn events(id: u32, label: &str) -> Option<usize> {
+    match id {
+        DIRECT => Some(0),
+        OTHER => None,
+        _ => Some(label.matches('>').count() + 1),
+    }
+}
+
+#[test]
+fn the_light_left_out_is_the_tracers_light_of_longer_paths() {
+    let Some(gpu) = gpu() else { return };
+    let (w, h) = (96, 96);
+    for (name, max_events) in [("cube-graphics", 2), ("cube-eraser", 1), ("cube-three-faces", 3)] {
+        let scene = assets::builtin(name).unwrap();
+        let opts = RenderOptions {
+            width: w,
+            height: h,
+            supersample: 1,
+            max_events,
+            ..RenderOptions::default()
+        };
+        let left = undrawn_light(&gpu, &scene, &opts).unwrap();
+        let traced = Tracer::new(
+            &scene,
+            TraceOptions {
+                width: w,
+                height: h,
+                ..TraceOptions::default()
+            },
+        )
+        .unwrap()
+        .render();
+        let (mut ours, mut theirs, mut n) = (0.0f64, 0.0f64, 0usize);
+        for (p, l) in traced.pixels.iter().zip(&left) {
+            if p.class == DIRECT {
+                continue;
+            }
+            let longer: f32 = p
+                .parts
+                .iter()
+                .filter(|q| events(q.0, &traced.label(q.0)).is_none_or(|e| e > max_events))
+                .map(|q| q.2)
+                .sum();
+            ours += *l as f64;
+            theirs += longer as f64;
+            n += 1;
+        }
+        let (ours, theirs) = (ours / n as f64, theirs / n as f64);
+        eprintln!("{name} at {max_events} events: left out {ours:.4}, the tracer's longer paths {theirs:.4}");
+        // The test can fail: a real share of the light is on longer paths.
+        assert!(
+            theirs > 0.05,
+            "{name}: the tracer finds only {theirs} on longer paths"
+        );
+        // The renderer also leaves out the classes its listing prunes (bound under 1/512).
+        assert!(
+            (ours - theirs).abs() < 0.002,
+            "{name}: left out {ours}, longer paths {theirs}"
+        );
+    }
+}
+
+#[test]
+fn the_fidelity_command_prints_its_figures_and_holds_a_bound() {
+    if gpu().is_none() {
+        return;
+    }
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_vitreous"))
+            .args(["fidelity", "cube-three-faces", "--width", "64", "--height", "64"])
+            .args(["--trace-spp", "2"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = run(&["--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = &v.as_array().expect("an array")[0];
+    for key in [
+        "scene",
+        "glass_flip",
+        "whole_flip",
+        "glass_pixels",
+        "left_out_share",
+    ] {
+        assert!(s.get(key).is_some(), "no {key} in {s}");
+    }
+    let glass = s["glass_flip"].as_f64().unwrap();
+    let share = s["left_out_share"].as_f64().unwrap();
+    assert!(s["glass_pixels"].as_u64().unwrap() > 100, "{s}");
+    assert!(glass > 0.0 && glass < 0.1, "{s}");
+    assert!((0.0..0.05).contains(&share), "{s}");
+    let strict = run(&["--max-glass-flip", "0"]);
+    assert_eq!(strict.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&strict.stderr);
+    assert!(err.contains("cube-three-faces"), "{err}");
+}
