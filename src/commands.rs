@@ -58,9 +58,13 @@ pub struct TraceArgs {
     pub json: bool,
 }
 
-/// A built-in scene by name, or a file.
+/// A built-in scene by name, or a file; what it draws by rounding is said on stderr.
 pub fn scene(name: &str) -> Result<Scene, Failure> {
-    Ok(assets::open(name)?)
+    let scene = assets::open(name)?;
+    for w in scene.coplanar_faces() {
+        eprintln!("vitreous: warning: {}: {w}", scene.name);
+    }
+    Ok(scene)
 }
 
 fn check_size(w: u32, h: u32) -> Result<(), Failure> {

@@ -53,6 +53,7 @@ pub mod assets;
 pub mod classmap;
 #[cfg(feature = "compare")]
 pub mod compare;
+mod coplanar;
 mod error;
 pub mod font;
 #[cfg(feature = "gltf")]
@@ -69,6 +70,7 @@ mod par;
 pub mod reference;
 mod scene;
 
+pub use coplanar::{COPLANAR, Coplanar};
 pub use error::{OptionError, SceneError};
 #[cfg(feature = "gltf")]
 pub use gltf_load::{MAX_FILE_BYTES, MAX_TEXTURE_PIXELS, MAX_TRIANGLES, load, load_slice};

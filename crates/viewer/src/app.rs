@@ -225,10 +225,12 @@ impl App {
     fn open(&mut self, what: &str) {
         match assets::open(what) {
             Ok(s) => {
+                // A glass face in an opaque surface's plane is drawn by rounding: said, not refused.
+                let warnings: Vec<String> = s.coplanar_faces().iter().map(|c| c.to_string()).collect();
+                self.message = (!warnings.is_empty()).then(|| (warnings.join("; "), false));
                 self.base = s;
                 self.source = what.to_string();
                 self.settings.scene = what.to_string();
-                self.message = None;
                 self.reset_scene();
             }
             Err(e) => self.message = Some((e.to_string(), true)),
