@@ -267,10 +267,14 @@ pub fn bench_scene(
         };
         trace_ms.push(trace(1)?.elapsed.as_secs_f64() * 1e3);
         let reference = trace(opts.trace_spp)?;
-        let (m, map) = compare::compare(&reference.rgba8(), rgba, opts.width, opts.height)?;
+        let (w, h) = (opts.width, opts.height);
+        let m = compare::compare(
+            compare::Rgba8::new(&reference.rgba8(), w, h),
+            compare::Rgba8::new(rgba, w, h),
+        )?;
         flips.push(m.flip_mean);
-        let mask = compare::glass_mask(&reference.class_ids(), opts.width, opts.height);
-        if let Some(g) = compare::masked_mean(&map, &mask) {
+        let mask = compare::GlassMask::of(compare::ClassIds::new(&reference.class_ids(), w, h));
+        if let Some(g) = m.flip.mean_over(&mask) {
             glass.push(g);
         }
     }

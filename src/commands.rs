@@ -189,14 +189,29 @@ pub fn compare(a: &CompareArgs) -> Result<(), Failure> {
     if (w, h) != (w2, h2) {
         return Err(cmp::CompareError::Size(w, h, w2, h2).into());
     }
-    let (mut m, values) = cmp::compare(&r, &c, w, h)?;
+    let mut m = cmp::compare(cmp::Rgba8::new(&r, w, h), cmp::Rgba8::new(&c, w, h))?;
     if let Some(maps) = &a.classes {
         let (ra, rw, _) = read_rgba(&maps[0])?;
         let (ca, cw, _) = read_rgba(&maps[1])?;
         if rw != w || cw != w {
             return Err(Failure("the class maps must be as wide as the images".into()));
         }
-        m.class_agreement = Some(cmp::class_agreement(&ra, &ca, w, h)?);
+        // A class map's colour is its class: the colours serve as ids.
+        let ids = |rgba: &[u8]| -> Result<Vec<u32>, Failure> {
+            let n = 4 * (w * h) as usize;
+            let rows = rgba
+                .get(..n)
+                .ok_or_else(|| Failure("a class map is shorter than the images".into()))?;
+            Ok(rows
+                .chunks_exact(4)
+                .map(|p| u32::from_le_bytes([p[0], p[1], p[2], p[3]]))
+                .collect())
+        };
+        let (ia, ib) = (ids(&ra)?, ids(&ca)?);
+        m.class_agreement = Some(cmp::class_agreement(
+            cmp::ClassIds::new(&ia, w, h),
+            cmp::ClassIds::new(&ib, w, h),
+        )?);
     }
     let inside = match &a.glass {
         Some(map) => {
@@ -211,12 +226,13 @@ pub fn compare(a: &CompareArgs) -> Result<(), Failure> {
                 .chunks_exact(4)
                 .map(|p| u32::from(p != direct.as_slice()))
                 .collect();
-            cmp::masked_mean(&values, &cmp::glass_mask(&ids, w, h))
+            m.flip
+                .mean_over(&cmp::GlassMask::of(cmp::ClassIds::new(&ids, w, h)))
         }
         None => None,
     };
     if let Some(path) = &a.heatmap {
-        save_png(path, &cmp::heatmap(&values, w, h), w, h)?;
+        save_png(path, &m.flip.heatmap(), w, h)?;
     }
     if a.json {
         let mut v = serde_json::to_value(&m).expect("serialisable");

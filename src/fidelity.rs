@@ -93,12 +93,15 @@ pub fn measure(gpu: &Gpu, scene: &Scene, opts: &FidelityOptions) -> Result<Fidel
         },
     )?
     .render();
-    let (m, map) = compare::compare(&reference.rgba8(), &frame.rgba, w, h)?;
-    let mask = compare::glass_mask(&reference.class_ids(), w, h);
-    let glass_pixels = mask.iter().filter(|&&g| g).count();
+    let m = compare::compare(
+        compare::Rgba8::new(&reference.rgba8(), w, h),
+        compare::Rgba8::new(&frame.rgba, w, h),
+    )?;
+    let mask = compare::GlassMask::of(compare::ClassIds::new(&reference.class_ids(), w, h));
+    let glass_pixels = mask.count();
     let left: f64 = undrawn
         .iter()
-        .zip(&mask)
+        .zip(&mask.pixels)
         .filter(|(_, g)| **g)
         .map(|(u, _)| *u as f64)
         .sum();
@@ -109,7 +112,7 @@ pub fn measure(gpu: &Gpu, scene: &Scene, opts: &FidelityOptions) -> Result<Fidel
         adapter: gpu.info.name.clone(),
         backend: format!("{:?}", gpu.info.backend),
         trace_spp: opts.trace_spp,
-        glass_flip: compare::masked_mean(&map, &mask).unwrap_or(0.0),
+        glass_flip: m.flip.mean_over(&mask).unwrap_or(0.0),
         whole_flip: m.flip_mean,
         glass_pixels,
         left_out_share: if glass_pixels > 0 {

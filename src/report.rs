@@ -185,8 +185,13 @@ pub fn run(a: &ReportArgs) -> Result<(), Failure> {
             (t.rgba8(), t.class_ids())
         };
         bar.inc(1);
-        let cmp =
-            |rgba: &[u8]| compare::compare(&ref_img, rgba, plan.width, plan.height).map_err(Failure::from);
+        let cmp = |rgba: &[u8]| {
+            compare::compare(
+                compare::Rgba8::new(&ref_img, plan.width, plan.height),
+                compare::Rgba8::new(rgba, plan.width, plan.height),
+            )
+            .map_err(Failure::from)
+        };
         // The tracer's own points.
         let mut tracer_pts = Vec::new();
         for &spp in &plan.tracer_spp {
@@ -204,7 +209,7 @@ pub fn run(a: &ReportArgs) -> Result<(), Failure> {
             )?
             .render();
             let ms = start.elapsed().as_secs_f64() * 1e3;
-            let (m, _) = cmp(&t.rgba8())?;
+            let m = cmp(&t.rgba8())?;
             tracer_pts.push((spp * spp, ms, m.flip_mean, m.psnr_db));
             bar.inc(1);
         }
@@ -231,7 +236,7 @@ pub fn run(a: &ReportArgs) -> Result<(), Failure> {
                     ..RenderOptions::default()
                 };
                 let (ms, frame) = measure(&gpu, &scene, &opts, plan.frames)?;
-                let (m, _) = cmp(&frame.rgba)?;
+                let m = cmp(&frame.rgba)?;
                 let agree = ref_ids
                     .iter()
                     .zip(&frame.class_ids)

@@ -92,7 +92,11 @@ fn renders(case: &str, scene: &Scene, gpu: Option<&Gpu>, flip: f64) {
             },
         )
         .unwrap_or_else(|e| panic!("{case}: the GPU refused: {e}"));
-        let (m, _) = vitreous::render::compare::compare(&t.rgba8(), &f.rgba, w, h).unwrap();
+        let m = vitreous::render::compare::compare(
+            vitreous::render::compare::Rgba8::new(&t.rgba8(), w, h),
+            vitreous::render::compare::Rgba8::new(&f.rgba, w, h),
+        )
+        .unwrap();
         eprintln!(
             "{case}: the GPU image against the tracer's: mean FLIP {:.4}",
             m.flip_mean

@@ -7,7 +7,7 @@ mod common;
 
 use vitreous::bench::{orbit, target};
 use vitreous::render::assets::builtin;
-use vitreous::render::compare::{compare, glass_mask, masked_mean};
+use vitreous::render::compare::{ClassIds, GlassMask, Rgba8, compare};
 use vitreous::render::gpu::render::{RenderOptions, Renderer, render};
 use vitreous::render::gpu::{Backend, Gpu};
 use vitreous::render::reference::{TraceOptions, Tracer};
@@ -61,9 +61,10 @@ fn every_view_of_an_orbit_matches_the_tracer_and_a_fresh_device() {
             )
             .unwrap()
             .render();
-            let (m, map) = compare(&traced.rgba8(), &img.rgba, opts.width, opts.height).unwrap();
-            let mask = glass_mask(&traced.class_ids(), opts.width, opts.height);
-            let glass = masked_mean(&map, &mask).unwrap();
+            let (w, h) = (opts.width, opts.height);
+            let m = compare(Rgba8::new(&traced.rgba8(), w, h), Rgba8::new(&img.rgba, w, h)).unwrap();
+            let mask = GlassMask::of(ClassIds::new(&traced.class_ids(), w, h));
+            let glass = m.flip.mean_over(&mask).unwrap();
             eprintln!(
                 "{name} at {deg:+} degrees: mean FLIP {:.4} over the image, {glass:.4} inside the glass; {} passes, {} draws",
                 m.flip_mean, first.work.passes, first.work.draws

@@ -16,7 +16,10 @@ fuzz_target!(|data: &[u8]| {
     } else {
         b
     };
-    if let Ok((m, _)) = vitreous_render::compare::compare(a, b, w, h) {
+    use vitreous_render::compare::{Rgba8, compare};
+    // Sizes of the two images from the same bytes, equal or not.
+    let h2 = if data[3] % 4 == 0 { h + 1 } else { h };
+    if let Ok(m) = compare(Rgba8::new(a, w, h), Rgba8::new(b, w, h2)) {
         assert!(m.flip_mean.is_finite() && m.flip_mean >= 0.0, "{m:?}");
     }
 });

@@ -1,6 +1,100 @@
 //! Image comparison: mean FLIP (NVIDIA's perceptual metric, the `nv-flip` crate), PSNR, the
 //! share of pixels with FLIP above 0.1, and the agreement of two class maps.
 
+/// An RGBA8 image to compare: sRGB bytes, rows from the top, `4 * width * height` of them (what
+/// the tracer's `rgba8()` and the renderer's frame hold).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rgba8<'a> {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The bytes.
+    pub bytes: &'a [u8],
+}
+
+impl<'a> Rgba8<'a> {
+    /// The image of `bytes`, `width` x `height`.
+    pub fn new(bytes: &'a [u8], width: u32, height: u32) -> Self {
+        Self { width, height, bytes }
+    }
+}
+
+/// A class map: one class id per pixel (the tracer's ids: [`crate::classmap::DIRECT`] where no
+/// glass is met), rows from the top.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClassIds<'a> {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The ids.
+    pub ids: &'a [u32],
+}
+
+impl<'a> ClassIds<'a> {
+    /// The map of `ids`, `width` x `height`.
+    pub fn new(ids: &'a [u32], width: u32, height: u32) -> Self {
+        Self { width, height, ids }
+    }
+}
+
+/// The FLIP error of each pixel, in `[0, 1]`, rows from the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlipMap {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The errors.
+    pub values: Vec<f32>,
+}
+
+impl FlipMap {
+    /// The mean error over the pixels of `mask` (`None` where it holds none, or it is of another
+    /// size).
+    pub fn mean_over(&self, mask: &GlassMask) -> Option<f64> {
+        if (mask.width, mask.height) != (self.width, self.height) {
+            return None;
+        }
+        masked_mean(&self.values, &mask.pixels)
+    }
+
+    /// The errors as an RGBA heat map (magma).
+    pub fn heatmap(&self) -> Vec<u8> {
+        heatmap(&self.values, self.width, self.height)
+    }
+}
+
+/// Where glass is: every pixel whose class is not [`crate::classmap::DIRECT`], and its
+/// neighbours within one pixel (the glass's silhouette). Mean FLIP over a whole image hides the
+/// glass where most pixels never see it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GlassMask {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `true` where glass is, rows from the top.
+    pub pixels: Vec<bool>,
+}
+
+impl GlassMask {
+    /// The glass pixels of a class map (the reference tracer's).
+    pub fn of(classes: ClassIds) -> Self {
+        Self {
+            width: classes.width,
+            height: classes.height,
+            pixels: glass_mask(classes.ids, classes.width, classes.height),
+        }
+    }
+
+    /// The number of glass pixels.
+    pub fn count(&self) -> usize {
+        self.pixels.iter().filter(|&&g| g).count()
+    }
+}
+
 /// What a comparison measured.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Comparison {
@@ -13,6 +107,9 @@ pub struct Comparison {
     /// The share of pixels whose class agrees, when two class maps were given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub class_agreement: Option<f64>,
+    /// The error of each pixel.
+    #[serde(skip)]
+    pub flip: FlipMap,
 }
 
 /// Why two images cannot be compared.
@@ -26,20 +123,23 @@ pub enum CompareError {
     Empty,
 }
 
-/// Compares two RGBA8 images of the same size; returns the measures and the FLIP error map (one
-/// value per pixel).
-pub fn compare(
-    reference: &[u8],
-    candidate: &[u8],
-    width: u32,
-    height: u32,
-) -> Result<(Comparison, Vec<f32>), CompareError> {
+/// Compares two RGBA8 images of the same size: the measures, and the FLIP error of each pixel.
+pub fn compare(reference: Rgba8, candidate: Rgba8) -> Result<Comparison, CompareError> {
+    let (width, height) = (reference.width, reference.height);
+    if (candidate.width, candidate.height) != (width, height) {
+        return Err(CompareError::Size(
+            width,
+            height,
+            candidate.width,
+            candidate.height,
+        ));
+    }
     let n = width as usize * height as usize;
-    if n == 0 || reference.len() != 4 * n || candidate.len() != 4 * n {
+    if n == 0 || reference.bytes.len() != 4 * n || candidate.bytes.len() != 4 * n {
         return Err(CompareError::Empty);
     }
     let rgb = |img: &[u8]| -> Vec<u8> { img.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() };
-    let (r, c) = (rgb(reference), rgb(candidate));
+    let (r, c) = (rgb(reference.bytes), rgb(candidate.bytes));
     let mse = r
         .iter()
         .zip(&c)
@@ -59,36 +159,34 @@ pub fn compare(
     let values = map.to_vec();
     let flip_mean = values.iter().map(|&v| v as f64).sum::<f64>() / n as f64;
     let over = values.iter().filter(|&&v| v > 0.1).count() as f64 / n as f64;
-    Ok((
-        Comparison {
-            flip_mean,
-            psnr_db,
-            frac_flip_over_0_1: over,
-            class_agreement: None,
+    Ok(Comparison {
+        flip_mean,
+        psnr_db,
+        frac_flip_over_0_1: over,
+        class_agreement: None,
+        flip: FlipMap {
+            width,
+            height,
+            values,
         },
-        values,
-    ))
+    })
 }
 
-/// The share of pixels where two class maps agree, over the first `height` rows (the maps' legends
-/// below are not compared).
-pub fn class_agreement(a: &[u8], b: &[u8], width: u32, height: u32) -> Result<f64, CompareError> {
-    let n = width as usize * height as usize;
-    if n == 0 || a.len() < 4 * n || b.len() < 4 * n {
+/// The share of pixels where two class maps of the same size agree.
+pub fn class_agreement(a: ClassIds, b: ClassIds) -> Result<f64, CompareError> {
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(CompareError::Size(a.width, a.height, b.width, b.height));
+    }
+    let n = a.width as usize * a.height as usize;
+    if n == 0 || a.ids.len() != n || b.ids.len() != n {
         return Err(CompareError::Empty);
     }
-    let same = a[..4 * n]
-        .chunks_exact(4)
-        .zip(b[..4 * n].chunks_exact(4))
-        .filter(|(x, y)| x == y)
-        .count();
+    let same = a.ids.iter().zip(b.ids).filter(|(x, y)| x == y).count();
     Ok(same as f64 / n as f64)
 }
 
-/// The pixels where glass is: every pixel whose class in `classes` (the reference tracer's, row
-/// major) is not [`crate::classmap::DIRECT`], and their neighbours within one pixel (the glass's
-/// silhouette). Mean FLIP over a whole image hides the glass where most pixels never see it.
-pub fn glass_mask(classes: &[u32], width: u32, height: u32) -> Vec<bool> {
+/// [`GlassMask::of`]'s pixels.
+fn glass_mask(classes: &[u32], width: u32, height: u32) -> Vec<bool> {
     let (w, h) = (width as usize, height as usize);
     let glass = |x: usize, y: usize| {
         classes
@@ -105,7 +203,7 @@ pub fn glass_mask(classes: &[u32], width: u32, height: u32) -> Vec<bool> {
 }
 
 /// The mean of `values` over the pixels of `mask` (`None` where it holds none).
-pub fn masked_mean(values: &[f32], mask: &[bool]) -> Option<f64> {
+fn masked_mean(values: &[f32], mask: &[bool]) -> Option<f64> {
     let (sum, n) = values
         .iter()
         .zip(mask)
@@ -115,7 +213,7 @@ pub fn masked_mean(values: &[f32], mask: &[bool]) -> Option<f64> {
 }
 
 /// The FLIP error map as an RGBA heat map (magma).
-pub fn heatmap(values: &[f32], width: u32, height: u32) -> Vec<u8> {
+fn heatmap(values: &[f32], width: u32, height: u32) -> Vec<u8> {
     let img = nv_flip::FlipImageFloat::with_data(width, height, values);
     let rgb = img.apply_color_lut(&nv_flip::magma_lut()).to_vec();
     rgb.chunks_exact(3)

@@ -69,6 +69,7 @@ mod par;
 #[cfg(feature = "tracer")]
 pub mod reference;
 mod scene;
+mod scene_builder;
 
 pub use coplanar::{COPLANAR, Coplanar};
 pub use error::{OptionError, SceneError};
@@ -76,7 +77,10 @@ pub use error::{OptionError, SceneError};
 pub use gltf_load::{MAX_FILE_BYTES, MAX_TEXTURE_PIXELS, MAX_TRIANGLES, load, load_slice};
 #[cfg(feature = "gltf")]
 pub use gltf_save::save;
-pub use scene::{Camera, Glass, Mesh, Primitive, Scene, Texture, linear_to_srgb, srgb_to_linear};
+pub use scene::{
+    Camera, Glass, MAX_COORDINATE, Mesh, Primitive, Scene, Texture, linear_to_srgb, srgb_to_linear,
+};
+pub use scene_builder::{SceneBuilder, TextureId};
 /// The wgpu this crate is built on (its types are in the renderer's API): use it rather than a
 /// `wgpu` of your own, whose version may differ.
 #[cfg(feature = "gpu")]

@@ -179,6 +179,10 @@ pub struct Glass {
     pub primitive: Primitive,
 }
 
+/// The largest coordinate of a scene, along any axis: the GPU and the tracer's BVH hold positions
+/// in f32, where a coordinate's square must stay finite (f32 reaches 3.4e38).
+pub const MAX_COORDINATE: f64 = 1e18;
+
 /// A scene: what the reference tracer and the renderer draw.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
@@ -202,8 +206,8 @@ pub struct Scene {
 
 impl Scene {
     /// Checks what the renderer relies on, however the scene was made (the glTF loader checks the
-    /// same as it reads): a finite camera with a field of view in `(0, pi)`, outside the glass;
-    /// meshes whose positions are finite, with one texture coordinate per position, triangles
+    /// same as it reads): some opaque triangles; a finite camera with a field of view in `(0, pi)`, outside the glass;
+    /// meshes whose positions are finite and within [`MAX_COORDINATE`] of the origin, with one texture coordinate per position, triangles
     /// that index their positions and a texture that exists; textures whose pixels fill them; a
     /// positive medium index that every glass primitive shares (one medium surrounds the glass).
     pub fn validate(&self) -> Result<(), crate::SceneError> {
@@ -226,10 +230,26 @@ impl Scene {
                 problem: format!("{} is not a positive index", self.medium_ior),
             });
         }
+        if self.meshes.iter().all(|m| m.indices.is_empty()) {
+            return Err(SceneError::Settings {
+                field: "meshes".into(),
+                problem: "no opaque triangles: the glass would show nothing but the background".into(),
+            });
+        }
         for m in &self.meshes {
             let bad = |field: &str, problem: String| SceneError::node(&m.name, field, problem);
             if let Some(p) = m.positions.iter().find(|p| !p.is_finite()) {
                 return Err(bad("positions", format!("{p} is not finite")));
+            }
+            if let Some(p) = m
+                .positions
+                .iter()
+                .find(|p| p.abs().max_element() > MAX_COORDINATE)
+            {
+                return Err(bad(
+                    "positions",
+                    format!("{p} is farther than {MAX_COORDINATE:e} from the origin along an axis"),
+                ));
             }
             if m.uvs.len() != m.positions.len() {
                 return Err(bad(
@@ -273,6 +293,18 @@ impl Scene {
             }
         }
         for g in &self.glass {
+            let (at, size) = match g.primitive {
+                Primitive::Cuboid(c) => (c.center, c.half.iter().copied().fold(0.0, f64::max)),
+                Primitive::Cylinder(c) => (c.base, c.height.max(c.radius)),
+                Primitive::Sphere(b) => (b.center, b.radius),
+            };
+            if at.abs().max_element() + size > MAX_COORDINATE {
+                return Err(SceneError::node(
+                    &g.name,
+                    "extent",
+                    format!("it reaches farther than {MAX_COORDINATE:e} from the origin"),
+                ));
+            }
             let n = g.primitive.glass().n_medium();
             if (n - self.medium_ior).abs() > 1e-12 * self.medium_ior {
                 return Err(SceneError::node(

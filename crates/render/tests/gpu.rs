@@ -177,7 +177,7 @@ fn gpu_stack_solver_matches_the_core() {
 }
 
 /// The GPU image against the tracer's (4 x 4 samples): mean FLIP over the whole image and inside
-/// the glass ([`vitreous_render::compare::glass_mask`]), and the share of pixels whose class agrees.
+/// the glass ([`vitreous_render::compare::GlassMask`]), and the share of pixels whose class agrees.
 struct Fidelity {
     whole: f64,
     inside: f64,
@@ -215,13 +215,18 @@ fn flip_with(gpu: &Gpu, name: &str, w: u32, h: u32, tolerance: f64, vertex_fresn
     )
     .unwrap()
     .render();
-    let (m, map) = vitreous_render::compare::compare(&reference.rgba8(), &frame.rgba, w, h).unwrap();
+    use vitreous_render::compare::{ClassIds, GlassMask, Rgba8, compare};
+    let m = compare(
+        Rgba8::new(&reference.rgba8(), w, h),
+        Rgba8::new(&frame.rgba, w, h),
+    )
+    .unwrap();
     let ids = reference.class_ids();
-    let mask = vitreous_render::compare::glass_mask(&ids, w, h);
+    let mask = GlassMask::of(ClassIds::new(&ids, w, h));
     let agree = ids.iter().zip(&frame.class_ids).filter(|(a, b)| a == b).count() as f64 / ids.len() as f64;
     Fidelity {
         whole: m.flip_mean,
-        inside: vitreous_render::compare::masked_mean(&map, &mask).unwrap_or(0.0),
+        inside: m.flip.mean_over(&mask).unwrap_or(0.0),
         agree,
     }
 }
@@ -514,7 +519,11 @@ fn gl_and_vulkan_give_the_same_image() {
         render(&vk, &scene, &opts).unwrap(),
         render(&gl, &scene, &opts).unwrap(),
     );
-    let (m, _) = vitreous_render::compare::compare(&a.rgba, &b.rgba, 96, 72).unwrap();
+    let m = vitreous_render::compare::compare(
+        vitreous_render::compare::Rgba8::new(&a.rgba, 96, 72),
+        vitreous_render::compare::Rgba8::new(&b.rgba, 96, 72),
+    )
+    .unwrap();
     let off = a
         .rgba
         .chunks(4)

@@ -417,9 +417,13 @@ impl App {
             self.message = Some(("the reference is of another size; trace it again".into(), false));
             return;
         }
-        match compare::compare(&r.rgba, ours, size.0, size.1) {
-            Ok((c, map)) => {
-                let heat = compare::heatmap(&map, size.0, size.1);
+        let (w, h) = *size;
+        match compare::compare(
+            compare::Rgba8::new(&r.rgba, w, h),
+            compare::Rgba8::new(ours, w, h),
+        ) {
+            Ok(c) => {
+                let heat = c.flip.heatmap();
                 let img = egui::ColorImage::from_rgba_unmultiplied([size.0 as usize, size.1 as usize], &heat);
                 let t = ctx.load_texture("flip", img, egui::TextureOptions::NEAREST);
                 self.flip = Some((t, c.flip_mean));

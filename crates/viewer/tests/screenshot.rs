@@ -146,7 +146,11 @@ fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
         },
     )
     .unwrap();
-    let (c, _) = compare::compare(&ours.rgba, &crop, w, h).unwrap();
+    let c = compare::compare(
+        compare::Rgba8::new(&ours.rgba, w, h),
+        compare::Rgba8::new(&crop, w, h),
+    )
+    .unwrap();
     eprintln!(
         "viewer screenshot against vitreous render at {w} x {h}: FLIP {:.5}, PSNR {:.1} dB",
         c.flip_mean, c.psnr_db
@@ -167,8 +171,16 @@ fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
     )
     .unwrap()
     .render();
-    let (t, _) = compare::compare(&traced.rgba8(), &crop, w, h).unwrap();
-    let (r, _) = compare::compare(&traced.rgba8(), &ours.rgba, w, h).unwrap();
+    let t = compare::compare(
+        compare::Rgba8::new(&traced.rgba8(), w, h),
+        compare::Rgba8::new(&crop, w, h),
+    )
+    .unwrap();
+    let r = compare::compare(
+        compare::Rgba8::new(&traced.rgba8(), w, h),
+        compare::Rgba8::new(&ours.rgba, w, h),
+    )
+    .unwrap();
     eprintln!(
         "viewer screenshot against the tracer: FLIP {:.5} (vitreous render's image: {:.5})",
         t.flip_mean, r.flip_mean
