@@ -20,6 +20,26 @@
 //! classify an eye ray exactly into all its branches ([`f64::glass::classify`]), which makes the
 //! region boundaries of the chapter's figures exact.
 //!
+//! A point under a glass plate, where the eye sees it, checked against physics by tracing the
+//! returned eye ray forward with exact Snell's law:
+//!
+//! ```
+//! use vitreous_core::{Slab, SolveOptions, Vec3, trace};
+//!
+//! // A 1 cm plate of crown glass (n = 1.5) in air, its top face at z = 0; the eye 30 cm above.
+//! let slab = Slab::new(Vec3::ZERO, Vec3::Z, 1.0, 1.5, 1.0).unwrap();
+//! let (eye, point) = (Vec3::new(0.0, 0.0, 30.0), Vec3::new(12.0, 5.0, -3.0));
+//! let sol = slab.refraction(eye, point, &SolveOptions::default());
+//! assert!(sol.is_solved());
+//! // The virtual vertex is on the eye's straight line of sight.
+//! let v = sol.virtual_vertex - eye;
+//! assert!(v.normalize().dot(sol.direction) > 1.0 - 1e-12);
+//! // That ray, refracted through the plate, meets the point.
+//! let path = slab.transmission_path(eye).unwrap();
+//! let traced = trace(&path, eye, sol.direction, Default::default()).unwrap();
+//! assert!(traced.relative_miss(point, eye) < 1e-12);
+//! ```
+//!
 //! `no_std`: build with `--no-default-features --features libm`. Every float function goes through
 //! one shim per precision, which calls `std` or `libm`.
 #![cfg_attr(not(feature = "std"), no_std)]

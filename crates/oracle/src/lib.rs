@@ -10,6 +10,7 @@
 //! meshes are ray cast by parry's BVH ([`mesh`]). Surfaces are numbered as the core numbers
 //! them so that paths compare; [`convert`] reads the core's primitives and classes as data (their
 //! fields, a class's events) and calls none of its geometry or optics.
+#![warn(missing_docs)]
 
 pub mod convert;
 pub mod follow;

@@ -9,6 +9,36 @@
 //! Snell, Fresnel and total reflection), with each pixel's path classes; `compare` measures images
 //! against each other (FLIP, PSNR, class agreement).
 //!
+//! A built-in scene traced exactly, and the same scene drawn by the GPU renderer (which needs an
+//! adapter: lavapipe will do):
+//!
+//! ```
+//! use vitreous_render::assets;
+//! use vitreous_render::reference::{TraceOptions, Tracer};
+//!
+//! let scene = assets::builtin("cube-graphics")?;
+//! let opts = TraceOptions { width: 32, height: 24, ..TraceOptions::default() };
+//! let traced = Tracer::new(&scene, opts)?.render();
+//! // Each pixel's light split by path class: some pixels see the card through the glass.
+//! assert!(traced.classes().iter().any(|(_, label, _)| label == "top>bottom"));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! ```no_run
+//! use vitreous_render::assets;
+//! use vitreous_render::gpu::render::{RenderOptions, Renderer};
+//! use vitreous_render::gpu::{Backend, Gpu, Presenter};
+//!
+//! let gpu = Gpu::new(Backend::Auto, None)?;
+//! let scene = assets::builtin("cube-graphics")?;
+//! let renderer = Renderer::new(&gpu, &scene, &RenderOptions { width: 640, height: 480, ..Default::default() })?;
+//! renderer.frame(&gpu)?; // one submit
+//! let presenter = Presenter::new(&gpu, &renderer)?;
+//! presenter.run(&gpu, 0.0)?; // presenter.texture(): Rgba8Unorm at 640 x 480, to show or copy
+//! let frame = renderer.image(&gpu)?; // or read it back: sRGB bytes and each pixel's class
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! ## Features
 //!
 //! | feature | what it adds | dependencies |

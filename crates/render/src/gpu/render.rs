@@ -931,8 +931,9 @@ impl Renderer {
         (&self.raster.accum, &self.raster.ids)
     }
 
-    /// The accumulated image of the last frame (linear RGB in `Rgba16Float`, `supersample` times the
-    /// output size): for a program of its own to sample or copy into its render target.
+    /// The accumulated image of the last frame: linear RGB in `Rgba16Float`, `supersample` times the
+    /// output size, each pixel's samples not yet averaged. To show or copy the frame at the output
+    /// size, sRGB-encoded in `Rgba8Unorm`, run a [`super::Presenter`] (`examples/own_device.rs`).
     pub fn texture(&self) -> &wgpu::Texture {
         &self.raster.accum
     }
