@@ -84,6 +84,25 @@ fn save_png(path: &Path, rgba: &[u8], w: u32, h: u32) -> Result<(), Failure> {
         .map_err(|e| Failure(format!("{}: {e}", path.display())))
 }
 
+/// `--backend`: `auto`, `vulkan` or `gl`.
+fn backend(name: &str) -> Result<vitreous::render::gpu::Backend, Failure> {
+    use vitreous::render::gpu::Backend;
+    match name {
+        "auto" => Ok(Backend::Auto),
+        "vulkan" => Ok(Backend::Vulkan),
+        "gl" => Ok(Backend::Gl),
+        other => Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
+    }
+}
+
+/// `--tolerance`: a finite number of pixels, 0 for a uniform tessellation (`None`).
+fn tolerance(t: f64) -> Result<Option<f64>, Failure> {
+    if !(t >= 0.0 && t.is_finite()) {
+        return Err(Failure(format!("--tolerance {t}: must be a finite number >= 0")));
+    }
+    Ok((t > 0.0).then_some(t))
+}
+
 /// Runs `vitreous trace`.
 pub fn trace(a: &TraceArgs) -> Result<(), Failure> {
     let opts = TraceOptions {
@@ -342,20 +361,16 @@ pub struct RenderArgs {
 
 /// Runs `vitreous render`.
 pub fn render(a: &RenderArgs) -> Result<(), Failure> {
-    use vitreous::render::gpu::{Backend, Gpu, render::RenderOptions};
+    use vitreous::render::gpu::{Gpu, render::RenderOptions};
     check_size(a.width, a.height)?;
-    let backend = match a.backend.as_str() {
-        "auto" => Backend::Auto,
-        "vulkan" => Backend::Vulkan,
-        "gl" => Backend::Gl,
-        other => return Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
-    };
+    let backend = backend(&a.backend)?;
+    let tolerance = tolerance(a.tolerance)?;
     let opts = RenderOptions {
         width: a.width,
         height: a.height,
         max_edge: a.max_edge,
         supersample: a.supersample,
-        tolerance: (a.tolerance > 0.0).then_some(a.tolerance),
+        tolerance,
         mode: match a.mode.as_str() {
             "compute" => vitreous::render::gpu::render::Mode::Compute,
             "vertex" => vitreous::render::gpu::render::Mode::Vertex,
@@ -374,12 +389,6 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         },
         ..RenderOptions::default()
     };
-    if !(a.tolerance >= 0.0 && a.tolerance.is_finite()) {
-        return Err(Failure(format!(
-            "--tolerance {}: must be a finite number >= 0",
-            a.tolerance
-        )));
-    }
     opts.validate()
         .map_err(|e| Failure(format!("render options: {e}")))?;
     if a.repeat == 0 || a.repeat > 10_000 {
@@ -552,7 +561,7 @@ pub struct BenchArgs {
 /// Runs `vitreous bench`.
 pub fn bench(a: &BenchArgs) -> Result<(), Failure> {
     use vitreous::bench::{BenchOptions, bench_scene};
-    use vitreous::render::gpu::{Backend, Gpu};
+    use vitreous::render::gpu::Gpu;
     check_size(a.width, a.height)?;
     vitreous::render::gpu::render::RenderOptions {
         width: a.width,
@@ -568,12 +577,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), Failure> {
             a.sweep
         )));
     }
-    let backend = match a.backend.as_str() {
-        "auto" => Backend::Auto,
-        "vulkan" => Backend::Vulkan,
-        "gl" => Backend::Gl,
-        other => return Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
-    };
+    let backend = backend(&a.backend)?;
     let names: Vec<String> = if a.scenes.is_empty() {
         assets::SCENES.iter().map(|(n, _)| n.to_string()).collect()
     } else {
@@ -668,21 +672,16 @@ pub struct FidelityArgs {
 /// Runs `vitreous fidelity`.
 pub fn fidelity(a: &FidelityArgs) -> Result<(), Failure> {
     use vitreous::fidelity::{FidelityOptions, measure};
+    use vitreous::render::gpu::Gpu;
     use vitreous::render::gpu::render::RenderOptions;
-    use vitreous::render::gpu::{Backend, Gpu};
     check_size(a.width, a.height)?;
-    if !(a.tolerance >= 0.0 && a.tolerance.is_finite()) {
-        return Err(Failure(format!(
-            "--tolerance {}: must be a finite number >= 0",
-            a.tolerance
-        )));
-    }
+    let tolerance = tolerance(a.tolerance)?;
     let opts = FidelityOptions {
         render: RenderOptions {
             width: a.width,
             height: a.height,
             supersample: a.supersample,
-            tolerance: (a.tolerance > 0.0).then_some(a.tolerance),
+            tolerance,
             ..RenderOptions::default()
         },
         trace_spp: a.trace_spp,
@@ -698,12 +697,7 @@ pub fn fidelity(a: &FidelityArgs) -> Result<(), Failure> {
     }
     .validate()
     .map_err(|e| Failure(format!("trace options: {e}")))?;
-    let backend = match a.backend.as_str() {
-        "auto" => Backend::Auto,
-        "vulkan" => Backend::Vulkan,
-        "gl" => Backend::Gl,
-        other => return Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
-    };
+    let backend = backend(&a.backend)?;
     let names: Vec<String> = if a.scenes.is_empty() {
         assets::SCENES.iter().map(|(n, _)| n.to_string()).collect()
     } else {
