@@ -217,7 +217,7 @@ pub fn compare(a: &CompareArgs) -> Result<(), Failure> {
         }
         // A class map's colour is its class: the colours serve as ids.
         let ids = |rgba: &[u8]| -> Result<Vec<u32>, Failure> {
-            let n = 4 * (w * h) as usize;
+            let n = 4 * w as usize * h as usize;
             let rows = rgba
                 .get(..n)
                 .ok_or_else(|| Failure("a class map is shorter than the images".into()))?;
@@ -241,7 +241,7 @@ pub fn compare(a: &CompareArgs) -> Result<(), Failure> {
                 ));
             }
             let direct = classmap::color(vitreous::render::reference::DIRECT);
-            let ids: Vec<u32> = rgba[..4 * (w * h) as usize]
+            let ids: Vec<u32> = rgba[..4 * w as usize * h as usize]
                 .chunks_exact(4)
                 .map(|p| u32::from(p != direct.as_slice()))
                 .collect();
@@ -278,11 +278,21 @@ pub fn compare(a: &CompareArgs) -> Result<(), Failure> {
             )));
         }
     }
-    if let (Some(max), Some(g)) = (a.max_flip_glass, inside) {
-        if g.is_nan() || g > max {
-            return Err(Failure(format!(
-                "mean FLIP inside the glass {g:.4} is over the bound {max}"
-            )));
+    if let Some(max) = a.max_flip_glass {
+        match inside {
+            Some(g) if g.is_nan() || g > max => {
+                return Err(Failure(format!(
+                    "mean FLIP inside the glass {g:.4} is over the bound {max}"
+                )));
+            }
+            Some(_) => {}
+            // A bound asked for and nothing to hold it to: not a pass.
+            None => {
+                return Err(Failure(
+                    "--max-flip-glass: no glass pixels to measure (give the tracer's class map with --glass)"
+                        .into(),
+                ));
+            }
         }
     }
     Ok(())
@@ -742,8 +752,11 @@ pub fn fidelity(a: &FidelityArgs) -> Result<(), Failure> {
     if let Some(bound) = a.max_glass_flip {
         let over: Vec<String> = out
             .iter()
-            .filter(|f| f.glass_flip.is_nan() || f.glass_flip > bound)
-            .map(|f| format!("{} ({:.4})", f.scene, f.glass_flip))
+            .filter(|f| f.glass_pixels == 0 || f.glass_flip.is_nan() || f.glass_flip > bound)
+            .map(|f| match f.glass_pixels {
+                0 => format!("{} (no glass pixels to measure)", f.scene),
+                _ => format!("{} ({:.4})", f.scene, f.glass_flip),
+            })
             .collect();
         if !over.is_empty() {
             return Err(Failure(format!(

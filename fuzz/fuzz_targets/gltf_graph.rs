@@ -3,7 +3,8 @@
 //! anywhere in their buffer views (counts, offsets, strides, component types), extras with glass
 //! of any size and index, cameras of any field of view. The bytes fuzz the structure, not the JSON
 //! syntax that the `scene` target's mutations mostly break. A file loads into a scene that
-//! `Scene::validate` accepts, or gives an error; never a panic or a hang (libFuzzer's `-timeout`).
+//! `Scene::validate` accepts and the tracer traces, or gives an error; never a panic or a hang
+//! (libFuzzer's `-timeout`).
 #![no_main]
 use libfuzzer_sys::arbitrary::{Result, Unstructured};
 use libfuzzer_sys::fuzz_target;
@@ -239,6 +240,16 @@ fuzz_target!(|data: &[u8]| {
             let _ = g
                 .primitive
                 .classes(scene.camera.eye, &vitreous_core::ClassOptions::default());
+        }
+        // The tracer builds its BVH from the scene in f32 (a finite position past f32 panicked
+        // there once): a loaded scene traces.
+        let opts = vitreous_render::reference::TraceOptions {
+            width: 2,
+            height: 2,
+            ..Default::default()
+        };
+        if let Err(e) = vitreous_render::reference::Tracer::new(&scene, opts).map(|t| t.render()) {
+            panic!("a loaded scene that the tracer refuses: {e}");
         }
     }
 });

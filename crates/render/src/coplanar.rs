@@ -36,14 +36,80 @@ impl std::fmt::Display for Coplanar {
     }
 }
 
-/// A planar face: its plane (point, unit normal), two unit axes in it, and the half extents of the
-/// rectangle that holds it along them.
+/// A planar face: its plane (point, unit normal), two unit axes in it, and its outline in them.
 struct Face {
     name: &'static str,
     center: DVec3,
     normal: DVec3,
     axes: [DVec3; 2],
-    half: [f64; 2],
+    outline: Outline,
+}
+
+/// A face's outline in its plane, centred on its point.
+enum Outline {
+    /// A rectangle of these half extents along the axes.
+    Rectangle([f64; 2]),
+    /// A disc of this radius.
+    Disc(f64),
+}
+
+/// Whether a triangle in a face's plane (its vertices in the face's coordinates) overlaps the
+/// outline by more than `tol`: separating axes for a rectangle (its two axes and the triangle's
+/// edge normals), the distance from the centre to the triangle for a disc.
+fn overlaps(outline: &Outline, t: [[f64; 2]; 3], tol: f64) -> bool {
+    let sub = |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]];
+    let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+    match *outline {
+        Outline::Rectangle(h) => {
+            let corners = [[h[0], h[1]], [-h[0], h[1]], [-h[0], -h[1]], [h[0], -h[1]]];
+            let mut axes = vec![[1.0, 0.0], [0.0, 1.0]];
+            for k in 0..3 {
+                let e = sub(t[(k + 1) % 3], t[k]);
+                axes.push([-e[1], e[0]]);
+            }
+            axes.iter().all(|&a| {
+                let len = dot(a, a).sqrt();
+                if !(len > 0.0) {
+                    return true;
+                }
+                let span = |pts: &[[f64; 2]]| {
+                    pts.iter()
+                        .map(|p| dot(*p, a) / len)
+                        .fold((f64::MAX, f64::MIN), |(lo, hi), x| (lo.min(x), hi.max(x)))
+                };
+                let (a0, a1) = span(&corners);
+                let (b0, b1) = span(&t);
+                a1.min(b1) - a0.max(b0) > tol
+            })
+        }
+        Outline::Disc(r) => {
+            // The triangle's nearest point to the centre (the origin).
+            let inside = (0..3).all(|k| {
+                let e = sub(t[(k + 1) % 3], t[k]);
+                let c = e[0] * -t[k][1] - e[1] * -t[k][0];
+                let area = {
+                    let f = sub(t[(k + 2) % 3], t[k]);
+                    e[0] * f[1] - e[1] * f[0]
+                };
+                c * area >= 0.0
+            });
+            let near = (0..3)
+                .map(|k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    let e = sub(b, a);
+                    let l = dot(e, e);
+                    let s = if l > 0.0 {
+                        (-dot(a, e) / l).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let q = [a[0] + s * e[0], a[1] + s * e[1]];
+                    dot(q, q).sqrt()
+                })
+                .fold(f64::MAX, f64::min);
+            inside || near < r - tol
+        }
+    }
 }
 
 /// The planar faces of a primitive, and its size.
@@ -60,7 +126,7 @@ fn faces(p: &Primitive) -> (Vec<Face>, f64) {
                         center: plane.point,
                         normal: plane.normal,
                         axes: [c.axes[a], c.axes[b]],
-                        half: [c.half[a], c.half[b]],
+                        outline: Outline::Rectangle([c.half[a], c.half[b]]),
                     }
                 })
                 .collect();
@@ -69,16 +135,21 @@ fn faces(p: &Primitive) -> (Vec<Face>, f64) {
         Primitive::Cylinder(c) => {
             let u = c.axis.any_orthonormal_vector();
             let v = c.axis.cross(u);
-            let cap = |name, center| Face {
+            let cap = |name, center, radius| Face {
                 name,
                 center,
                 normal: c.axis,
                 axes: [u, v],
-                half: [c.radius, c.radius],
+                outline: Outline::Disc(radius),
             };
-            let mut faces = vec![cap("bottom", c.base), cap("top", c.base + c.height * c.axis)];
+            // A hollow cylinder's top is its rim, a ring: tested as the full disc (a surface in
+            // the rim's plane inside the cup is reported too).
+            let mut faces = vec![
+                cap("bottom", c.base, c.radius),
+                cap("top", c.base + c.height * c.axis, c.radius),
+            ];
             if let Some(w) = c.wall.filter(|w| w.bottom > 0.0) {
-                faces.push(cap("floor", c.base + w.bottom * c.axis));
+                faces.push(cap("floor", c.base + w.bottom * c.axis, c.radius - w.thickness));
             }
             (faces, (2.0 * c.radius).max(c.height))
         }
@@ -86,9 +157,19 @@ fn faces(p: &Primitive) -> (Vec<Face>, f64) {
     }
 }
 
+/// A triangle's vertices (`None` where an index is past the positions).
+fn vertices(m: &crate::scene::Mesh, t: &[u32; 3]) -> Option<[DVec3; 3]> {
+    Some([
+        *m.positions.get(t[0] as usize)?,
+        *m.positions.get(t[1] as usize)?,
+        *m.positions.get(t[2] as usize)?,
+    ])
+}
+
 impl Scene {
-    /// Every glass face that lies in the plane of some opaque triangle it overlaps (within
-    /// [`COPLANAR`] of the glass's size), one entry per face and mesh.
+    /// Every glass face that lies in the plane of some opaque triangle it overlaps by more than
+    /// [`COPLANAR`] of the glass's size (a triangle that only touches its edge is not counted),
+    /// one entry per face and mesh.
     pub fn coplanar_faces(&self) -> Vec<Coplanar> {
         let mut out = Vec::new();
         for g in &self.glass {
@@ -98,11 +179,7 @@ impl Scene {
                 for m in &self.meshes {
                     let mut worst: Option<f64> = None;
                     for t in &m.indices {
-                        let Some(p) = t
-                            .map(|i| m.positions.get(i as usize).copied())
-                            .into_iter()
-                            .collect::<Option<Vec<_>>>()
-                        else {
+                        let Some(p) = vertices(m, t) else {
                             continue;
                         };
                         let d = p
@@ -112,16 +189,11 @@ impl Scene {
                         if !(d <= tol) {
                             continue;
                         }
-                        // The triangle's bounds in the face's plane overlap the face's rectangle.
-                        let overlaps = (0..2).all(|k| {
-                            let s: Vec<f64> =
-                                p.iter().map(|q| (*q - face.center).dot(face.axes[k])).collect();
-                            let (lo, hi) = s
-                                .iter()
-                                .fold((f64::MAX, f64::MIN), |(l, h), x| (l.min(*x), h.max(*x)));
-                            lo < face.half[k] && hi > -face.half[k]
+                        let flat = p.map(|q| {
+                            let r = q - face.center;
+                            [r.dot(face.axes[0]), r.dot(face.axes[1])]
                         });
-                        if overlaps {
+                        if overlaps(&face.outline, flat, tol) {
                             worst = Some(worst.map_or(d, |w: f64| w.max(d)));
                         }
                     }
@@ -144,6 +216,22 @@ impl Scene {
 mod tests {
     use super::*;
     use crate::assets;
+
+    #[test]
+    fn overlap_is_of_areas_not_of_bounds() {
+        let square = Outline::Rectangle([0.5, 0.5]);
+        // Its bounds overlap the square's corner; the triangle does not (x + y >= 1.1).
+        assert!(!overlaps(&square, [[0.9, 0.2], [0.2, 0.9], [0.9, 0.9]], 1e-9));
+        assert!(overlaps(&square, [[0.4, 0.4], [2.0, 0.4], [0.4, 2.0]], 1e-9));
+        // Touching an edge only, or covering the whole face.
+        assert!(!overlaps(&square, [[0.5, -1.0], [2.0, 0.0], [0.5, 1.0]], 1e-9));
+        assert!(overlaps(&square, [[-9.0, -9.0], [9.0, -9.0], [0.0, 9.0]], 1e-9));
+        let disc = Outline::Disc(1.0);
+        // A table's triangle around a round hole: in the square's corner, outside the disc.
+        assert!(!overlaps(&disc, [[0.9, 0.9], [3.0, 0.9], [0.9, 3.0]], 1e-9));
+        assert!(overlaps(&disc, [[0.5, 0.5], [3.0, 0.5], [0.5, 3.0]], 1e-9));
+        assert!(overlaps(&disc, [[-5.0, -5.0], [5.0, -5.0], [0.0, 5.0]], 1e-9));
+    }
 
     #[test]
     fn a_box_resting_on_the_floor_is_found_and_the_built_in_scenes_have_none() {

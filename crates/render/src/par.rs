@@ -4,10 +4,10 @@
 //! fresh threads allocate more slowly: cylinder-eraser's tessellation at 512 x 512 took 1.3 to 1.6
 //! times as long as with rayon here).
 //!
-//! The results come back in the input's order. Chunk boundaries depend only on the input's length
-//! and the chunk size, never on the thread count, so a step whose chunks carry state (a solve
-//! warm-started from the chunk's last answer) gives the same bits on every machine, with or
-//! without the feature.
+//! The results come back in the input's order. [`flat_map_chunks`]'s chunk boundaries depend only
+//! on the input's length and the chunk size, never on the thread count, so a step whose chunks
+//! carry state (a solve warm-started from the chunk's last answer) gives the same bits on every
+//! machine, with or without the feature; the other helpers call a stateless function per item.
 
 #[cfg(feature = "parallel")]
 pub(crate) use with_rayon::*;

@@ -40,6 +40,10 @@ pub enum TraceError {
 /// drops below [`TraceOptions::min_weight`].
 pub const MAX_DEPTH: usize = 1024;
 
+/// The smallest [`TraceOptions::min_weight`]: each partial reflection splits a branch in two, so
+/// the weight, not the depth, bounds the work (a reflection keeps at most a few per cent of it).
+pub const MIN_WEIGHT_FLOOR: f64 = 1e-12;
+
 /// Where a branch ends: the mesh and the texture coordinates it meets (`None`: the background).
 pub type Landing = Option<(usize, [f64; 2])>;
 
@@ -59,7 +63,7 @@ pub struct TraceOptions {
     /// built-in scene the default gives the image of depth 1024 (a plate at depth 10 lost FLIP
     /// 0.007 of its light).
     pub max_depth: usize,
-    /// Branches lighter than this are dropped, 0 to 1 (default 1e-4): where light ends.
+    /// Branches lighter than this are dropped, in `[1e-12, 1)` (default 1e-4): where light ends.
     pub min_weight: f64,
     /// The events of the enumerated classes (ids), 1 to [`vitreous_core::MAX_EVENTS`]; deeper
     /// paths are [`OTHER`] (default 4).
@@ -92,10 +96,12 @@ impl TraceOptions {
             format!("1 to {MAX_DEPTH}"),
         )?;
         E::check(
-            (0.0..1.0).contains(&self.min_weight),
+            (MIN_WEIGHT_FLOOR..1.0).contains(&self.min_weight),
             "min_weight",
             self.min_weight,
-            "at least 0 and under 1",
+            format!(
+                "at least {MIN_WEIGHT_FLOOR:e} and under 1 (with 0 every partial reflection would be followed to max_depth)"
+            ),
         )?;
         E::check(
             (1..=vitreous_core::MAX_EVENTS).contains(&self.class_events),

@@ -221,13 +221,19 @@ impl Scene {
                 "forward and up must be unit vectors, not parallel".into(),
             ));
         }
+        if !(c.eye.abs().max_element() <= MAX_COORDINATE) {
+            return Err(SceneError::Camera(format!(
+                "its eye {} is farther than {MAX_COORDINATE:e} from the origin along an axis",
+                c.eye
+            )));
+        }
         if !(c.yfov > 0.0 && c.yfov < std::f64::consts::PI) {
             return Err(SceneError::Camera(format!("yfov {} is not in (0, pi)", c.yfov)));
         }
-        if !(self.medium_ior.is_finite() && self.medium_ior > 0.0) {
+        if !(1e-3..=1e3).contains(&self.medium_ior) {
             return Err(SceneError::Settings {
                 field: "medium_ior".into(),
-                problem: format!("{} is not a positive index", self.medium_ior),
+                problem: format!("{} is not an index in [1e-3, 1e3]", self.medium_ior),
             });
         }
         if self.meshes.iter().all(|m| m.indices.is_empty()) {
@@ -293,12 +299,28 @@ impl Scene {
             }
         }
         for g in &self.glass {
-            let (at, size) = match g.primitive {
-                Primitive::Cuboid(c) => (c.center, c.half.iter().copied().fold(0.0, f64::max)),
-                Primitive::Cylinder(c) => (c.base, c.height.max(c.radius)),
+            // The primitive as its constructor would check it (its fields are public: a scene
+            // made in code may hold one that no constructor made).
+            let checked = match g.primitive {
+                Primitive::Cuboid(c) => {
+                    Cuboid::new(c.center, c.axes, c.half, c.n_glass, c.n_medium).map(|_| ())
+                }
+                Primitive::Cylinder(c) => {
+                    Cylinder::new(c.base, c.axis, c.height, c.radius, c.wall, c.n_glass, c.n_medium)
+                        .map(|_| ())
+                }
+                Primitive::Sphere(b) => Sphere::new(b.center, b.radius, b.n_glass, b.n_medium).map(|_| ()),
+            };
+            if let Err(e) = checked {
+                return Err(SceneError::node(&g.name, "glass", e.to_string()));
+            }
+            // How far the glass reaches from its reference point, at most.
+            let (at, reach) = match g.primitive {
+                Primitive::Cuboid(c) => (c.center, 3f64.sqrt() * c.half.iter().copied().fold(0.0, f64::max)),
+                Primitive::Cylinder(c) => (c.base, c.height + c.radius),
                 Primitive::Sphere(b) => (b.center, b.radius),
             };
-            if at.abs().max_element() + size > MAX_COORDINATE {
+            if !(at.abs().max_element() + reach <= MAX_COORDINATE) {
                 return Err(SceneError::node(
                     &g.name,
                     "extent",

@@ -118,9 +118,12 @@ enum Fault {
     NanFactor,
     NanUv,
     Coplanar,
+    NanGlassIndex,
+    NegativeGlassSize,
+    FarEye,
 }
 
-const FAULTS: [Fault; 17] = [
+const FAULTS: [Fault; 20] = [
     Fault::IndexPast,
     Fault::NoUvs,
     Fault::NanPosition,
@@ -138,6 +141,9 @@ const FAULTS: [Fault; 17] = [
     Fault::NanFactor,
     Fault::NanUv,
     Fault::Coplanar,
+    Fault::NanGlassIndex,
+    Fault::NegativeGlassSize,
+    Fault::FarEye,
 ];
 
 fn apply(s: &mut Scene, f: Fault) {
@@ -155,12 +161,16 @@ fn apply(s: &mut Scene, f: Fault) {
         }
         Fault::NanPosition => {
             if let Some(m) = m {
-                m.positions[0].x = f64::NAN;
+                if let Some(p) = m.positions.first_mut() {
+                    p.x = f64::NAN;
+                }
             }
         }
         Fault::HugePosition => {
             if let Some(m) = m {
-                m.positions[1] = DVec3::splat(1e200);
+                if let Some(p) = m.positions.get_mut(1) {
+                    *p = DVec3::splat(1e200);
+                }
             }
         }
         Fault::TexturePast => {
@@ -196,7 +206,9 @@ fn apply(s: &mut Scene, f: Fault) {
         }
         Fault::NanUv => {
             if let Some(m) = m {
-                m.uvs[0][0] = f64::NAN;
+                if let Some(uv) = m.uvs.first_mut() {
+                    uv[0] = f64::NAN;
+                }
             }
         }
         Fault::Coplanar => {
@@ -204,6 +216,18 @@ fn apply(s: &mut Scene, f: Fault) {
                 m.positions.iter_mut().for_each(|p| p.y = -0.5);
             }
         }
+        // The primitives' fields are public: a scene can hold one no constructor made.
+        Fault::NanGlassIndex => {
+            if let Some(Primitive::Sphere(b)) = s.glass.last_mut().map(|g| &mut g.primitive) {
+                b.n_glass = f64::NAN;
+            }
+        }
+        Fault::NegativeGlassSize => {
+            if let Some(Primitive::Cuboid(c)) = s.glass.first_mut().map(|g| &mut g.primitive) {
+                c.half[1] = -0.5;
+            }
+        }
+        Fault::FarEye => s.camera.eye = DVec3::new(0.0, 3e38, 1e39),
     }
 }
 
@@ -213,13 +237,17 @@ fn apply(s: &mut Scene, f: Fault) {
 fn random_scenes_made_from_the_structs_give_an_image_or_an_error() {
     let gpu = common::gpu();
     let base = builder().build().unwrap();
-    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
+    // A fixed seed: the same cases on every run, so that a failure in CI is found again here
+    // (`PROPTEST_CASES` runs more of them).
+    let config = ProptestConfig {
         cases: std::env::var("PROPTEST_CASES")
             .ok()
             .and_then(|v| v.parse().ok())
-            .unwrap_or(48),
+            .unwrap_or(64),
         ..ProptestConfig::default()
-    });
+    };
+    let rng = proptest::test_runner::TestRng::deterministic_rng(proptest::test_runner::RngAlgorithm::ChaCha);
+    let mut runner = proptest::test_runner::TestRunner::new_with_rng(config, rng);
     let (drawn, refused) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
     runner
         .run(&proptest::collection::vec(0..FAULTS.len(), 0..3), |picks| {

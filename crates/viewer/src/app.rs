@@ -90,6 +90,9 @@ pub struct App {
     gallery_open: bool,
     browser: Option<Browser>,
     message: Option<(String, bool)>,
+    /// Glass faces in the plane of an opaque surface (drawn by rounding), in words; kept apart
+    /// from `message`, which the next frame clears, and checked again after every edit.
+    coplanar: Option<String>,
     ui_ms: f64,
     interacting: bool,
     screenshot: Option<Screenshot>,
@@ -200,12 +203,14 @@ impl App {
             gallery_open: false,
             browser: None,
             message: load_error.or(warning).map(|m| (m, true)),
+            coplanar: None,
             ui_ms: 0.0,
             interacting: false,
             screenshot,
             image_rect_px: None,
         };
         app.reset_scene();
+        app.check_coplanar();
         Ok(app)
     }
 
@@ -225,16 +230,23 @@ impl App {
     fn open(&mut self, what: &str) {
         match assets::open(what) {
             Ok(s) => {
-                // A glass face in an opaque surface's plane is drawn by rounding: said, not refused.
-                let warnings: Vec<String> = s.coplanar_faces().iter().map(|c| c.to_string()).collect();
-                self.message = (!warnings.is_empty()).then(|| (warnings.join("; "), false));
+                self.message = None;
                 self.base = s;
                 self.source = what.to_string();
                 self.settings.scene = what.to_string();
                 self.reset_scene();
+                self.check_coplanar();
             }
             Err(e) => self.message = Some((e.to_string(), true)),
         }
+    }
+
+    /// A glass face in an opaque surface's plane is drawn by rounding: said, not refused (the scene
+    /// with its edits).
+    fn check_coplanar(&mut self) {
+        let found = self.scene().map(|s| s.coplanar_faces()).unwrap_or_default();
+        let words: Vec<String> = found.iter().map(|c| c.to_string()).collect();
+        self.coplanar = (!words.is_empty()).then(|| words.join("; "));
     }
 
     /// Each glass primitive's values as loaded.
@@ -593,6 +605,7 @@ impl App {
                 }
                 if changed {
                     self.edit_count += 1;
+                    self.check_coplanar();
                 }
                 if let Some(e) = &self.edit_error {
                     ui.colored_label(Color32::LIGHT_RED, e);
@@ -989,6 +1002,16 @@ impl eframe::App for App {
         self.dropped(&ctx);
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
+        if let Some(w) = self.coplanar.clone() {
+            egui::Panel::bottom("coplanar").show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.colored_label(Color32::LIGHT_YELLOW, w);
+                    if ui.small_button("x").clicked() {
+                        self.coplanar = None;
+                    }
+                });
+            });
+        }
         if let Some((m, bad)) = self.message.clone() {
             egui::Panel::bottom("message").show(ui, |ui| {
                 ui.horizontal(|ui| {
