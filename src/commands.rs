@@ -84,14 +84,30 @@ fn save_png(path: &Path, rgba: &[u8], w: u32, h: u32) -> Result<(), Failure> {
         .map_err(|e| Failure(format!("{}: {e}", path.display())))
 }
 
-/// `--backend`: `auto`, `vulkan` or `gl`.
-fn backend(name: &str) -> Result<vitreous::render::gpu::Backend, Failure> {
-    use vitreous::render::gpu::Backend;
-    match name {
-        "auto" => Ok(Backend::Auto),
-        "vulkan" => Ok(Backend::Vulkan),
-        "gl" => Ok(Backend::Gl),
-        other => Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
+/// Which adapter a GPU command opens (`--backend`, `--adapter`).
+#[derive(clap::Args)]
+pub struct DeviceArgs {
+    /// `auto`, `vulkan` or `gl`.
+    #[arg(long, default_value = "auto")]
+    pub backend: String,
+    /// Use the adapter whose name contains this.
+    #[arg(long)]
+    pub adapter: Option<String>,
+}
+
+impl DeviceArgs {
+    /// Opens the device, the drivers' own lines kept off stderr unless `-v`.
+    fn open(&self) -> Result<vitreous::render::gpu::Gpu, Failure> {
+        use vitreous::render::gpu::{Backend, Gpu};
+        let backend = match self.backend.as_str() {
+            "auto" => Backend::Auto,
+            "vulkan" => Backend::Vulkan,
+            "gl" => Backend::Gl,
+            other => return Err(Failure(format!("--backend {other}: must be auto, vulkan or gl"))),
+        };
+        Ok(crate::quiet::quietly(|| {
+            Gpu::new(backend, self.adapter.as_deref())
+        })?)
     }
 }
 
@@ -331,12 +347,9 @@ pub struct RenderArgs {
     /// Also write one image per drawn class and the combined one into this folder.
     #[arg(long)]
     pub layers: Option<PathBuf>,
-    /// `auto`, `vulkan` or `gl`.
-    #[arg(long, default_value = "auto")]
-    pub backend: String,
-    /// Use the adapter whose name contains this.
-    #[arg(long)]
-    pub adapter: Option<String>,
+    /// The adapter to open.
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// Adaptive tessellation, the error-against-run-time knob: the largest distance, in output
     /// pixels, between a displaced edge's midpoint and where the rasteriser puts it; 0 for uniform
     /// tessellation to `--max-edge`.
@@ -371,9 +384,8 @@ pub struct RenderArgs {
 
 /// Runs `vitreous render`.
 pub fn render(a: &RenderArgs) -> Result<(), Failure> {
-    use vitreous::render::gpu::{Gpu, render::RenderOptions};
+    use vitreous::render::gpu::render::RenderOptions;
     check_size(a.width, a.height)?;
-    let backend = backend(&a.backend)?;
     let tolerance = tolerance(a.tolerance)?;
     let opts = RenderOptions {
         width: a.width,
@@ -405,7 +417,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
         return Err(Failure(format!("--repeat {}: must be in 1..=10000", a.repeat)));
     }
     let scene = scene(&a.scene)?;
-    let mut gpu = crate::quiet::quietly(|| Gpu::new(backend, a.adapter.as_deref()))?;
+    let mut gpu = a.device.open()?;
     let prepare = std::time::Instant::now();
     use vitreous::render::gpu::{GpuError, render::Renderer};
     let mut renderer = Renderer::new(&gpu, &scene, &opts)?;
@@ -557,12 +569,9 @@ pub struct BenchArgs {
     /// The reference's samples per pixel per axis.
     #[arg(long, default_value_t = 4)]
     pub trace_spp: u32,
-    /// `auto`, `vulkan` or `gl`.
-    #[arg(long, default_value = "auto")]
-    pub backend: String,
-    /// Use the adapter whose name contains this.
-    #[arg(long)]
-    pub adapter: Option<String>,
+    /// The adapter to open.
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// Print one JSON array, an object per scene.
     #[arg(long)]
     pub json: bool,
@@ -571,7 +580,6 @@ pub struct BenchArgs {
 /// Runs `vitreous bench`.
 pub fn bench(a: &BenchArgs) -> Result<(), Failure> {
     use vitreous::bench::{BenchOptions, bench_scene};
-    use vitreous::render::gpu::Gpu;
     check_size(a.width, a.height)?;
     vitreous::render::gpu::render::RenderOptions {
         width: a.width,
@@ -587,7 +595,6 @@ pub fn bench(a: &BenchArgs) -> Result<(), Failure> {
             a.sweep
         )));
     }
-    let backend = backend(&a.backend)?;
     let names: Vec<String> = if a.scenes.is_empty() {
         assets::SCENES.iter().map(|(n, _)| n.to_string()).collect()
     } else {
@@ -595,7 +602,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), Failure> {
     };
     // Every scene is loaded before any work: a wrong name fails at once.
     let scenes = names.iter().map(|n| scene(n)).collect::<Result<Vec<_>, _>>()?;
-    let gpu = crate::quiet::quietly(|| Gpu::new(backend, a.adapter.as_deref()))?;
+    let gpu = a.device.open()?;
     let opts = BenchOptions {
         frames: a.frames,
         width: a.width,
@@ -665,12 +672,9 @@ pub struct FidelityArgs {
     /// The reference's samples per pixel per axis.
     #[arg(long, default_value_t = 8)]
     pub trace_spp: u32,
-    /// `auto`, `vulkan` or `gl`.
-    #[arg(long, default_value = "auto")]
-    pub backend: String,
-    /// Use the adapter whose name contains this.
-    #[arg(long)]
-    pub adapter: Option<String>,
+    /// The adapter to open.
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// Exit with 1 when a scene's mean FLIP inside the glass is over this.
     #[arg(long)]
     pub max_glass_flip: Option<f64>,
@@ -682,7 +686,6 @@ pub struct FidelityArgs {
 /// Runs `vitreous fidelity`.
 pub fn fidelity(a: &FidelityArgs) -> Result<(), Failure> {
     use vitreous::fidelity::{FidelityOptions, measure};
-    use vitreous::render::gpu::Gpu;
     use vitreous::render::gpu::render::RenderOptions;
     check_size(a.width, a.height)?;
     let tolerance = tolerance(a.tolerance)?;
@@ -707,7 +710,6 @@ pub fn fidelity(a: &FidelityArgs) -> Result<(), Failure> {
     }
     .validate()
     .map_err(|e| Failure(format!("trace options: {e}")))?;
-    let backend = backend(&a.backend)?;
     let names: Vec<String> = if a.scenes.is_empty() {
         assets::SCENES.iter().map(|(n, _)| n.to_string()).collect()
     } else {
@@ -715,7 +717,7 @@ pub fn fidelity(a: &FidelityArgs) -> Result<(), Failure> {
     };
     // Every scene is loaded before any work: a wrong name fails at once.
     let scenes = names.iter().map(|n| scene(n)).collect::<Result<Vec<_>, _>>()?;
-    let gpu = crate::quiet::quietly(|| Gpu::new(backend, a.adapter.as_deref()))?;
+    let gpu = a.device.open()?;
     let mut out = Vec::new();
     for (i, s) in scenes.iter().enumerate() {
         eprint!("\r{:<60}", format!("{} ({} of {})", s.name, i + 1, scenes.len()));

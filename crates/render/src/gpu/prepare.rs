@@ -284,6 +284,41 @@ pub fn pack(wts: &[f64], background: usize) -> [u32; PARTS] {
     packed
 }
 
+/// A view's classification: the classifier variant built for the scene's glass (`None` without
+/// glass), every sample's packed slot weights (`PARTS` a sample, see [`pack`]) and the slots.
+pub struct ViewClassification {
+    /// The classifier.
+    pub classifier: Option<GlassClassifier>,
+    /// The packed weights, row-major by sample.
+    pub weights: Vec<u32>,
+    /// The slots.
+    pub slots: Slots,
+}
+
+/// The classes kept for the eye (up to `max_events` events; "class listing"), the classifier for
+/// the scene's glass ("pipelines"), and the classification of a `width` x `height` grid of samples
+/// ([`classify_pixels_timed`]): the renderer's first step for a view.
+pub fn classify_view(
+    gpu: &Gpu,
+    scene: &Scene,
+    max_events: usize,
+    width: u32,
+    height: u32,
+    laps: &mut super::laps::Laps,
+) -> Result<ViewClassification, GpuError> {
+    let kept = kept_classes(scene, max_events)?;
+    laps.lap("class listing");
+    let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
+    let classifier = (!prims.is_empty()).then(|| GlassClassifier::new(gpu, &prims, scene.fresnel));
+    laps.lap("pipelines");
+    let (weights, slots) = classify_pixels_timed(gpu, classifier.as_ref(), scene, kept, width, height, laps)?;
+    Ok(ViewClassification {
+        classifier,
+        weights,
+        slots,
+    })
+}
+
 /// The classification of every (sub)pixel on the GPU: the packed weights of the frame's slots, and
 /// the slots. A first pass over every kept class
 /// finds the classes some ray takes; they (and the inside classes that can hide them) get the

@@ -228,14 +228,12 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
             opts.max_triangles
         )));
     }
-    let kept = prepare::kept_classes(scene, opts.max_events)?;
-    laps.lap("class listing");
+    let prepare::ViewClassification {
+        classifier,
+        weights,
+        slots,
+    } = prepare::classify_view(gpu, scene, opts.max_events, w, h, &mut laps)?;
     let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
-    let classifier =
-        (!prims.is_empty()).then(|| super::classify::GlassClassifier::new(gpu, &prims, scene.fresnel));
-    laps.lap("pipelines");
-    let (weights, slots) =
-        prepare::classify_pixels_timed(gpu, classifier.as_ref(), scene, kept, w, h, &mut laps)?;
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     if slots.len() > MAX_SLOTS {
         return Err(GpuError::Limits(format!(

@@ -9,7 +9,7 @@
 
 use super::render::RenderOptions;
 use super::{Gpu, GpuError, prepare};
-use crate::scene::{Primitive, Scene};
+use crate::scene::Scene;
 
 /// Per output pixel (row-major, `opts.width x opts.height`), the share of the light of its
 /// `supersample x supersample` eye rays that the renderer with `opts` leaves out, 0 to 1: the
@@ -20,13 +20,10 @@ pub fn undrawn_light(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<V
     scene.validate()?;
     let ss = opts.supersample;
     let (w, h) = (opts.width * ss, opts.height * ss);
-    let kept = prepare::kept_classes(scene, opts.max_events)?;
-    let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
-    let classifier =
-        (!prims.is_empty()).then(|| super::classify::GlassClassifier::new(gpu, &prims, scene.fresnel));
-    let (packed, slots) = gpu.checked("the classification", || {
-        prepare::classify_pixels(gpu, classifier.as_ref(), scene, kept, w, h)
+    let view = gpu.checked("the classification", || {
+        prepare::classify_view(gpu, scene, opts.max_events, w, h, &mut super::laps::Laps::new())
     })?;
+    let (packed, slots) = (view.weights, view.slots);
     let background = slots.background();
     let parts = super::classify::PARTS;
     let mut out = vec![0.0f32; (opts.width * opts.height) as usize];
