@@ -78,6 +78,8 @@ struct Branch {
 var<private> base: u32;
 var<private> n_out: u32;
 var<private> rest: f32;
+// The scene's primitive where it has one (`SEVERAL` false), loaded once per invocation.
+var<private> only: Prim;
 
 fn quantize(w: f32) -> u32 {
     return u32(round(clamp(w, 0.0, 1.0) * 65535.0));
@@ -184,16 +186,25 @@ fn tree(d0: vec3<f32>) {
             var h = no_hit();
             var hp = NONE;
             if !ends {
-                for (var k = 0u; k < params.prims; k++) {
-                    if in_glass && k != prim {
-                        continue;
+                if SEVERAL {
+                    for (var k = 0u; k < params.prims; k++) {
+                        if in_glass && k != prim {
+                            continue;
+                        }
+                        var ff = NO_SURFACE;
+                        if k == prim { ff = from_face; }
+                        let hk = first_hit(prims[k], o, d, ff);
+                        if hk.face != NO_SURFACE && hk.t < h.t {
+                            h = hk;
+                            hp = k;
+                        }
                     }
-                    var ff = NO_SURFACE;
-                    if k == prim { ff = from_face; }
-                    let hk = first_hit(prims[k], o, d, ff);
-                    if hk.face != NO_SURFACE && hk.t < h.t {
-                        h = hk;
-                        hp = k;
+                } else {
+                    // One primitive: no loop over a storage array (a fifth of the pass on
+                    // llvmpipe), its fields loaded once (`only`).
+                    h = first_hit(only, o, d, from_face);
+                    if h.face != NO_SURFACE {
+                        hp = 0u;
                     }
                 }
                 if hp == NONE {
@@ -211,7 +222,10 @@ fn tree(d0: vec3<f32>) {
                 break;
             }
             o = o + h.t * d;
-            let n = sides(prims[hp], in_glass);
+            var n = sides(only, in_glass);
+            if SEVERAL {
+                n = sides(prims[hp], in_glass);
+            }
             let c = crossing(d, h.normal, n.x, n.y);
             let ws = split(w, c, n.x, n.y);
             if ((path >> len) & 1u) == 1u {
@@ -353,6 +367,16 @@ fn chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
 
 fn chain(d0: vec3<f32>) {
     // The eye ray's first surface.
+    if !SEVERAL {
+        // One primitive: no loop over a storage array (a fifth of the pass on llvmpipe).
+        let h = first_hit(only, vec3<f32>(0.0), d0, NO_SURFACE);
+        if h.face == NO_SURFACE {
+            add(0u, 1.0);
+        } else {
+            chain_of(0u, d0, h);
+        }
+        return;
+    }
     var h = no_hit();
     var hp = NONE;
     for (var k = 0u; k < params.prims; k++) {
@@ -381,6 +405,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     base = (gid.y * params.width + gid.x) * PARTS;
     n_out = 0u;
     rest = 0.0;
+    if !SEVERAL {
+        only = prims[0];
+    }
     let x = (2.0 * (f32(gid.x) + 0.5) / f32(params.width) - 1.0);
     let y = (1.0 - 2.0 * (f32(gid.y) + 0.5) / f32(params.height));
     let d0 = normalize(params.forward.xyz + x * params.right.xyz + y * params.up.xyz);
