@@ -218,19 +218,18 @@ pub fn bench_scene(
     // The device's first view compiles its pipelines: timed apart, not in the medians.
     progress(&format!("{}: first view", scene.name));
     let start = Instant::now();
-    let first = Renderer::new(gpu, &view(0), &ropts)?;
-    first.frame(gpu)?;
+    let mut r = Renderer::new(gpu, &view(0), &ropts)?;
+    r.frame(gpu)?;
     let first_view_ms = start.elapsed().as_secs_f64() * 1e3;
-    drop(first);
     let (mut frame_ms, mut view_ms, mut gpu_ms) = (Vec::new(), Vec::new(), Vec::new());
     let (mut passes, mut draws, mut tris, mut drawn) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut images = Vec::new();
     let mut stages: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
     for i in 0..opts.frames {
         progress(&format!("{}: frame {}/{}", scene.name, i + 1, opts.frames));
-        let s = view(i);
+        let camera = view(i).camera;
         let start = Instant::now();
-        let r = Renderer::new(gpu, &s, &ropts)?;
+        r.set_camera(gpu, camera)?;
         let prepared = start.elapsed().as_secs_f64() * 1e3;
         let t = r.frame(gpu)?;
         frame_ms.push(start.elapsed().as_secs_f64() * 1e3);

@@ -74,3 +74,99 @@ fn every_view_of_an_orbit_matches_the_tracer_and_a_fresh_device() {
         }
     }
 }
+
+/// One renderer moved along the orbit (`set_camera`, as the bench and the viewer drive it) draws
+/// each view with the same bits as a renderer made for that view; a hidden class stays hidden; a
+/// camera the scene refuses leaves the last view in place; `set_scene` with an edited glass draws
+/// what a new renderer of the edited scene draws.
+#[test]
+fn a_moved_camera_draws_what_a_new_renderer_draws() {
+    let Some(gpu) = common::gpu() else { return };
+    let opts = RenderOptions {
+        width: 96,
+        height: 72,
+        ..RenderOptions::default()
+    };
+    for name in ["cube-graphics", "paperweight"] {
+        let scene = builtin(name).unwrap();
+        let centre = target(&scene);
+        let mut moved = Renderer::new(&gpu, &scene, &opts).unwrap();
+        moved.frame(&gpu).unwrap();
+        let texture = moved.texture().clone();
+        for deg in [10.0f64, -12.0] {
+            let mut view = scene.clone();
+            view.camera = orbit(&scene.camera, centre, deg.to_radians());
+            moved.set_camera(&gpu, view.camera).unwrap();
+            let t = moved.frame(&gpu).unwrap();
+            assert!(
+                t.work.passes >= 2,
+                "{name} at {deg}: the moved camera drew nothing: {t:?}"
+            );
+            let fresh = render(&gpu, &view, &opts).unwrap();
+            assert!(
+                moved.image(&gpu).unwrap().rgba == fresh.rgba,
+                "{name} at {deg} degrees: the moved renderer's image is not a new renderer's"
+            );
+            // The targets are kept (a presenter made for them stays valid).
+            assert!(
+                moved.texture() == &texture,
+                "{name}: new targets for a moved camera"
+            );
+        }
+        // A hidden class stays hidden in the next view.
+        let hide = moved
+            .slots()
+            .into_iter()
+            .find(|s| s.active && s.slot > 0)
+            .unwrap();
+        moved.set_visible(hide.slot, false);
+        moved.set_camera(&gpu, scene.camera).unwrap();
+        let again = moved.slots().into_iter().find(|s| s.label == hide.label).unwrap();
+        assert!(
+            !again.visible,
+            "{name}: {} shown again after the camera moved",
+            hide.label
+        );
+        // A refused camera: an error, and the last view stays.
+        moved.frame(&gpu).unwrap();
+        let before = moved.image(&gpu).unwrap().rgba;
+        let mut bad = scene.camera;
+        bad.yfov = 4.0;
+        assert!(
+            moved.set_camera(&gpu, bad).is_err(),
+            "{name}: a field of view of 4 rad accepted"
+        );
+        let t = moved.frame(&gpu).unwrap();
+        assert_eq!(t.work.passes, 0, "{name}: the refused camera left work: {t:?}");
+        assert!(
+            moved.image(&gpu).unwrap().rgba == before,
+            "{name}: the refused camera changed the view"
+        );
+        // An edited glass through set_scene (every class shown): what a new renderer of the
+        // edited scene draws.
+        moved.set_visible(again.slot, true);
+        let mut edited = scene.clone();
+        edited.glass[0].primitive = match edited.glass[0].primitive {
+            vitreous::render::Primitive::Cuboid(mut c) => {
+                c.n_glass = 1.7;
+                vitreous::render::Primitive::Cuboid(c)
+            }
+            vitreous::render::Primitive::Sphere(mut b) => {
+                b.n_glass = 1.7;
+                vitreous::render::Primitive::Sphere(b)
+            }
+            p => p,
+        };
+        moved.set_scene(&gpu, &edited).unwrap();
+        moved.frame(&gpu).unwrap();
+        let fresh = render(&gpu, &edited, &opts).unwrap();
+        assert!(
+            moved.image(&gpu).unwrap().rgba == fresh.rgba,
+            "{name}: set_scene's image is not a new renderer's"
+        );
+        assert!(
+            fresh.rgba != before,
+            "{name}: the edit changed nothing, so it tests nothing"
+        );
+    }
+}

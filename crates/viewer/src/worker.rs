@@ -129,11 +129,8 @@ fn run(gpu: &Gpu, current: &mut Option<Current>, overlay: &mut f32, c: Command) 
     match c {
         Command::Prepare(job) => {
             let generation = job.generation;
-            Some(match prepare_view(gpu, job, *overlay) {
-                Ok((cur, prepared)) => {
-                    *current = Some(cur);
-                    Report::Ready(Box::new(prepared))
-                }
+            Some(match prepare_view(gpu, current, job, *overlay) {
+                Ok(prepared) => Report::Ready(Box::new(prepared)),
                 Err(message) => Report::Failed { generation, message },
             })
         }
@@ -202,17 +199,62 @@ fn run(gpu: &Gpu, current: &mut Option<Current>, overlay: &mut f32, c: Command) 
     }
 }
 
-fn prepare_view(gpu: &Gpu, job: Job, overlay: f32) -> Result<(Current, Prepared), String> {
+/// Prepares the job's view: on the current renderer where the options are the same (a moved
+/// camera or an edited scene keeps the pipelines, the textures and the targets, and so the
+/// presenter), else on a new one.
+fn prepare_view(
+    gpu: &Gpu,
+    current: &mut Option<Current>,
+    job: Job,
+    overlay: f32,
+) -> Result<Prepared, String> {
     let scene = &job.scene;
     let pruned = prepare::pruned_classes(scene, job.opts.max_events).map_err(|e| e.to_string())?;
-    let renderer = Renderer::new(gpu, scene, &job.opts).map_err(|e| e.to_string())?;
-    let timing = renderer.frame(gpu).map_err(|e| e.to_string())?;
-    let presenter = Presenter::new(gpu, &renderer).map_err(|e| e.to_string())?;
-    presenter.run(gpu, overlay).map_err(|e| e.to_string())?;
-    let shares = renderer.shares(gpu).map_err(|e| e.to_string())?;
-    let prepared = Prepared {
+    let err = |e: vitreous_render::gpu::GpuError| e.to_string();
+    let same_options = current
+        .as_ref()
+        .is_some_and(|c| c.renderer.options() == &job.opts);
+    let reuse = if same_options { current.take() } else { None };
+    let cur = match reuse {
+        Some(mut cur) => {
+            let before = cur.renderer.texture().clone();
+            let moved = cur.renderer.set_scene(gpu, scene);
+            let kept_targets = cur.renderer.texture() == &before;
+            match moved {
+                Ok(()) if kept_targets => cur,
+                Ok(()) => Current {
+                    presenter: Presenter::new(gpu, &cur.renderer).map_err(err)?,
+                    ..cur
+                },
+                Err(e) => {
+                    // The renderer keeps its last view.
+                    *current = Some(cur);
+                    return Err(e.to_string());
+                }
+            }
+        }
+        None => {
+            // The current view stays until the new one is made.
+            let made = Renderer::new(gpu, scene, &job.opts)
+                .and_then(|renderer| Ok((Presenter::new(gpu, &renderer)?, renderer)));
+            match made {
+                Ok((presenter, renderer)) => Current {
+                    renderer,
+                    presenter,
+                    overlay,
+                },
+                Err(e) => return Err(e.to_string()),
+            }
+        }
+    };
+    let cur = current.insert(Current { overlay, ..cur });
+    let renderer = &cur.renderer;
+    let timing = renderer.frame(gpu).map_err(err)?;
+    cur.presenter.run(gpu, overlay).map_err(err)?;
+    let shares = renderer.shares(gpu).map_err(err)?;
+    Ok(Prepared {
         generation: job.generation,
-        view: presenter.view().clone(),
+        view: cur.presenter.view().clone(),
         size: renderer.size(),
         slots: renderer.slots(),
         shares,
@@ -223,13 +265,5 @@ fn prepare_view(gpu: &Gpu, job: Job, overlay: f32) -> Result<(Current, Prepared)
         triangles: renderer.triangles(),
         prepare_ms: renderer.prepare_ms(),
         timing,
-    };
-    Ok((
-        Current {
-            renderer,
-            presenter,
-            overlay,
-        },
-        prepared,
-    ))
+    })
 }

@@ -160,6 +160,97 @@ fn f16_to_f32(h: u16) -> f32 {
     if s == 1 { -v } else { v }
 }
 
+/// The scene's textures on the GPU, each with its mip chain, bound with the sampler the meshes
+/// read them through: made once per scene, kept when the camera moves.
+pub(super) struct SceneTextures {
+    /// Per texture of the scene, its bind group (group 1 of `mesh.wgsl`).
+    bind_groups: Vec<wgpu::BindGroup>,
+    /// The mesh pipeline whose layout they are made for (a pipeline's own layout: another
+    /// variant's cannot use them).
+    pipeline: String,
+}
+
+impl SceneTextures {
+    fn new(gpu: &Gpu, scene: &Scene, pipeline: String, layout: &wgpu::BindGroupLayout) -> Self {
+        let dev = &gpu.device;
+        let max_dim = dev.limits().max_texture_dimension_2d;
+        let sampler = dev.create_sampler(&wgpu::SamplerDescriptor {
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
+        let bind_groups = scene
+            .textures
+            .iter()
+            .map(|t| {
+                let ((tw, th), levels, data) = mip_chain(t, max_dim);
+                let tex = dev.create_texture_with_data(
+                    &gpu.queue,
+                    &wgpu::TextureDescriptor {
+                        label: Some("texture"),
+                        size: wgpu::Extent3d {
+                            width: tw,
+                            height: th,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: levels,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+                        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                        view_formats: &[],
+                    },
+                    wgpu::util::TextureDataOrder::LayerMajor,
+                    &data,
+                );
+                let view = tex.create_view(&Default::default());
+                dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("texture"),
+                    layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::TextureView(&view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::Sampler(&sampler),
+                        },
+                    ],
+                })
+            })
+            .collect();
+        Self {
+            bind_groups,
+            pipeline,
+        }
+    }
+}
+
+/// The image and class-id targets of a frame.
+pub(super) struct Targets {
+    accum: wgpu::Texture,
+    ids: wgpu::Texture,
+}
+
+/// What a renderer's next view keeps of its last: the scene's textures and the targets.
+pub(super) struct Kept {
+    /// The scene's textures, unless they changed.
+    textures: Option<std::sync::Arc<SceneTextures>>,
+    targets: Targets,
+}
+
+fn tex2d_size(w: u32, h: u32) -> wgpu::Extent3d {
+    wgpu::Extent3d {
+        width: w,
+        height: h,
+        depth_or_array_layers: 1,
+    }
+}
+
 /// The GPU objects of a frame, built once: pipelines, buffers, textures, targets.
 pub(super) struct Raster {
     pub(super) w: u32,
@@ -167,7 +258,8 @@ pub(super) struct Raster {
     comp_p: wgpu::RenderPipeline,
     mesh_bg: wgpu::BindGroup,
     comp_bg: wgpu::BindGroup,
-    tex_bgs: Vec<wgpu::BindGroup>,
+    /// The scene's textures (shared by the renderers of its views).
+    textures: std::sync::Arc<SceneTextures>,
     atlas: super::atlas::Atlas,
     /// Per page of the atlas, its layer and depth views.
     page_v: Vec<(wgpu::TextureView, wgpu::TextureView)>,
@@ -196,6 +288,7 @@ impl Raster {
         slots: &prepare::Slots,
         vertex_mode: Option<(&wgpu::Buffer, &wgpu::Buffer, &wgpu::Buffer)>,
         iterations: u32,
+        kept: Option<Kept>,
         laps: &mut super::laps::Laps,
     ) -> Result<Self, GpuError> {
         let (uvs, tris, ranges) = (&meshes.uvs, &meshes.tris, &meshes.ranges);
@@ -243,8 +336,20 @@ impl Raster {
         } else {
             hdr
         };
-        let accum = tex2d("accumulated", sum_format, usage_rt);
-        let ids = tex2d("class ids", hdr, usage_rt);
+        // A new camera keeps the targets of the same size (a presenter bound to them stays valid)
+        // and the scene's textures.
+        let (targets, scene_textures) = match kept {
+            Some(k) => (
+                Some(k.targets)
+                    .filter(|t| t.accum.size() == tex2d_size(w, h) && t.accum.format() == sum_format),
+                k.textures,
+            ),
+            None => (None, None),
+        };
+        let Targets { accum, ids } = targets.unwrap_or_else(|| Targets {
+            accum: tex2d("accumulated", sum_format, usage_rt),
+            ids: tex2d("class ids", hdr, usage_rt),
+        });
         let (accum_v, ids_v) = (
             accum.create_view(&Default::default()),
             ids.create_view(&Default::default()),
@@ -446,14 +551,6 @@ impl Raster {
         });
         let frame_b = buf("frame", bytemuck::bytes_of(&frame_u), wgpu::BufferUsages::UNIFORM);
         let wt_b = buf("weights", bytemuck::cast_slice(weights), storage);
-        let sampler = dev.create_sampler(&wgpu::SamplerDescriptor {
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            ..Default::default()
-        });
         // The variant: per-vertex Fresnel weights or per-pixel ones.
         let vertex_fresnel = [("VERTEX_FRESNEL", if vw.len() > 1 { 1.0 } else { 0.0 })];
         let mesh_constants = [vertex_fresnel[0], ("STACK_ITERATIONS", iterations as f64)];
@@ -476,7 +573,7 @@ impl Raster {
             "{} {hdr:?}",
             super::pipelines::key(mesh_name, mesh_variant().constants)
         );
-        let mesh_p = gpu.pipelines().render(mesh_key, || {
+        let mesh_p = gpu.pipelines().render(mesh_key.clone(), || {
             let mesh_sm = module(mesh_name);
             dev.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("virtual meshes"),
@@ -582,47 +679,15 @@ impl Raster {
             layout: &mesh_p.get_bind_group_layout(0),
             entries: &entries,
         });
-        let tex_bgs: Vec<wgpu::BindGroup> = scene
-            .textures
-            .iter()
-            .map(|t| {
-                let ((tw, th), levels, data) = mip_chain(t, limits.max_texture_dimension_2d);
-                let tex = dev.create_texture_with_data(
-                    &gpu.queue,
-                    &wgpu::TextureDescriptor {
-                        label: Some("texture"),
-                        size: wgpu::Extent3d {
-                            width: tw,
-                            height: th,
-                            depth_or_array_layers: 1,
-                        },
-                        mip_level_count: levels,
-                        sample_count: 1,
-                        dimension: wgpu::TextureDimension::D2,
-                        format: wgpu::TextureFormat::Rgba8UnormSrgb,
-                        usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                        view_formats: &[],
-                    },
-                    wgpu::util::TextureDataOrder::LayerMajor,
-                    &data,
-                );
-                let view = tex.create_view(&Default::default());
-                dev.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("texture"),
-                    layout: &mesh_p.get_bind_group_layout(1),
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: wgpu::BindingResource::TextureView(&view),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: wgpu::BindingResource::Sampler(&sampler),
-                        },
-                    ],
-                })
-            })
-            .collect();
+        let textures = match scene_textures.filter(|t| t.pipeline == mesh_key) {
+            Some(t) => t,
+            None => std::sync::Arc::new(SceneTextures::new(
+                gpu,
+                scene,
+                mesh_key.clone(),
+                &mesh_p.get_bind_group_layout(1),
+            )),
+        };
         laps.lap("textures");
         let comp_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("composite"),
@@ -658,7 +723,7 @@ impl Raster {
             comp_p,
             mesh_bg,
             comp_bg,
-            tex_bgs,
+            textures,
             atlas,
             page_v,
             calls,
@@ -670,6 +735,17 @@ impl Raster {
             bg_color,
             vv_b,
         })
+    }
+
+    /// What the next view keeps: the targets, and the scene's textures where they stay.
+    pub(super) fn kept(&self, textures: bool) -> Kept {
+        Kept {
+            textures: textures.then(|| self.textures.clone()),
+            targets: Targets {
+                accum: self.accum.clone(),
+                ids: self.ids.clone(),
+            },
+        }
     }
 
     /// Draws every active slot's layer and composites it. A slot's layer holds its class's virtual
@@ -743,7 +819,7 @@ impl Raster {
                 }
                 pass.set_scissor_rect(tile.x, tile.y, tile.width(), tile.height());
                 for c in &self.calls[slot as usize] {
-                    pass.set_bind_group(1, &self.tex_bgs[c.texture], &[]);
+                    pass.set_bind_group(1, &self.textures.bind_groups[c.texture], &[]);
                     pass.draw(c.vertices.clone(), c.draw..c.draw + 1);
                     work.draws += 1;
                     work.triangles += (c.vertices.end - c.vertices.start) / 3;

@@ -199,7 +199,12 @@ pub fn render_reviving(gpu: &mut Gpu, scene: &Scene, opts: &RenderOptions) -> Re
     render(gpu, scene, opts)
 }
 
-fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, GpuError> {
+fn prepare(
+    gpu: &Gpu,
+    scene: &Scene,
+    opts: &RenderOptions,
+    kept: Option<super::raster::Kept>,
+) -> Result<Renderer, GpuError> {
     opts.validate()?;
     scene.validate()?;
     let ss = opts.supersample;
@@ -440,6 +445,7 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
         &slots,
         vertex_mode.as_ref().map(|(p, d, sc)| (*p, *d, sc)),
         opts.max_iterations,
+        kept,
         &mut laps,
     )?;
     let mut shaders: Vec<String> = Vec::new();
@@ -469,6 +475,8 @@ fn prepare(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Renderer, G
     shaders.push("composite.wgsl".into());
     let shoot_now = shoot.is_some() && opts.mode == Mode::Compute;
     Ok(Renderer {
+        scene: None,
+        opts: *opts,
         mode: opts.mode,
         raster,
         visible: slots.active.clone(),
@@ -534,6 +542,10 @@ struct StackFrame {
 /// the device's). [`Renderer::frame`] runs what changed since the last frame; [`Renderer::image`]
 /// reads the result back; [`Renderer::texture`] is the image for a program's own passes.
 pub struct Renderer {
+    /// The scene, its camera the view's (always there but while [`Renderer::set_camera`] runs).
+    scene: Option<Scene>,
+    /// How it renders.
+    opts: RenderOptions,
     mode: Mode,
     raster: Raster,
     slots: prepare::Slots,
@@ -645,7 +657,104 @@ struct Stale {
 impl Renderer {
     /// Prepares a scene (see [`render`]).
     pub fn new(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Self, GpuError> {
-        gpu.checked("the preparation", || prepare(gpu, scene, opts))
+        let mut r = gpu.checked("the preparation", || prepare(gpu, scene, opts, None))?;
+        r.scene = Some(scene.clone());
+        Ok(r)
+    }
+
+    /// Moves the camera: prepares the new view of the same scene, keeping what does not depend
+    /// on the camera (the device's pipelines, the scene's textures and their mip chains, and the
+    /// targets, so that a [`super::Presenter`] made for this renderer stays valid), and hides the
+    /// classes that were hidden. The next [`Renderer::frame`] draws it. On an error (a camera that
+    /// [`Scene::validate`] refuses, a view that does not fit the device) the renderer keeps its
+    /// last view.
+    pub fn set_camera(&mut self, gpu: &Gpu, camera: crate::scene::Camera) -> Result<(), GpuError> {
+        let Some(mut scene) = self.scene.take() else {
+            return Err(GpuError::Work("the renderer has no scene".into()));
+        };
+        let before = std::mem::replace(&mut scene.camera, camera);
+        let kept = self.raster.kept(true);
+        match gpu.checked("the preparation", || prepare(gpu, &scene, &self.opts, Some(kept))) {
+            Ok(view) => {
+                self.replace_view(view, scene);
+                Ok(())
+            }
+            Err(e) => {
+                scene.camera = before;
+                self.scene = Some(scene);
+                Err(e)
+            }
+        }
+    }
+
+    /// Shows a changed scene (glass edited, objects moved, the camera moved) with the same
+    /// options: as [`Renderer::set_camera`], keeping the scene's textures where they are the same.
+    /// On an error the renderer keeps its last view.
+    pub fn set_scene(&mut self, gpu: &Gpu, scene: &Scene) -> Result<(), GpuError> {
+        let Some(mut old) = self.scene.take() else {
+            return Err(GpuError::Work("the renderer has no scene".into()));
+        };
+        let same_textures = old.textures == scene.textures;
+        let kept = self.raster.kept(same_textures);
+        match gpu.checked("the preparation", || prepare(gpu, scene, &self.opts, Some(kept))) {
+            Ok(view) => {
+                // The textures are moved over where they are the same, not copied.
+                let textures = if same_textures {
+                    std::mem::take(&mut old.textures)
+                } else {
+                    scene.textures.clone()
+                };
+                let Scene {
+                    name,
+                    camera,
+                    meshes,
+                    textures: _,
+                    glass,
+                    background,
+                    medium_ior,
+                    fresnel,
+                } = scene;
+                let scene = Scene {
+                    name: name.clone(),
+                    camera: *camera,
+                    meshes: meshes.clone(),
+                    textures,
+                    glass: glass.clone(),
+                    background: *background,
+                    medium_ior: *medium_ior,
+                    fresnel: *fresnel,
+                };
+                self.replace_view(view, scene);
+                Ok(())
+            }
+            Err(e) => {
+                self.scene = Some(old);
+                Err(e)
+            }
+        }
+    }
+
+    /// Takes the new view, the classes hidden in the last one hidden in it too (a slot is a
+    /// view's: matched by label).
+    fn replace_view(&mut self, mut view: Renderer, scene: Scene) {
+        let hidden: Vec<String> = self
+            .slots()
+            .into_iter()
+            .filter(|s| s.active && !s.visible)
+            .map(|s| s.label)
+            .collect();
+        for s in view.slots() {
+            if hidden.contains(&s.label) {
+                view.set_visible(s.slot, false);
+            }
+        }
+        view.scene = Some(scene);
+        *self = view;
+    }
+
+    /// The options it renders with.
+    pub fn options(&self) -> &RenderOptions {
+        &self.opts
     }
 
     /// Runs one frame on the GPU, in one command buffer and one submit, and waits for it. Only
