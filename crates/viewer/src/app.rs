@@ -331,6 +331,7 @@ impl App {
             generation: self.generation,
             scene: Arc::new(scene),
             opts: self.options(size),
+            preview: self.interacting,
         };
         if self.tx.send(Command::Prepare(job)).is_ok() {
             self.sent = Some(want);
@@ -379,6 +380,9 @@ impl App {
                     self.ours = None;
                     self.flip = None;
                     self.gallery = None;
+                    if let Some(s) = &mut self.screenshot {
+                        s.record(p.prepare_ms, p.timing.wall_ms);
+                    }
                     self.shown = Some(p);
                     if self.message.as_ref().is_some_and(|m| !m.1) {
                         self.message = None;
@@ -800,6 +804,11 @@ impl App {
         let radius = self.bounds.1;
         let mut moved = false;
         let mut orbit = self.orbit.unwrap_or(self.home);
+        let ready = self.shown.is_some() && !self.pending;
+        if let Some(yaw) = self.screenshot.as_mut().and_then(|s| s.turn(ready)) {
+            orbit.yaw += yaw;
+            moved = true;
+        }
         if response.dragged() {
             let d = response.drag_delta();
             let pan = response.dragged_by(egui::PointerButton::Secondary)
@@ -834,7 +843,7 @@ impl App {
         if response.double_clicked() || ui.input(|i| i.key_pressed(egui::Key::R)) {
             self.orbit = None;
         }
-        self.interacting = response.dragged();
+        self.interacting = response.dragged() || self.screenshot.as_ref().is_some_and(|s| s.orbiting());
         self.request(size_px);
         // The image, pixel for pixel at the top left of the area.
         let origin = egui::pos2(

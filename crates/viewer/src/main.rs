@@ -35,6 +35,10 @@ struct Args {
     /// The frames to render before the screenshot.
     #[arg(long, default_value_t = 3)]
     frames: u32,
+    /// With --screenshot: first turn the camera this many times (half a degree each, as a drag
+    /// does, each as soon as the last view is shown) and record the views shown per second.
+    #[arg(long, default_value_t = 0)]
+    orbit: u32,
     /// Mix this much of the class map (0 to 1) into the image.
     #[arg(long)]
     overlay: Option<f32>,
@@ -109,7 +113,7 @@ fn main() {
                 .clone()
                 .unwrap_or_else(|| vitreous_render::assets::DEFAULT_SCENE.into());
             let (s, o) = screenshot::Screenshot::new(p.clone(), scene, args.frames);
-            (Some(s), Some(o))
+            (Some(s.with_orbit(args.orbit)), Some(o))
         }
         None => (None, None),
     };

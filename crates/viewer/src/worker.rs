@@ -17,6 +17,9 @@ pub struct Job {
     pub scene: Arc<Scene>,
     /// How to render.
     pub opts: RenderOptions,
+    /// A view while the camera moves: the class shares are not read back (a read-back of the
+    /// class map and a pass over it, 0.3 s a view at 900 x 750 on lavapipe).
+    pub preview: bool,
 }
 
 /// What the UI asks of the render thread.
@@ -251,7 +254,11 @@ fn prepare_view(
     let renderer = &cur.renderer;
     let timing = renderer.frame(gpu).map_err(err)?;
     cur.presenter.run(gpu, overlay).map_err(err)?;
-    let shares = renderer.shares(gpu).map_err(err)?;
+    let shares = if job.preview {
+        Vec::new()
+    } else {
+        renderer.shares(gpu).map_err(err)?
+    };
     Ok(Prepared {
         generation: job.generation,
         view: cur.presenter.view().clone(),

@@ -192,4 +192,50 @@ fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
     );
     // Measured 2026-12-16 at 580 x 550 on lavapipe: FLIP 0.00576; about 1.3 times it.
     assert!(t.flip_mean <= 0.0075, "FLIP {} against the tracer", t.flip_mean);
+
+    // A scripted orbit (--orbit): the camera turns, each view prepared on the same renderer, and
+    // the run records its views per second.
+    let turned = dir.join("orbit.png");
+    let (status, err) = viewer(
+        &[
+            "--screenshot".as_ref(),
+            turned.as_os_str(),
+            "--scene".as_ref(),
+            scene_name.as_ref(),
+            "--orbit".as_ref(),
+            "4".as_ref(),
+            "--size".as_ref(),
+            "960x600".as_ref(),
+        ],
+        &dir.join("settings.json"),
+    );
+    assert!(status.success(), "the orbiting viewer failed: {status}: {err}");
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(turned.with_extension("json")).unwrap()).unwrap();
+    let orbit = &info["orbit"];
+    eprintln!("scripted orbit: {orbit}");
+    assert_eq!(orbit["views"], 4, "{info}");
+    let seconds = orbit["seconds"].as_f64().unwrap();
+    let rate = orbit["views_per_second"].as_f64().unwrap();
+    assert!(seconds > 0.0 && (rate * seconds - 4.0).abs() < 1e-6, "{orbit}");
+    assert!(orbit["prepare_ms_median"].as_f64().unwrap() > 0.0, "{orbit}");
+    // The view turned: the scene area is not the first run's.
+    let after = image::open(&turned).unwrap().to_rgba8();
+    let mut turned_crop = Vec::with_capacity((w * h * 4) as usize);
+    for j in y..y + h {
+        for i in x..x + w {
+            turned_crop.extend(after.get_pixel(i, j).0);
+        }
+    }
+    let moved = compare::compare(
+        compare::Rgba8::new(&crop, w, h),
+        compare::Rgba8::new(&turned_crop, w, h),
+    )
+    .unwrap();
+    assert!(
+        moved.flip_mean > 1e-3,
+        "the orbit did not turn the view: FLIP {}",
+        moved.flip_mean
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
