@@ -468,7 +468,7 @@ impl Raster {
                 });
                 // Only the triangles that can land in the tile: every corner with a path
                 // through the class and on the class's side of the glass, and the virtual
-                // triangle's pixels (2 of margin, for the shooting's refinement) meeting the tile.
+                // triangle's pixels (2 of margin) meeting the tile.
                 for &(first, end, texture) in ranges {
                     let start = tri_list.len() as u32;
                     tri_list.extend(

@@ -8,7 +8,7 @@
 //!   compute pass, the others by the core on the CPU), each class layer's tile of the atlas
 //!   (`atlas.rs`) and the triangles that can land in it. [`Renderer::prepare_stages`] times each step.
 //! - Frame ([`Renderer::frame`]): one command buffer and one submit, running only what changed:
-//!   the refinement of the curved classes by shooting (first frame), one render pass per atlas
+//!   one render pass per atlas
 //!   page drawing every shown class's virtual meshes into its tile, and one compositing pass that
 //!   adds each pixel's classes' layers weighted by the class's share of its eye ray.
 use std::time::Instant;
@@ -20,7 +20,7 @@ use super::prepare;
 use super::raster::Raster;
 use super::solve::{StackClass, StackSolver};
 use super::{Gpu, GpuError};
-use crate::scene::{Primitive, Scene};
+use crate::scene::Scene;
 
 /// Where the virtual vertices of the stack classes are solved.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -61,8 +61,7 @@ pub struct RenderOptions {
     /// classification of the sample's eye ray; `true` per vertex, from the solver's path at each
     /// vertex, interpolated across the triangles (the classification then only masks).
     pub vertex_fresnel: bool,
-    /// The GPU solvers' iteration budget per frame (Newton steps of the stack solver, and at most
-    /// as many Gauss-Newton steps of the shooting solver; default 64, in effect until converged).
+    /// The stack solver's budget of Newton steps (default 64, in effect until converged).
     pub max_iterations: u32,
     /// The largest number of events of a drawn class, 1 to 8 (default 8). Up to 4 (the listing's
     /// depth: every class of the chapter's figures) every class is listed; above, a box's deeper
@@ -238,7 +237,6 @@ fn prepare(
         weights,
         slots,
     } = prepare::classify_view(gpu, scene, opts.max_events, w, h, &mut laps)?;
-    let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     if slots.len() > MAX_SLOTS {
         return Err(GpuError::Limits(format!(
@@ -393,27 +391,10 @@ fn prepare(
     };
     let pts: Vec<[f32; 4]> = rel.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
     let data: Vec<f32> = stack.iter().flat_map(|c| c.0).collect();
-    // The other classes (curved glass, a box's non-parallel chains) are refined on the GPU in a
-    // frame by shooting, from the core's answers.
-    let shoot_classes: Vec<super::solve::ShootClass> = (1..n_slots - 1)
-        .filter(|&s| !on_gpu[s])
-        .filter_map(|s| {
-            let c = slots.class(s as u32)?;
-            super::solve::ShootClass::new(s as u32, c.prim, &c.key)
-        })
-        .collect();
+    // The other classes (curved glass, a box's non-parallel chains) take the core's answers as
+    // they are: exact and polished in f64 (a first frame's refinement by shooting in f32 moved no
+    // image: mean FLIP against the tracer the same to 1e-4 on every asset scene).
     let points_b = init("points", bytemuck::cast_slice(&pts));
-    let shoot = (!shoot_classes.is_empty()).then(|| {
-        let data: Vec<u32> = shoot_classes.iter().flat_map(|c| c.0).collect();
-        let prim_data: Vec<super::classify::PrimU> =
-            prims.iter().map(|p| super::classify::prim_u(p, eye)).collect();
-        ShootFrame {
-            solver: super::solve::ShootSolver::new(gpu, &prims),
-            data: init("shoot classes", bytemuck::cast_slice(&data)),
-            prims: init("primitives", bytemuck::cast_slice(&prim_data)),
-            classes: shoot_classes.len() as u32,
-        }
-    });
     laps.lap("solver set-up");
     let compute = (!stack.is_empty()).then(|| StackFrame {
         solver,
@@ -455,15 +436,6 @@ fn prepare(
     if compute.is_some() && opts.mode == Mode::Compute {
         shaders.push("stack.wgsl".into());
     }
-    if shoot.is_some() && opts.mode == Mode::Compute {
-        let k = super::classify::kinds(&prims);
-        let names: Vec<&str> = ["box", "cylinder", "ball"]
-            .into_iter()
-            .zip(k)
-            .filter_map(|(n, has)| has.then_some(n))
-            .collect();
-        shaders.push(format!("shoot.wgsl [{}]", names.join(", ")));
-    }
     shaders.push(
         if vertex_mode.is_some() {
             "mesh_solve.wgsl"
@@ -473,7 +445,6 @@ fn prepare(
         .into(),
     );
     shaders.push("composite.wgsl".into());
-    let shoot_now = shoot.is_some() && opts.mode == Mode::Compute;
     Ok(Renderer {
         scene: None,
         opts: *opts,
@@ -485,7 +456,6 @@ fn prepare(
         tessellated,
         init_ms: solve_ms + classify_ms,
         compute,
-        shoot,
         points: points_b,
         shaders,
         left_out: left_out(scene, opts.max_events),
@@ -495,10 +465,9 @@ fn prepare(
         out: (opts.width, opts.height),
         timer: super::timer::Timer::new(gpu),
         laps,
-        // The stack classes are solved; the shooting refines from the core's answers.
+        // The stack classes are solved by the preparation.
         stale: Stale {
             stack: false.into(),
-            shoot: shoot_now.into(),
             raster: true.into(),
         },
     })
@@ -519,14 +488,6 @@ fn left_out(scene: &Scene, max_events: usize) -> Vec<String> {
         out.push("paths that meet two primitives (one piece of glass seen in or through another)".into());
     }
     out
-}
-
-/// The refinement of the other classes by shooting (a frame's compute pass).
-struct ShootFrame {
-    solver: super::solve::ShootSolver,
-    data: wgpu::Buffer,
-    prims: wgpu::Buffer,
-    classes: u32,
 }
 
 /// The solve of the stack classes (a frame's compute pass, after [`Renderer::invalidate`]).
@@ -553,7 +514,6 @@ pub struct Renderer {
     tessellated: usize,
     init_ms: f64,
     compute: Option<StackFrame>,
-    shoot: Option<ShootFrame>,
     points: wgpu::Buffer,
     shaders: Vec<String>,
     left_out: Vec<String>,
@@ -648,8 +608,6 @@ pub struct FrameWork {
 struct Stale {
     /// The stack classes' solve.
     stack: std::sync::atomic::AtomicBool,
-    /// The refinement of the other classes by shooting.
-    shoot: std::sync::atomic::AtomicBool,
     /// The class layers and their compositing.
     raster: std::sync::atomic::AtomicBool,
 }
@@ -758,9 +716,9 @@ impl Renderer {
     }
 
     /// Runs one frame on the GPU, in one command buffer and one submit, and waits for it. Only
-    /// what changed since the last frame runs: the first frame of a renderer refines the
-    /// virtual vertices by shooting (the stack classes were solved by the preparation, with the
-    /// same budget) and draws the layers; a frame after [`Renderer::set_visible`] draws the layers;
+    /// what changed since the last frame runs: the first frame of a view draws the layers (every
+    /// virtual vertex was solved by the preparation); a frame after [`Renderer::set_visible`] draws
+    /// them again;
     /// a frame after nothing changed runs nothing ([`FrameWork`] counts what ran).
     pub fn frame(&self, gpu: &Gpu) -> Result<Timing, GpuError> {
         gpu.checked("a frame", || self.frame_unchecked(gpu, false))
@@ -781,7 +739,6 @@ impl Renderer {
         use std::sync::atomic::Ordering::Relaxed;
         let compute = self.mode == Mode::Compute;
         self.stale.stack.store(compute && self.compute.is_some(), Relaxed);
-        self.stale.shoot.store(compute && self.shoot.is_some(), Relaxed);
         self.stale.raster.store(true, Relaxed);
     }
 
@@ -799,11 +756,7 @@ impl Renderer {
             .compute
             .as_ref()
             .filter(|_| self.stale.stack.swap(false, Relaxed) && compute);
-        let shoot = self
-            .shoot
-            .as_ref()
-            .filter(|_| self.stale.shoot.swap(false, Relaxed) && compute);
-        let solve = stack.is_some() || shoot.is_some();
+        let solve = stack.is_some();
         let raster = self.stale.raster.swap(false, Relaxed);
         let mut work = FrameWork::default();
         let mut enc = gpu
@@ -820,27 +773,7 @@ impl Renderer {
                 &c.data,
                 &self.raster.vv_b,
                 &c.slots,
-                self.timer
-                    .as_ref()
-                    .map(|t| t.compute_part(0, true, shoot.is_none())),
-            );
-            work.passes += 1;
-            work.dispatches += 1;
-        }
-        if let Some(s) = shoot {
-            s.solver.encode(
-                gpu,
-                &mut enc,
-                self.nv,
-                s.classes,
-                self.iterations.min(8),
-                &self.points,
-                &s.data,
-                &self.raster.vv_b,
-                &s.prims,
-                self.timer
-                    .as_ref()
-                    .map(|t| t.compute_part(0, stack.is_none(), true)),
+                self.timer.as_ref().map(|t| t.compute_part(0, true, true)),
             );
             work.passes += 1;
             work.dispatches += 1;
