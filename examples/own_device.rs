@@ -5,6 +5,10 @@
 //! `Presenter` averages the samples into an `Rgba8Unorm` texture of the output size, sRGB-encoded,
 //! which is what a program shows or copies.
 //!
+//! The program owns its loop: between frames it moves the camera (`Renderer::set_camera`, which
+//! prepares the new view and keeps the scene's textures and the targets, so the presenter made
+//! once stays valid), draws and presents.
+//!
 //! `cargo run --release --example own_device -- out.png`
 use vitreous::render::assets;
 use vitreous::render::gpu::render::{RenderOptions, Renderer};
@@ -30,12 +34,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         height: 240,
         ..RenderOptions::default()
     };
-    let renderer = Renderer::new(&gpu, &scene, &opts)?;
+    let mut renderer = Renderer::new(&gpu, &scene, &opts)?;
     let presenter = Presenter::new(&gpu, &renderer)?;
     let timing = renderer.frame(&gpu)?;
     // The frame at the output size, 2 x 2 samples averaged, no class overlay.
     presenter.run(&gpu, 0.0)?;
     println!("frame: {:.1} ms", timing.total_ms);
+    // The loop: the camera turns about the scene's centre by two degrees a frame.
+    let centre = vitreous::bench::target(&scene);
+    for step in 1..=3 {
+        let start = std::time::Instant::now();
+        let camera = vitreous::bench::orbit(&scene.camera, centre, (2.0 * step as f64).to_radians());
+        renderer.set_camera(&gpu, camera)?;
+        renderer.frame(&gpu)?;
+        presenter.run(&gpu, 0.0)?;
+        println!(
+            "turned {} degrees: view and frame {:.1} ms",
+            2 * step,
+            start.elapsed().as_secs_f64() * 1e3
+        );
+    }
 
     // The program's own render target, on the same device: copy the glass image into it.
     let size = wgpu::Extent3d {
