@@ -295,11 +295,12 @@ impl App {
         RenderOptions {
             width: size.0,
             height: size.1,
-            // While the view moves, a cheaper image (one sample per pixel, a coarser
-            // tessellation: fewer vertices to solve); the full one when it stops.
+            // While the view moves, a cheaper image (half the resolution, one sample per pixel,
+            // a coarser tessellation: fewer vertices to solve, its tolerance in the preview's
+            // pixels, 2 of the full image's at least); the full one when it stops.
             supersample: if self.interacting { 1 } else { st.supersample },
             tolerance: Some(if self.interacting {
-                (4.0 * st.tolerance).max(2.0)
+                (2.0 * st.tolerance).max(1.0)
             } else {
                 st.tolerance
             }),
@@ -788,16 +789,30 @@ impl App {
     }
 
     fn central(&mut self, ui: &mut egui::Ui) {
+        /// While the view moves, the image is rendered at half the resolution along each side (a
+        /// quarter of the pixels to classify and shade) and drawn at the area's size.
+        const PREVIEW_DIVISOR: f32 = 2.0;
         let avail = ui.available_rect_before_wrap();
         let ppp = ui.ctx().pixels_per_point();
         // The render's size is the area's, whatever is shown (side by side, both images are drawn
         // at half scale: the reference stays the view's).
         let width_pts = avail.width();
-        let div = self.settings.resolution_divisor.max(1) as f32;
-        let size_px = (
-            ((width_pts * ppp / div).floor() as u32).max(16),
-            ((avail.height() * ppp / div).floor() as u32).max(16),
-        );
+        let base_div = self.settings.resolution_divisor.max(1) as f32;
+        // While the view moves, a preview at PREVIEW_DIVISOR times fewer pixels a side.
+        let size_for = |preview: bool| {
+            let div = base_div * if preview { PREVIEW_DIVISOR } else { 1.0 };
+            (
+                ((width_pts * ppp / div).floor() as u32).max(16),
+                ((avail.height() * ppp / div).floor() as u32).max(16),
+            )
+        };
+        // The shown image's divisor: it fills the area whichever it is.
+        let div = base_div
+            * if self.shown.as_ref().is_some_and(|p| p.preview) {
+                PREVIEW_DIVISOR
+            } else {
+                1.0
+            };
         // Input: orbit with the primary button, pan with the secondary or middle one (or with
         // shift), zoom with the wheel; R or a double click resets the view.
         let response = ui.allocate_rect(avail, egui::Sense::click_and_drag());
@@ -844,7 +859,7 @@ impl App {
             self.orbit = None;
         }
         self.interacting = response.dragged() || self.screenshot.as_ref().is_some_and(|s| s.orbiting());
-        self.request(size_px);
+        self.request(size_for(self.interacting));
         // The image, pixel for pixel at the top left of the area.
         let origin = egui::pos2(
             (avail.min.x * ppp).round() / ppp,

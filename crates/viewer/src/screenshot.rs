@@ -140,7 +140,11 @@ impl Screenshot {
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             return;
         }
-        ctx.request_repaint();
+        // While a view is prepared the window waits for the render thread's report (which
+        // repaints it): a window repainting meanwhile would take a core from the preparation.
+        if ready || self.requested {
+            ctx.request_repaint();
+        }
         let Some(rect) = image.filter(|_| ready && !self.orbiting()) else {
             return;
         };

@@ -40,6 +40,8 @@ pub enum Command {
 pub struct Prepared {
     /// The job it answers.
     pub generation: u64,
+    /// A view while the camera moved (see [`Job::preview`]).
+    pub preview: bool,
     /// The presented texture's view (RGBA8, gamma-encoded).
     pub view: wgpu::TextureView,
     /// Its size.
@@ -261,6 +263,7 @@ fn prepare_view(
     };
     Ok(Prepared {
         generation: job.generation,
+        preview: job.preview,
         view: cur.presenter.view().clone(),
         size: renderer.size(),
         slots: renderer.slots(),
