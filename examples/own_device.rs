@@ -6,8 +6,8 @@
 //! which is what a program shows or copies.
 //!
 //! The program owns its loop: between frames it moves the camera (`Renderer::set_camera`, which
-//! prepares the new view and keeps the scene's textures and the targets, so the presenter made
-//! once stays valid), draws and presents.
+//! prepares the new view and keeps the scene's textures and the targets; `Presenter::follow` then
+//! takes the new view's class palette), draws and presents.
 //!
 //! `cargo run --release --example own_device -- out.png`
 use vitreous::render::assets;
@@ -35,7 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..RenderOptions::default()
     };
     let mut renderer = Renderer::new(&gpu, &scene, &opts)?;
-    let presenter = Presenter::new(&gpu, &renderer)?;
+    let mut presenter = Presenter::new(&gpu, &renderer)?;
     let timing = renderer.frame(&gpu)?;
     // The frame at the output size, 2 x 2 samples averaged, no class overlay.
     presenter.run(&gpu, 0.0)?;
@@ -46,6 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let start = std::time::Instant::now();
         let camera = vitreous::bench::orbit(&scene.camera, centre, (2.0 * step as f64).to_radians());
         renderer.set_camera(&gpu, camera)?;
+        presenter.follow(&gpu, &renderer)?;
         renderer.frame(&gpu)?;
         presenter.run(&gpu, 0.0)?;
         println!(

@@ -367,7 +367,7 @@ pub struct RenderArgs {
     /// classification only masks).
     #[arg(long, default_value = "pixel")]
     pub fresnel_weights: String,
-    /// The GPU solvers' iteration budget per frame (64: until converged).
+    /// The stack solver's budget of Newton steps (64: until converged).
     #[arg(long, default_value_t = 64)]
     pub iterations: u32,
     /// The largest number of events of a drawn class, 1 to 8 (up to 4 every class is listed;

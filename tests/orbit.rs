@@ -9,7 +9,7 @@ use vitreous::bench::{orbit, target};
 use vitreous::render::assets::builtin;
 use vitreous::render::compare::{ClassIds, GlassMask, Rgba8, compare};
 use vitreous::render::gpu::render::{RenderOptions, Renderer, render};
-use vitreous::render::gpu::{Backend, Gpu};
+use vitreous::render::gpu::{Backend, Gpu, Presenter};
 use vitreous::render::reference::{TraceOptions, Tracer};
 
 /// Per scene: the most mean FLIP over the image and inside the glass, for any view of the orbit
@@ -93,6 +93,7 @@ fn a_moved_camera_draws_what_a_new_renderer_draws() {
         let mut moved = Renderer::new(&gpu, &scene, &opts).unwrap();
         moved.frame(&gpu).unwrap();
         let texture = moved.texture().clone();
+        let mut presenter = Presenter::new(&gpu, &moved).unwrap();
         for deg in [10.0f64, -12.0] {
             let mut view = scene.clone();
             view.camera = orbit(&scene.camera, centre, deg.to_radians());
@@ -107,10 +108,20 @@ fn a_moved_camera_draws_what_a_new_renderer_draws() {
                 moved.image(&gpu).unwrap().rgba == fresh.rgba,
                 "{name} at {deg} degrees: the moved renderer's image is not a new renderer's"
             );
-            // The targets are kept (a presenter made for them stays valid).
+            // The targets are kept; the presenter made for the first view follows (its class
+            // map's palette is the new view's): it presents what a new presenter does.
             assert!(
                 moved.texture() == &texture,
                 "{name}: new targets for a moved camera"
+            );
+            presenter.follow(&gpu, &moved).unwrap();
+            presenter.run(&gpu, 1.0).unwrap();
+            let followed = presenter.read(&gpu).unwrap();
+            let new = Presenter::new(&gpu, &moved).unwrap();
+            new.run(&gpu, 1.0).unwrap();
+            assert!(
+                followed == new.read(&gpu).unwrap(),
+                "{name} at {deg}: the followed presenter's class map is not a new presenter's"
             );
         }
         // A hidden class stays hidden in the next view.

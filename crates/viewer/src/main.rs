@@ -37,7 +37,7 @@ struct Args {
     frames: u32,
     /// With --screenshot: first turn the camera this many times (half a degree each, as a drag
     /// does, each as soon as the last view is shown) and record the views shown per second.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, requires = "screenshot")]
     orbit: u32,
     /// Mix this much of the class map (0 to 1) into the image.
     #[arg(long)]

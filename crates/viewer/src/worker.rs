@@ -222,21 +222,17 @@ fn prepare_view(
     let reuse = if same_options { current.take() } else { None };
     let cur = match reuse {
         Some(mut cur) => {
-            let before = cur.renderer.texture().clone();
-            let moved = cur.renderer.set_scene(gpu, scene);
-            let kept_targets = cur.renderer.texture() == &before;
-            match moved {
-                Ok(()) if kept_targets => cur,
-                Ok(()) => Current {
-                    presenter: Presenter::new(gpu, &cur.renderer).map_err(err)?,
-                    ..cur
-                },
-                Err(e) => {
-                    // The renderer keeps its last view.
-                    *current = Some(cur);
-                    return Err(e.to_string());
-                }
+            // The presenter follows the new view (its class palette, its targets).
+            let moved = cur
+                .renderer
+                .set_scene(gpu, scene)
+                .and_then(|()| cur.presenter.follow(gpu, &cur.renderer));
+            if let Err(e) = moved {
+                // The renderer keeps its last view (or, had the presenter failed, the new one).
+                *current = Some(cur);
+                return Err(e.to_string());
             }
+            cur
         }
         None => {
             // The current view stays until the new one is made.

@@ -214,11 +214,21 @@ fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
         serde_json::from_str(&std::fs::read_to_string(turned.with_extension("json")).unwrap()).unwrap();
     let orbit = &info["orbit"];
     eprintln!("scripted orbit: {orbit}");
+    // The run turned and timed every view (the figures themselves come from no test).
     assert_eq!(orbit["views"], 4, "{info}");
-    let seconds = orbit["seconds"].as_f64().unwrap();
-    let rate = orbit["views_per_second"].as_f64().unwrap();
-    assert!(seconds > 0.0 && (rate * seconds - 4.0).abs() < 1e-6, "{orbit}");
+    assert!(orbit["seconds"].as_f64().unwrap() > 0.0, "{orbit}");
     assert!(orbit["prepare_ms_median"].as_f64().unwrap() > 0.0, "{orbit}");
+    let rect: Vec<u32> = info["image"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap() as u32)
+        .collect();
+    assert_eq!(
+        rect,
+        vec![x, y, w, h],
+        "the orbit run's image is not where the first run's was"
+    );
     // The view turned: the scene area is not the first run's.
     let after = image::open(&turned).unwrap().to_rgba8();
     let mut turned_crop = Vec::with_capacity((w * h * 4) as usize);
@@ -235,6 +245,21 @@ fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
     assert!(
         moved.flip_mean > 1e-3,
         "the orbit did not turn the view: FLIP {}",
+        moved.flip_mean
+    );
+    // And it is an image of the scene, not a blank or broken one: many colours, and about as far
+    // from the first view as a turn of two degrees makes it.
+    let mut colours: Vec<&[u8]> = turned_crop.chunks(4).collect();
+    colours.sort();
+    colours.dedup();
+    assert!(
+        colours.len() > 200,
+        "{} colours in the turned view",
+        colours.len()
+    );
+    assert!(
+        moved.flip_mean < 0.2,
+        "the turned view is far from the first: FLIP {}",
         moved.flip_mean
     );
     let _ = std::fs::remove_dir_all(&dir);

@@ -22,6 +22,7 @@ struct PresentU {
 /// The presentation of one renderer's frames (its output size and targets).
 pub struct Presenter {
     pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
     uniform: wgpu::Buffer,
     bind: wgpu::BindGroup,
     target: wgpu::Texture,
@@ -116,6 +117,43 @@ impl Presenter {
             multiview_mask: None,
             cache: None,
         });
+        let uniform = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("present"),
+            size: std::mem::size_of::<PresentU>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let (bind, colors) = Self::bind(gpu, &layout, &uniform, renderer);
+        let target = gpu.texture_2d(
+            "presented frame",
+            (w, h),
+            FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+        );
+        let view = target.create_view(&Default::default());
+        Self {
+            pipeline,
+            layout,
+            uniform,
+            bind,
+            target,
+            view,
+            ss: renderer.supersample(),
+            colors,
+        }
+    }
+
+    /// The bind group of a renderer's targets and of its view's class palette (slot + 1 to the
+    /// class map's colour of the slot's class), and the palette's length.
+    fn bind(
+        gpu: &Gpu,
+        layout: &wgpu::BindGroupLayout,
+        uniform: &wgpu::Buffer,
+        renderer: &Renderer,
+    ) -> (wgpu::BindGroup, u32) {
+        let dev = &gpu.device;
         // The palette per slot + 1: the class map's colours of the tracer's ids.
         let slots = renderer.slot_ids();
         let mut palette: Vec<[f32; 4]> = vec![[0.0, 0.0, 0.0, 1.0]];
@@ -129,12 +167,6 @@ impl Presenter {
             contents: bytemuck::cast_slice(&palette),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let uniform = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("present"),
-            size: std::mem::size_of::<PresentU>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let (accum, ids) = renderer.targets();
         let (accum_v, ids_v) = (
             accum.create_view(&Default::default()),
@@ -142,7 +174,7 @@ impl Presenter {
         );
         let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("present"),
-            layout: &layout,
+            layout,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -162,24 +194,25 @@ impl Presenter {
                 },
             ],
         });
-        let target = gpu.texture_2d(
-            "presented frame",
-            (w, h),
-            FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-        );
-        let view = target.create_view(&Default::default());
-        Self {
-            pipeline,
-            uniform,
-            bind,
-            target,
-            view,
-            ss: renderer.supersample(),
-            colors,
-        }
+        (bind, colors)
+    }
+
+    /// Follows the renderer's new view (after [`Renderer::set_camera`] or
+    /// [`Renderer::set_scene`]): a view numbers its classes' slots anew, so the class map's
+    /// palette is rebuilt, and the targets bound again; the pipeline and the presented texture
+    /// stay (a presenter of another output size is made again).
+    pub fn follow(&mut self, gpu: &Gpu, renderer: &Renderer) -> Result<(), GpuError> {
+        gpu.checked("the presentation", || {
+            let size = self.target.size();
+            if (size.width, size.height) != renderer.size() || self.ss != renderer.supersample() {
+                *self = Self::build(gpu, renderer);
+                return Ok(());
+            }
+            let (bind, colors) = Self::bind(gpu, &self.layout, &self.uniform, renderer);
+            self.bind = bind;
+            self.colors = colors;
+            Ok(())
+        })
     }
 
     /// The presented texture ([`FORMAT`], the renderer's output size).

@@ -2,15 +2,19 @@
 //!
 //! - Device: the pipelines, compiled once per [`Gpu`] (`pipelines.rs`) and shared by every
 //!   renderer made on it.
-//! - View ([`Renderer::new`], per camera and size): the class listing, the exact classification of
+//! - Scene: the scene's textures with their mip chains (`raster::SceneTextures`) and the targets,
+//!   kept by [`Renderer::set_camera`] and [`Renderer::set_scene`] (textures where they are the
+//!   same).
+//! - View ([`Renderer::new`], [`Renderer::set_camera`], [`Renderer::set_scene`]; per camera and
+//!   size): the class listing, the exact classification of
 //!   every sample's eye ray (a compute pass, read back to give slots only to the classes some ray
 //!   takes), the adaptive tessellation, the virtual vertices (the parallel-stack classes by a
 //!   compute pass, the others by the core on the CPU), each class layer's tile of the atlas
 //!   (`atlas.rs`) and the triangles that can land in it. [`Renderer::prepare_stages`] times each step.
 //! - Frame ([`Renderer::frame`]): one command buffer and one submit, running only what changed:
-//!   one render pass per atlas
-//!   page drawing every shown class's virtual meshes into its tile, and one compositing pass that
-//!   adds each pixel's classes' layers weighted by the class's share of its eye ray.
+//!   one render pass per atlas page drawing every shown class's virtual meshes into its tile, and
+//!   one compositing pass that adds each pixel's classes' layers weighted by the class's share of
+//!   its eye ray.
 use std::time::Instant;
 
 use vitreous_core::SolveOptions;
@@ -451,6 +455,7 @@ fn prepare(
         mode: opts.mode,
         raster,
         visible: slots.active.clone(),
+        hidden: Vec::new(),
         slots,
         classes,
         tessellated,
@@ -524,6 +529,8 @@ pub struct Renderer {
     timer: Option<super::timer::Timer>,
     /// Per slot, whether its layer is drawn: the active slots, less those hidden.
     visible: Vec<bool>,
+    /// The labels of the classes hidden ([`Renderer::set_visible`]), kept from view to view.
+    hidden: Vec<String>,
     /// The preparation's stages.
     laps: super::laps::Laps,
     /// What the next frame must run.
@@ -622,8 +629,9 @@ impl Renderer {
 
     /// Moves the camera: prepares the new view of the same scene, keeping what does not depend
     /// on the camera (the device's pipelines, the scene's textures and their mip chains, and the
-    /// targets, so that a [`super::Presenter`] made for this renderer stays valid), and hides the
-    /// classes that were hidden. The next [`Renderer::frame`] draws it. On an error (a camera that
+    /// targets), and hides the classes that were hidden (by label, whether or not the last view
+    /// showed them). A [`super::Presenter`] of this renderer then takes the new view with
+    /// [`super::Presenter::follow`] (a view numbers its classes anew). The next [`Renderer::frame`] draws it. On an error (a camera that
     /// [`Scene::validate`] refuses, a view that does not fit the device) the renderer keeps its
     /// last view.
     pub fn set_camera(&mut self, gpu: &Gpu, camera: crate::scene::Camera) -> Result<(), GpuError> {
@@ -692,20 +700,16 @@ impl Renderer {
         }
     }
 
-    /// Takes the new view, the classes hidden in the last one hidden in it too (a slot is a
-    /// view's: matched by label).
+    /// Takes the new view, the classes hidden so far hidden in it too (a slot is a view's: matched
+    /// by label).
     fn replace_view(&mut self, mut view: Renderer, scene: Scene) {
-        let hidden: Vec<String> = self
-            .slots()
-            .into_iter()
-            .filter(|s| s.active && !s.visible)
-            .map(|s| s.label)
-            .collect();
+        let hidden = std::mem::take(&mut self.hidden);
         for s in view.slots() {
             if hidden.contains(&s.label) {
                 view.set_visible(s.slot, false);
             }
         }
+        view.hidden = hidden;
         view.scene = Some(scene);
         *self = view;
     }
@@ -868,17 +872,22 @@ impl Renderer {
             .map(|s| SlotInfo {
                 slot: s,
                 id: self.slots.id(s),
-                label: if s == 0 {
-                    "direct".into()
-                } else if s == self.slots.background() {
-                    "background (light of no drawn class)".into()
-                } else {
-                    self.slots.class(s).map_or_else(String::new, |c| c.label.clone())
-                },
+                label: self.slot_label(s),
                 active: self.slots.active[s as usize],
                 visible: self.visible[s as usize],
             })
             .collect()
+    }
+
+    /// A slot's label: its class's, or the direct view's, or the background's.
+    fn slot_label(&self, s: u32) -> String {
+        if s == 0 {
+            "direct".into()
+        } else if s == self.slots.background() {
+            "background (light of no drawn class)".into()
+        } else {
+            self.slots.class(s).map_or_else(String::new, |c| c.label.clone())
+        }
     }
 
     /// Every kept class, the direct view first.
@@ -926,6 +935,12 @@ impl Renderer {
     pub fn set_visible(&mut self, slot: u32, visible: bool) {
         let s = slot as usize;
         if s < self.visible.len() {
+            // Remembered by label for the next views.
+            let label = self.slot_label(slot);
+            self.hidden.retain(|l| *l != label);
+            if !visible {
+                self.hidden.push(label);
+            }
             let v = visible && self.slots.active[s];
             if self.visible[s] != v {
                 self.visible[s] = v;

@@ -1,7 +1,7 @@
 // What `mesh.wgsl` and `mesh_solve.wgsl` share: the camera, the mesh, the texture, and a vertex
 // shader that draws the triangles of the index buffer (vertex_index) for one class slot at the
 // virtual vertices `vertex_of(i, slot)` gives. A triangle with a vertex that has no path through
-// the class (status > 0; below 0, the shooting kept its start) is dropped (placed outside the clip volume), and so is one with a vertex
+// the class (status > 0) is dropped (placed outside the clip volume), and so is one with a vertex
 // on the wrong side of solid glass: slot 0's w is 2 + p for a point inside solid primitive p,
 // which only a class of p that ends inside can show.
 //
