@@ -31,11 +31,18 @@
 //!
 //! let gpu = Gpu::new(Backend::Auto, None)?;
 //! let scene = assets::builtin("cube-graphics")?;
-//! let renderer = Renderer::new(&gpu, &scene, &RenderOptions { width: 640, height: 480, ..Default::default() })?;
+//! let mut renderer = Renderer::new(&gpu, &scene, &RenderOptions { width: 640, height: 480, ..Default::default() })?;
 //! renderer.frame(&gpu)?; // one submit
-//! let presenter = Presenter::new(&gpu, &renderer)?;
+//! let mut presenter = Presenter::new(&gpu, &renderer)?;
 //! presenter.run(&gpu, 0.0)?; // presenter.texture(): Rgba8Unorm at 640 x 480, to show or copy
 //! let frame = renderer.image(&gpu)?; // or read it back: sRGB bytes and each pixel's class
+//! // The program's loop: move the camera (the textures and targets are kept), draw, present.
+//! let mut camera = scene.camera;
+//! camera.eye.x += 0.01;
+//! renderer.set_camera(&gpu, camera)?;
+//! presenter.follow(&gpu, &renderer)?;
+//! renderer.frame(&gpu)?;
+//! presenter.run(&gpu, 0.0)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!

@@ -51,6 +51,17 @@ fn viewer(args: &[&std::ffi::OsStr], settings: &std::path::Path) -> (std::proces
     (status, std::fs::read_to_string(&err).unwrap_or_default())
 }
 
+/// The RGBA8 pixels of the rectangle `[x, y, w, h]` of a screenshot, row by row.
+fn crop_of(shot: &image::RgbaImage, [x, y, w, h]: [u32; 4]) -> Vec<u8> {
+    let mut crop = Vec::with_capacity((w * h * 4) as usize);
+    for j in y..y + h {
+        for i in x..x + w {
+            crop.extend(shot.get_pixel(i, j).0);
+        }
+    }
+    crop
+}
+
 #[test]
 fn a_bad_scene_fails_the_screenshot_with_its_reason() {
     if !on_path("xvfb-run") {
@@ -129,12 +140,7 @@ fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
         x + w <= ww && y + h <= wh && w >= 64 && h >= 64,
         "image at {r:?} in {ww} x {wh}"
     );
-    let mut crop = Vec::with_capacity((w * h * 4) as usize);
-    for j in y..y + h {
-        for i in x..x + w {
-            crop.extend(shot.get_pixel(i, j).0);
-        }
-    }
+    let crop = crop_of(&shot, [x, y, w, h]);
     let scene = assets::builtin(scene_name).unwrap();
     let ours = render(
         &gpu,
@@ -231,12 +237,7 @@ fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
     );
     // The view turned: the scene area is not the first run's.
     let after = image::open(&turned).unwrap().to_rgba8();
-    let mut turned_crop = Vec::with_capacity((w * h * 4) as usize);
-    for j in y..y + h {
-        for i in x..x + w {
-            turned_crop.extend(after.get_pixel(i, j).0);
-        }
-    }
+    let turned_crop = crop_of(&after, [x, y, w, h]);
     let moved = compare::compare(
         compare::Rgba8::new(&crop, w, h),
         compare::Rgba8::new(&turned_crop, w, h),
