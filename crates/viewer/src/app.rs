@@ -723,9 +723,17 @@ impl App {
                     ui.add_sized([200.0, 14.0], egui::Label::new(&s.label).truncate())
                         .on_hover_text(&s.label);
                 });
-                let (share, weight) = p.shares.get(s.slot as usize).copied().unwrap_or_default();
-                ui.label(format!("{:.1} %", 100.0 * share));
-                ui.label(format!("{weight:.3}"));
+                // A preview (the view moving) has no shares: a dash, not a zero.
+                match p.shares.get(s.slot as usize) {
+                    Some((share, weight)) => {
+                        ui.label(format!("{:.1} %", 100.0 * share));
+                        ui.label(format!("{weight:.3}"));
+                    }
+                    None => {
+                        ui.label("-");
+                        ui.label("-");
+                    }
+                }
                 ui.end_row();
             }
         });
