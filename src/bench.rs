@@ -197,14 +197,18 @@ pub fn bench_scene(
     };
     let centre = target(scene);
     let sweep = opts.sweep_deg.to_radians();
-    let view = |i: usize| -> Scene {
+    // Frame i's camera, and its scene (for the first view and the tracer).
+    let camera = |i: usize| {
         let t = if opts.frames > 1 {
             i as f64 / (opts.frames - 1) as f64 - 0.5
         } else {
             0.0
         };
+        orbit(&scene.camera, centre, sweep * t)
+    };
+    let view = |i: usize| -> Scene {
         let mut s = scene.clone();
-        s.camera = orbit(&scene.camera, centre, sweep * t);
+        s.camera = camera(i);
         s
     };
     let traced: Vec<usize> = {
@@ -227,9 +231,8 @@ pub fn bench_scene(
     let mut stages: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
     for i in 0..opts.frames {
         progress(&format!("{}: frame {}/{}", scene.name, i + 1, opts.frames));
-        let camera = view(i).camera;
         let start = Instant::now();
-        r.set_camera(gpu, camera)?;
+        r.set_camera(gpu, camera(i))?;
         let prepared = start.elapsed().as_secs_f64() * 1e3;
         let t = r.frame(gpu)?;
         frame_ms.push(start.elapsed().as_secs_f64() * 1e3);

@@ -243,14 +243,6 @@ pub(super) struct Kept {
     targets: Targets,
 }
 
-fn tex2d_size(w: u32, h: u32) -> wgpu::Extent3d {
-    wgpu::Extent3d {
-        width: w,
-        height: h,
-        depth_or_array_layers: 1,
-    }
-}
-
 /// The GPU objects of a frame, built once: pipelines, buffers, textures, targets.
 pub(super) struct Raster {
     pub(super) w: u32,
@@ -336,12 +328,12 @@ impl Raster {
         } else {
             hdr
         };
-        // A new camera keeps the targets of the same size (a presenter bound to them stays valid)
-        // and the scene's textures.
+        // A new view keeps the targets of the same size and format, and the scene's textures.
         let (targets, scene_textures) = match kept {
             Some(k) => (
-                Some(k.targets)
-                    .filter(|t| t.accum.size() == tex2d_size(w, h) && t.accum.format() == sum_format),
+                Some(k.targets).filter(|t| {
+                    (t.accum.width(), t.accum.height()) == (w, h) && t.accum.format() == sum_format
+                }),
                 k.textures,
             ),
             None => (None, None),

@@ -185,7 +185,8 @@ pub struct Frame {
 
 /// Renders a scene (its first glass primitive).
 pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, GpuError> {
-    let r = Renderer::new(gpu, scene, opts)?;
+    // One view, never moved: the renderer keeps no copy of the scene.
+    let r = gpu.checked("the preparation", || prepare(gpu, scene, opts, None))?;
     let t = r.frame(gpu)?;
     let mut f = r.image(gpu)?;
     f.classify_ms = t.classify_ms;
