@@ -181,3 +181,46 @@ fn a_moved_camera_draws_what_a_new_renderer_draws() {
         );
     }
 }
+
+/// An object that moves (the water tank's fish) and a camera that turns, frame after frame on one
+/// renderer through `set_scene`: each frame is what a new renderer of that scene draws.
+#[test]
+fn a_moving_object_draws_what_a_new_renderer_draws() {
+    let Some(gpu) = common::gpu() else { return };
+    let opts = RenderOptions {
+        width: 160,
+        height: 120,
+        ..RenderOptions::default()
+    };
+    let base = builtin("water-tank").unwrap();
+    let fish = base.meshes.iter().position(|m| m.name == "fish").unwrap();
+    let centre = target(&base);
+    let mut renderer = Renderer::new(&gpu, &base, &opts).unwrap();
+    renderer.frame(&gpu).unwrap();
+    let first = renderer.image(&gpu).unwrap().rgba;
+    let mut scene = base.clone();
+    for step in 1..=3 {
+        let offset = glam::DVec3::new(0.2 * step as f64, 0.05 * step as f64, 0.0);
+        for (p, rest) in scene.meshes[fish]
+            .positions
+            .iter_mut()
+            .zip(&base.meshes[fish].positions)
+        {
+            *p = *rest + offset;
+        }
+        scene.camera = orbit(&base.camera, centre, (3.0 * step as f64).to_radians());
+        renderer.set_scene(&gpu, &scene).unwrap();
+        renderer.frame(&gpu).unwrap();
+        let moved = renderer.image(&gpu).unwrap().rgba;
+        let fresh = render(&gpu, &scene, &opts).unwrap().rgba;
+        let differ = moved.iter().zip(&fresh).filter(|(a, b)| a != b).count();
+        assert!(
+            differ == 0,
+            "step {step}: {differ} bytes differ from a new renderer's image"
+        );
+        assert!(
+            moved != first,
+            "step {step}: the fish and the camera moved, the image did not"
+        );
+    }
+}

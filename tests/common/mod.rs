@@ -12,13 +12,18 @@ pub fn gpu() -> Option<Gpu> {
         }
         Err(e) if std::env::var_os("CI").is_some() => panic!("CI is set and there is no GPU: {e}"),
         Err(e) => {
-            // Straight to the process's stderr, not `eprintln!`: the test harness captures that and
-            // shows it only for a failing test, so a skip would pass as a plain `ok`.
-            let _ = writeln!(
-                std::io::stderr(),
-                "\n*** SKIPPED (the GPU checks): no GPU adapter: {e} ***\n"
-            );
+            skip(&format!("(the GPU checks): no GPU adapter: {e}"));
             None
         }
     }
+}
+
+/// Says loudly that a check did not run, and why; when `CI` is set, fails instead.
+pub fn skip(why: &str) {
+    if std::env::var_os("CI").is_some() {
+        panic!("CI is set and a check cannot run: {why}");
+    }
+    // Straight to the process's stderr, not `eprintln!`: the test harness captures that and
+    // shows it only for a failing test, so a skip would pass as a plain `ok`.
+    let _ = writeln!(std::io::stderr(), "\n*** SKIPPED {why} ***\n");
 }
