@@ -480,9 +480,8 @@ impl State {
     fn summary(&self) -> serde_json::Value {
         let median = |f: fn(&FrameTimes) -> f64| {
             // The first frame prepared its view in `Renderer::new`: the medians are the moving ones.
-            let mut v: Vec<f64> = self.times.iter().skip(1).map(f).collect();
-            v.sort_by(f64::total_cmp);
-            v.get(v.len() / 2).copied().unwrap_or(0.0)
+            let v: Vec<f64> = self.times.iter().skip(1).map(f).collect();
+            vitreous::stats::median(&v).unwrap_or(0.0)
         };
         serde_json::json!({
             "window": [self.config.width, self.config.height],

@@ -23,4 +23,4 @@ pub use vitreous_render as render;
 pub mod bench;
 pub mod fidelity;
 pub mod stability;
-pub mod stats;
+pub use vitreous_render::stats;

@@ -107,6 +107,7 @@ mod par;
 pub mod reference;
 mod scene;
 mod scene_builder;
+pub mod stats;
 
 pub use coplanar::{COPLANAR, Coplanar};
 pub use error::{OptionError, SceneError};

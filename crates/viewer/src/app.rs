@@ -7,16 +7,16 @@ use std::time::Instant;
 
 use egui::{Color32, RichText};
 use glam::DVec3;
-use vitreous_core::FresnelModel;
-use vitreous_render::gpu::render::{Mode, RenderOptions, Timing};
+use vitreous_render::gpu::render::{RenderOptions, Timing};
 use vitreous_render::{Scene, assets, classmap, compare};
 
+use crate::error::ViewerError;
 use crate::files::{self, Browser};
 use crate::glass_edit::{Edit, PRESETS};
 use crate::orbit::Orbit;
 use crate::reference::Trace;
 use crate::screenshot::Screenshot;
-use crate::settings::Settings;
+use crate::settings::{Fresnel, Settings, Solve};
 use crate::worker::{self, Command, Job, Prepared, Report};
 
 /// What the central area shows.
@@ -37,10 +37,10 @@ struct Want {
     eye: [u64; 3],
     forward: [u64; 3],
     edits: u64,
-    fresnel: String,
+    fresnel: Fresnel,
     max_events: usize,
     tolerance: u64,
-    mode: String,
+    mode: Solve,
     supersample: u32,
     /// The cheaper image drawn while the view moves.
     preview: bool,
@@ -69,7 +69,7 @@ pub struct App {
     source: String,
     /// The scene as edited (its camera replaced by the orbit's when the user moved).
     edits: Vec<Edit>,
-    edit_error: Option<String>,
+    edit_error: Option<ViewerError>,
     edit_count: u64,
     orbit: Option<Orbit>,
     home: Orbit,
@@ -103,14 +103,6 @@ fn bits(v: DVec3) -> [u64; 3] {
     [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]
 }
 
-fn fresnel_of(name: &str) -> FresnelModel {
-    match name {
-        "schlick" => FresnelModel::Schlick,
-        "off" => FresnelModel::Off,
-        _ => FresnelModel::Exact,
-    }
-}
-
 /// The centre and the radius of what a scene holds (meshes and glass).
 fn bounds(scene: &Scene) -> (DVec3, f64) {
     let mut lo = DVec3::splat(f64::INFINITY);
@@ -133,11 +125,8 @@ impl App {
         scene: Option<String>,
         screenshot: Option<Screenshot>,
         overlay: Option<f32>,
-    ) -> Result<Self, String> {
-        let rs = cc
-            .wgpu_render_state
-            .clone()
-            .ok_or("eframe started without its wgpu renderer")?;
+    ) -> Result<Self, ViewerError> {
+        let rs = cc.wgpu_render_state.clone().ok_or(ViewerError::NoRenderer)?;
         let info = rs.adapter.get_info();
         let adapter = format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type);
         let gpu = vitreous_render::gpu::Gpu::from_parts(rs.device.clone(), rs.queue.clone(), info);
@@ -163,14 +152,16 @@ impl App {
             Ok(s) => (s, settings.scene.clone(), None),
             Err(e) => {
                 let name = assets::DEFAULT_SCENE.to_string();
-                let s = assets::builtin(&name).map_err(|e| e.to_string())?;
+                let s = assets::builtin(&name)?;
                 settings.scene = name.clone();
-                (s, name, Some(e.to_string()))
+                (s, name, Some(e))
             }
         };
-        if let (Some(_), Some(e)) = (&screenshot, &load_error) {
-            return Err(e.clone());
-        }
+        let load_error = match (&screenshot, load_error) {
+            // A screenshot of another scene than the one asked for would be a wrong answer.
+            (Some(_), Some(e)) => return Err(e.into()),
+            (_, e) => e.map(|e| e.to_string()),
+        };
         let mut app = Self {
             saved: settings.clone(),
             settings,
@@ -255,11 +246,14 @@ impl App {
     }
 
     /// The scene to render: the edits applied, the view's camera.
-    fn scene(&self) -> Result<Scene, String> {
+    fn scene(&self) -> Result<Scene, ViewerError> {
         let mut s = self.base.clone();
-        s.fresnel = fresnel_of(&self.settings.fresnel);
+        s.fresnel = self.settings.fresnel.model();
         for (g, e) in s.glass.iter_mut().zip(&self.edits) {
-            g.primitive = e.apply(&g.primitive).map_err(|m| format!("{}: {m}", g.name))?;
+            g.primitive = e.apply(&g.primitive).map_err(|reason| ViewerError::Glass {
+                glass: g.name.clone(),
+                reason,
+            })?;
         }
         if let Some(o) = &self.orbit {
             s.camera = o.camera();
@@ -269,7 +263,7 @@ impl App {
             .iter()
             .find(|g| g.primitive.glass().contains(s.camera.eye))
         {
-            return Err(format!("the camera is inside the glass {:?}", g.name));
+            return Err(ViewerError::CameraInside(g.name.clone()));
         }
         Ok(s)
     }
@@ -281,10 +275,10 @@ impl App {
             eye: bits(scene.camera.eye),
             forward: bits(scene.camera.forward),
             edits: self.edit_count,
-            fresnel: st.fresnel.clone(),
+            fresnel: st.fresnel,
             max_events: st.max_events,
             tolerance: st.tolerance.to_bits(),
-            mode: st.mode.clone(),
+            mode: st.mode,
             supersample: st.supersample,
             preview: self.interacting,
         }
@@ -304,11 +298,7 @@ impl App {
             } else {
                 st.tolerance
             }),
-            mode: if st.mode == "vertex" {
-                Mode::Vertex
-            } else {
-                Mode::Compute
-            },
+            mode: st.mode.mode(),
             max_events: st.max_events,
             ..RenderOptions::default()
         }
@@ -389,7 +379,8 @@ impl App {
                         self.message = None;
                     }
                 }
-                Report::Failed { generation, message } => {
+                Report::Failed { generation, error } => {
+                    let message = error.to_string();
                     if generation == self.generation || generation == 0 {
                         self.pending = false;
                     }
@@ -479,7 +470,7 @@ impl App {
             }
             Some(Err(e)) => {
                 self.trace = None;
-                self.message = Some((e, true));
+                self.message = Some((e.to_string(), true));
             }
         }
     }
@@ -491,7 +482,7 @@ impl App {
         let scene = match self.scene() {
             Ok(s) => s,
             Err(e) => {
-                self.message = Some((e, true));
+                self.message = Some((e.to_string(), true));
                 return;
             }
         };
@@ -613,16 +604,16 @@ impl App {
                     self.check_coplanar();
                 }
                 if let Some(e) = &self.edit_error {
-                    ui.colored_label(Color32::LIGHT_RED, e);
+                    ui.colored_label(Color32::LIGHT_RED, e.to_string());
                 }
                 ui.separator();
                 ui.heading("Rendering");
                 let st = &mut self.settings;
                 egui::ComboBox::from_label("Fresnel")
-                    .selected_text(&st.fresnel)
+                    .selected_text(st.fresnel.name())
                     .show_ui(ui, |ui| {
-                        for f in ["exact", "schlick", "off"] {
-                            ui.selectable_value(&mut st.fresnel, f.to_string(), f);
+                        for f in Fresnel::ALL {
+                            ui.selectable_value(&mut st.fresnel, f, f.name());
                         }
                     });
                 ui.add(egui::Slider::new(&mut st.max_events, 1..=8).text("largest number of events"));
@@ -633,8 +624,8 @@ impl App {
                 );
                 ui.horizontal(|ui| {
                     ui.label("solve");
-                    ui.radio_value(&mut st.mode, "compute".to_string(), "compute pass");
-                    ui.radio_value(&mut st.mode, "vertex".to_string(), "vertex shader");
+                    ui.radio_value(&mut st.mode, Solve::Compute, "compute pass");
+                    ui.radio_value(&mut st.mode, Solve::Vertex, "vertex shader");
                 });
                 ui.add(egui::Slider::new(&mut st.supersample, 1..=4).text("supersampling"));
                 ui.add(egui::Slider::new(&mut st.resolution_divisor, 1..=4).text("resolution divisor"));

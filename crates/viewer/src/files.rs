@@ -1,6 +1,8 @@
 //! File > Open: a small browser of folders and `.gltf` / `.glb` files.
 use std::path::{Path, PathBuf};
 
+use crate::error::ViewerError;
+
 /// An entry of a folder listing.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Entry {
@@ -42,7 +44,7 @@ pub struct Browser {
     /// The folder shown.
     pub dir: PathBuf,
     /// Its entries, or why they could not be read.
-    pub entries: Result<Vec<Entry>, String>,
+    pub entries: Result<Vec<Entry>, ViewerError>,
     /// A path typed by the user.
     pub typed: String,
 }
@@ -50,7 +52,7 @@ pub struct Browser {
 impl Browser {
     /// A browser at `dir`.
     pub fn new(dir: PathBuf) -> Self {
-        let entries = list(&dir).map_err(|e| format!("{}: {e}", dir.display()));
+        let entries = list(&dir).map_err(ViewerError::io(&dir));
         let typed = dir.display().to_string();
         Self { dir, entries, typed }
     }
@@ -78,7 +80,7 @@ impl Browser {
             .max_height(320.0)
             .show(ui, |ui| match &self.entries {
                 Err(e) => {
-                    ui.colored_label(egui::Color32::LIGHT_RED, e);
+                    ui.colored_label(egui::Color32::LIGHT_RED, e.to_string());
                 }
                 Ok(entries) if entries.is_empty() => {
                     ui.weak("no folders or .gltf / .glb files here");

@@ -55,9 +55,9 @@ impl Edit {
     }
 
     /// `p` with these values (its position, orientation and medium kept), or why not.
-    pub fn apply(&self, p: &Primitive) -> Result<Primitive, String> {
+    pub fn apply(&self, p: &Primitive) -> Result<Primitive, vitreous_core::InvalidInput> {
         let d = self.dims;
-        let r = match p {
+        match p {
             Primitive::Cuboid(c) => {
                 Cuboid::new(c.center, c.axes, [d[0], d[1], d[2]], self.ior, c.n_medium).map(Primitive::Cuboid)
             }
@@ -70,8 +70,7 @@ impl Edit {
                 Cylinder::new(c.base, c.axis, d[0], d[1], wall, self.ior, c.n_medium).map(Primitive::Cylinder)
             }
             Primitive::Sphere(s) => Sphere::new(s.center, d[0], self.ior, s.n_medium).map(Primitive::Sphere),
-        };
-        r.map_err(|e| e.to_string())
+        }
     }
 }
 

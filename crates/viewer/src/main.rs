@@ -8,6 +8,7 @@
 #![forbid(unsafe_code)]
 
 mod app;
+mod error;
 mod files;
 mod glass_edit;
 mod orbit;

@@ -6,12 +6,14 @@ use std::sync::mpsc::Receiver;
 use vitreous_render::Scene;
 use vitreous_render::reference::{TraceOptions, Traced, Tracer};
 
+use crate::error::ViewerError;
+
 /// A trace under way.
 pub struct Trace {
     rows: Arc<AtomicU32>,
     cancel: Arc<AtomicBool>,
     height: u32,
-    done: Receiver<Result<Option<Traced>, String>>,
+    done: Receiver<Result<Option<Traced>, ViewerError>>,
 }
 
 impl Trace {
@@ -38,7 +40,7 @@ impl Trace {
                     ..TraceOptions::default()
                 };
                 let out = Tracer::new(&scene, opts)
-                    .map_err(|e| format!("the reference tracer refused the scene: {e}"))
+                    .map_err(ViewerError::from)
                     .map(|t| t.render_watched(&r, &c));
                 let _ = tx.send(out);
                 wake();
@@ -63,7 +65,7 @@ impl Trace {
     }
 
     /// The result once the trace has ended: `Ok(None)` when it was cancelled.
-    pub fn finished(&self) -> Option<Result<Option<Traced>, String>> {
+    pub fn finished(&self) -> Option<Result<Option<Traced>, ViewerError>> {
         self.done.try_recv().ok()
     }
 }

@@ -7,6 +7,8 @@
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
+use crate::error::ViewerError;
+
 /// How a screenshot run ended.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum Outcome {
@@ -46,10 +48,9 @@ struct ScriptedOrbit {
     frame_ms: Vec<f64>,
 }
 
+/// A median for the JSON and the log: 0 where nothing was measured.
 fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(0.0)
+    vitreous_render::stats::median(v).unwrap_or(0.0)
 }
 
 /// Radians of yaw per turn of a scripted orbit (half a degree: the small steps of a drag).
@@ -166,7 +167,7 @@ impl Screenshot {
                 if let Ok(mut g) = outcome.lock() {
                     *g = match result {
                         Ok(()) => Outcome::Saved,
-                        Err(e) => Outcome::Failed(e),
+                        Err(e) => Outcome::Failed(e.to_string()),
                     };
                 }
                 c.request_repaint();
@@ -186,15 +187,19 @@ fn save(
     img: &egui::ColorImage,
     rect: [u32; 4],
     orbit: &ScriptedOrbit,
-) -> Result<(), String> {
+) -> Result<(), ViewerError> {
     let [w, h] = img.size;
     let rgba: Vec<u8> = img
         .pixels
         .iter()
         .flat_map(|c| c.to_srgba_unmultiplied())
         .collect();
-    image::save_buffer(path, &rgba, w as u32, h as u32, image::ColorType::Rgba8)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    image::save_buffer(path, &rgba, w as u32, h as u32, image::ColorType::Rgba8).map_err(|source| {
+        ViewerError::Image {
+            path: path.to_path_buf(),
+            source,
+        }
+    })?;
     let mut info = serde_json::json!({
         "scene": scene,
         "window": [w, h],
@@ -209,5 +214,5 @@ fn save(
             "frame_ms_median": median(&orbit.frame_ms),
         });
     }
-    std::fs::write(sidecar(path), info.to_string()).map_err(|e| format!("{}: {e}", sidecar(path).display()))
+    std::fs::write(sidecar(path), info.to_string()).map_err(ViewerError::io(sidecar(path)))
 }

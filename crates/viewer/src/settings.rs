@@ -2,7 +2,75 @@
 //! `$XDG_CONFIG_HOME/vitreous/viewer.json`, else `~/.config/vitreous/viewer.json`.
 use std::path::{Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
+use vitreous_core::FresnelModel;
+use vitreous_render::gpu::render::Mode;
+
+/// The Fresnel model, as saved (`"exact"`, `"schlick"`, `"off"`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Fresnel {
+    /// Exact Fresnel weights.
+    #[default]
+    Exact,
+    /// Schlick's approximation.
+    Schlick,
+    /// No Fresnel weighting.
+    Off,
+}
+
+impl Fresnel {
+    /// Every choice, in the menu's order.
+    pub const ALL: [Fresnel; 3] = [Fresnel::Exact, Fresnel::Schlick, Fresnel::Off];
+
+    /// Its name in the menu and the file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fresnel::Exact => "exact",
+            Fresnel::Schlick => "schlick",
+            Fresnel::Off => "off",
+        }
+    }
+
+    /// The core's model.
+    pub fn model(self) -> FresnelModel {
+        match self {
+            Fresnel::Exact => FresnelModel::Exact,
+            Fresnel::Schlick => FresnelModel::Schlick,
+            Fresnel::Off => FresnelModel::Off,
+        }
+    }
+}
+
+/// Where the virtual vertices are solved, as saved (`"compute"`, `"vertex"`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solve {
+    /// In a compute pass before the layers.
+    #[default]
+    Compute,
+    /// In the vertex shader of each layer.
+    Vertex,
+}
+
+impl Solve {
+    /// The renderer's mode.
+    pub fn mode(self) -> Mode {
+        match self {
+            Solve::Compute => Mode::Compute,
+            Solve::Vertex => Mode::Vertex,
+        }
+    }
+}
+
+/// A field's saved value, or its default where the file holds something it cannot be (an unknown
+/// name, a value of another type): one bad field does not cost the others.
+fn or_default<'de, D: Deserializer<'de>, T: serde::de::DeserializeOwned + Default>(
+    d: D,
+) -> Result<T, D::Error> {
+    let value = serde_json::Value::deserialize(d)?;
+    Ok(serde_json::from_value(value).unwrap_or_default())
+}
 
 /// What the user chose, as saved.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -10,14 +78,16 @@ use serde::{Deserialize, Serialize};
 pub struct Settings {
     /// A built-in scene's name, or a `.gltf` / `.glb` path.
     pub scene: String,
-    /// `exact`, `schlick` or `off`.
-    pub fresnel: String,
+    /// The Fresnel model.
+    #[serde(deserialize_with = "or_default")]
+    pub fresnel: Fresnel,
     /// The largest number of events, 1 to 8.
     pub max_events: usize,
     /// The tessellation tolerance, pixels.
     pub tolerance: f64,
-    /// `compute` or `vertex`.
-    pub mode: String,
+    /// Where the virtual vertices are solved.
+    #[serde(deserialize_with = "or_default")]
+    pub mode: Solve,
     /// Samples per pixel along each axis, 1 to 4.
     pub supersample: u32,
     /// How much of the class map is mixed into the image, 0 to 1.
@@ -32,10 +102,10 @@ impl Default for Settings {
     fn default() -> Self {
         Self {
             scene: vitreous_render::assets::DEFAULT_SCENE.into(),
-            fresnel: "exact".into(),
+            fresnel: Fresnel::Exact,
             max_events: 8,
             tolerance: 0.5,
-            mode: "compute".into(),
+            mode: Solve::Compute,
             supersample: 2,
             overlay: 0.0,
             resolution_divisor: 1,
@@ -83,12 +153,6 @@ impl Settings {
     /// The settings with every value brought into its range.
     pub fn sanitized(mut self) -> Self {
         let d = Self::default();
-        if !["exact", "schlick", "off"].contains(&self.fresnel.as_str()) {
-            self.fresnel = d.fresnel;
-        }
-        if !["compute", "vertex"].contains(&self.mode.as_str()) {
-            self.mode = d.mode;
-        }
         self.max_events = self.max_events.clamp(1, 8);
         if !(self.tolerance.is_finite() && self.tolerance >= 0.05) {
             self.tolerance = d.tolerance;
@@ -122,10 +186,10 @@ mod tests {
         let path = tmp("round-trip");
         let s = Settings {
             scene: "water-tank".into(),
-            fresnel: "schlick".into(),
+            fresnel: Fresnel::Schlick,
             max_events: 3,
             tolerance: 2.0,
-            mode: "vertex".into(),
+            mode: Solve::Vertex,
             supersample: 1,
             overlay: 0.25,
             resolution_divisor: 2,
@@ -149,14 +213,26 @@ mod tests {
         // Out-of-range values are brought back; missing fields take their defaults.
         std::fs::write(
             &path,
-            r#"{"max_events": 99, "tolerance": -1, "fresnel": "sometimes", "overlay": 7}"#,
+            r#"{"max_events": 99, "tolerance": -1, "fresnel": "sometimes", "mode": 3, "overlay": 7, "supersample": 2}"#,
         )
         .unwrap();
         let (s, _) = Settings::load(&path);
         assert_eq!(s.max_events, 8);
         assert_eq!(s.tolerance, 0.5);
-        assert_eq!(s.fresnel, "exact");
+        assert_eq!(s.fresnel, Fresnel::Exact);
         assert_eq!(s.overlay, 1.0);
+        assert_eq!(s.mode, Solve::Compute);
         assert_eq!(s.scene, Settings::default().scene);
+        // The names in the file are the menu's.
+        let text = serde_json::to_string(&Settings {
+            fresnel: Fresnel::Off,
+            mode: Solve::Vertex,
+            ..Settings::default()
+        })
+        .unwrap();
+        assert!(
+            text.contains(r#""fresnel":"off""#) && text.contains(r#""mode":"vertex""#),
+            "{text}"
+        );
     }
 }

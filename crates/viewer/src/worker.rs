@@ -8,6 +8,8 @@ use vitreous_render::Scene;
 use vitreous_render::gpu::render::{RenderOptions, Renderer, SlotInfo, Timing};
 use vitreous_render::gpu::{Gpu, Presenter, prepare};
 
+use crate::error::ViewerError;
+
 /// A view to prepare.
 #[derive(Clone)]
 pub struct Job {
@@ -74,8 +76,8 @@ pub enum Report {
     Failed {
         /// The job.
         generation: u64,
-        /// Why, in one line.
-        message: String,
+        /// Why.
+        error: ViewerError,
     },
     /// A frame was drawn again (after a change of the visible layers).
     Drawn(Timing),
@@ -136,7 +138,7 @@ fn run(gpu: &Gpu, current: &mut Option<Current>, overlay: &mut f32, c: Command) 
             let generation = job.generation;
             Some(match prepare_view(gpu, current, job, *overlay) {
                 Ok(prepared) => Report::Ready(Box::new(prepared)),
-                Err(message) => Report::Failed { generation, message },
+                Err(error) => Report::Failed { generation, error },
             })
         }
         Command::Overlay(o) => {
@@ -145,7 +147,7 @@ fn run(gpu: &Gpu, current: &mut Option<Current>, overlay: &mut f32, c: Command) 
             cur.overlay = o;
             cur.presenter.run(gpu, o).err().map(|e| Report::Failed {
                 generation: 0,
-                message: e.to_string(),
+                error: e.into(),
             })
         }
         Command::Visible(v) => {
@@ -161,7 +163,7 @@ fn run(gpu: &Gpu, current: &mut Option<Current>, overlay: &mut f32, c: Command) 
                 Ok(t) => Report::Drawn(t),
                 Err(e) => Report::Failed {
                     generation: 0,
-                    message: e.to_string(),
+                    error: e.into(),
                 },
             })
         }
@@ -177,7 +179,7 @@ fn run(gpu: &Gpu, current: &mut Option<Current>, overlay: &mut f32, c: Command) 
                 ),
                 Err(e) => Report::Failed {
                     generation: 0,
-                    message: e.to_string(),
+                    error: e.into(),
                 },
             })
         }
@@ -197,7 +199,7 @@ fn run(gpu: &Gpu, current: &mut Option<Current>, overlay: &mut f32, c: Command) 
                 Ok(rgba) => Report::Image(rgba, cur.renderer.size()),
                 Err(e) => Report::Failed {
                     generation: 0,
-                    message: e.to_string(),
+                    error: e.into(),
                 },
             })
         }
@@ -212,10 +214,9 @@ fn prepare_view(
     current: &mut Option<Current>,
     job: Job,
     overlay: f32,
-) -> Result<Prepared, String> {
+) -> Result<Prepared, ViewerError> {
     let scene = &job.scene;
-    let pruned = prepare::pruned_classes(scene, job.opts.max_events).map_err(|e| e.to_string())?;
-    let err = |e: vitreous_render::gpu::GpuError| e.to_string();
+    let pruned = prepare::pruned_classes(scene, job.opts.max_events)?;
     let same_options = current
         .as_ref()
         .is_some_and(|c| c.renderer.options() == &job.opts);
@@ -230,7 +231,7 @@ fn prepare_view(
             if let Err(e) = moved {
                 // The renderer keeps its last view (or, had the presenter failed, the new one).
                 *current = Some(cur);
-                return Err(e.to_string());
+                return Err(e.into());
             }
             cur
         }
@@ -244,18 +245,18 @@ fn prepare_view(
                     presenter,
                     overlay,
                 },
-                Err(e) => return Err(e.to_string()),
+                Err(e) => return Err(e.into()),
             }
         }
     };
     let cur = current.insert(Current { overlay, ..cur });
     let renderer = &cur.renderer;
-    let timing = renderer.frame(gpu).map_err(err)?;
-    cur.presenter.run(gpu, overlay).map_err(err)?;
+    let timing = renderer.frame(gpu)?;
+    cur.presenter.run(gpu, overlay)?;
     let shares = if job.preview {
         Vec::new()
     } else {
-        renderer.shares(gpu).map_err(err)?
+        renderer.shares(gpu)?
     };
     Ok(Prepared {
         generation: job.generation,

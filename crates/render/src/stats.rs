@@ -1,5 +1,5 @@
-//! The statistics the tool reports: one definition of a median, used by the bench, `render
-//! --repeat` and the report.
+//! The statistics vitreous reports: one definition of a median and a percentile, used by the
+//! command line's bench, `render --repeat` and report, and by the viewer's scripted orbit.
 
 /// The `p` quantile of `v` by nearest rank (`p` in `[0, 1]`): the smallest value that at least a
 /// fraction `p` of the values do not exceed; `None` for an empty list. NaNs sort last.
