@@ -305,18 +305,30 @@ fn prepare(
             on_gpu[k + 1] = true;
         }
     }
-    // With the frame's budget: the frame would solve them to the same answer.
-    let solved = solver.solve(gpu, &stack, &rel, opts.max_iterations)?;
+    // The adaptive tessellation solved every vertex of every drawn class in f64 (the stack
+    // classes by the same extended solve as the GPU's): those answers are taken as they are.
+    // Without it (no tolerance), the stack classes are solved on the GPU (one dispatch, with the
+    // frame's budget) and read back.
+    let known_all = meshes.known.len() == nv;
+    let solved = if known_all || stack.is_empty() {
+        Vec::new()
+    } else {
+        solver.solve(gpu, &stack, &rel, opts.max_iterations)?
+    };
     laps.lap("stack solve");
+    // Whose answers the layers draw: the GPU's where it solved them (the compute pass here, or
+    // the vertex shader every frame in vertex mode), else the core's.
+    for flag in on_gpu.iter_mut() {
+        *flag &= !known_all || opts.mode == Mode::Vertex;
+    }
     let mut next_stack = 0;
     for (k, &ki) in slots.of_slot.iter().enumerate() {
-        if on_gpu[k + 1] {
+        if on_gpu[k + 1] && !known_all {
             vv.extend_from_slice(&solved[next_stack * nv..(next_stack + 1) * nv]);
             next_stack += 1;
         } else {
             let known = |i: usize| meshes.known[i][k];
-            let known: Option<&(dyn Fn(usize) -> Option<glam::DVec3> + Sync)> =
-                (meshes.known.len() == nv).then_some(&known);
+            let known: Option<&(dyn Fn(usize) -> Option<glam::DVec3> + Sync)> = known_all.then_some(&known);
             vv.extend(prepare::solve_on_cpu(
                 scene,
                 &slots.kept[ki],
