@@ -612,28 +612,37 @@ pub fn tessellate_meshes(
     // adaptive tessellation refines a class's image only where some pixel shows it.
     const CELL: u32 = 4;
     let (gw, gh) = (width.div_ceil(CELL), height.div_ceil(CELL));
-    let mut cover = vec![false; drawn.len() * (gw * gh) as usize];
+    // The cells each class has weight in (a cell once, however many of its samples show it),
+    // then each such cell grown by its 8 neighbours.
+    let cells = (gw * gh) as usize;
+    let mut seen = vec![false; drawn.len() * cells];
     for (k, chunk) in weights.chunks_exact(PARTS).enumerate() {
-        let (x, y) = (k as u32 % width / CELL, k as u32 / width / CELL);
+        let cell = ((k as u32 / width / CELL) * gw + k as u32 % width / CELL) as usize;
         for &e in chunk {
             let s = (e >> 16) as usize;
             if e != u32::MAX && (e & 0xffff) > 0 && (1..=drawn.len()).contains(&s) {
-                for (dx, dy) in [
-                    (0, 0),
-                    (-1, 0),
-                    (1, 0),
-                    (0, -1),
-                    (0, 1),
-                    (-1, -1),
-                    (1, 1),
-                    (-1, 1),
-                    (1, -1),
-                ] {
-                    let (cx, cy) = (x as i64 + dx, y as i64 + dy);
-                    if cx >= 0 && cy >= 0 && cx < gw as i64 && cy < gh as i64 {
-                        cover[(s - 1) * (gw * gh) as usize + (cy as u32 * gw + cx as u32) as usize] = true;
-                    }
-                }
+                seen[(s - 1) * cells + cell] = true;
+            }
+        }
+    }
+    let mut cover = vec![false; drawn.len() * cells];
+    for (i, _) in seen.iter().enumerate().filter(|(_, on)| **on) {
+        let (c, cell) = (i / cells, (i % cells) as u32);
+        let (x, y) = ((cell % gw) as i64, (cell / gw) as i64);
+        for (dx, dy) in [
+            (0, 0),
+            (-1, 0),
+            (1, 0),
+            (0, -1),
+            (0, 1),
+            (-1, -1),
+            (1, 1),
+            (-1, 1),
+            (1, -1),
+        ] {
+            let (cx, cy) = (x + dx, y + dy);
+            if cx >= 0 && cy >= 0 && cx < gw as i64 && cy < gh as i64 {
+                cover[c * cells + (cy as u32 * gw + cx as u32) as usize] = true;
             }
         }
     }
@@ -643,7 +652,7 @@ pub fn tessellate_meshes(
             && y >= 0.0
             && x < gw as f64
             && y < gh as f64
-            && cover[c * (gw * gh) as usize + (y as u32 * gw + x as u32) as usize]
+            && cover[c * cells + (y as u32 * gw + x as u32) as usize]
     };
     let mut out = Meshes {
         positions: Vec::new(),
