@@ -51,6 +51,18 @@ struct DrawU {
     to_tile: [f32; 4],
 }
 
+/// Where a virtual vertex of a slot lands, for the culling of a layer's triangles.
+#[derive(Clone, Copy)]
+enum Corner {
+    /// No path through the slot's class, or the vertex is on the wrong side of the glass: no
+    /// triangle of it is drawn.
+    Off,
+    /// Behind the eye: its triangle may cross the view.
+    Behind,
+    /// In pixels.
+    At(glam::Vec2),
+}
+
 /// One draw call of a class layer: a run of the drawn-triangle list (three vertices each), the
 /// mesh's texture, and the draw ([`DrawU`]) as its instance.
 #[derive(Clone, Debug, PartialEq)]
@@ -405,32 +417,46 @@ impl Raster {
         let mut tri_list: Vec<u32> = Vec::new();
         let view_proj = glam::Mat4::from_cols_array_2d(&cam_u.view_proj);
         let margin = 2.0;
-        let lands = |s: usize, inside: u32, tri: &[u32], b: &[u32; 4]| -> bool {
+        // Where each vertex's virtual vertex of slot `s` lands on screen, projected once per slot
+        // that some layer draws (a vertex is in as many triangles as it has neighbours).
+        let corners = |s: usize, inside: u32| -> Vec<Corner> {
+            (0..nv)
+                .map(|i| {
+                    let v = vv[s * nv + i];
+                    let m = vv[i][3];
+                    let side = if m >= 2.0 {
+                        inside == m as u32 - 1
+                    } else {
+                        inside == 0
+                    };
+                    if v[3] > 0.0 || !side {
+                        return Corner::Off;
+                    }
+                    let q = view_proj * glam::Vec4::new(v[0], v[1], v[2], 1.0);
+                    if q.w <= 0.0 {
+                        return Corner::Behind;
+                    }
+                    Corner::At(glam::Vec2::new(
+                        (q.x / q.w + 1.0) * 0.5 * w as f32,
+                        (1.0 - q.y / q.w) * 0.5 * h as f32,
+                    ))
+                })
+                .collect()
+        };
+        let mut projected: Vec<Option<Vec<Corner>>> = vec![None; slots.len()];
+        let lands = |corners: &[Corner], tri: &[u32], b: &[u32; 4]| -> bool {
             let mut lo = glam::Vec2::splat(f32::INFINITY);
             let mut hi = glam::Vec2::splat(f32::NEG_INFINITY);
             let mut behind = false;
             for &i in tri {
-                let v = vv[s * nv + i as usize];
-                let m = vv[i as usize][3];
-                let side = if m >= 2.0 {
-                    inside == m as u32 - 1
-                } else {
-                    inside == 0
-                };
-                if v[3] > 0.0 || !side {
-                    return false;
+                match corners[i as usize] {
+                    Corner::Off => return false,
+                    Corner::Behind => behind = true,
+                    Corner::At(px) => {
+                        lo = lo.min(px);
+                        hi = hi.max(px);
+                    }
                 }
-                let q = view_proj * glam::Vec4::new(v[0], v[1], v[2], 1.0);
-                if q.w <= 0.0 {
-                    behind = true;
-                    continue;
-                }
-                let px = glam::Vec2::new(
-                    (q.x / q.w + 1.0) * 0.5 * w as f32,
-                    (1.0 - q.y / q.w) * 0.5 * h as f32,
-                );
-                lo = lo.min(px);
-                hi = hi.max(px);
             }
             behind
                 || (hi.x + margin >= b[0] as f32
@@ -461,11 +487,12 @@ impl Raster {
                 // Only the triangles that can land in the tile: every corner with a path
                 // through the class and on the class's side of the glass, and the virtual
                 // triangle's pixels (2 of margin) meeting the tile.
+                let corners = projected[s as usize].get_or_insert_with(|| corners(s as usize, inside));
                 for &(first, end, texture) in ranges {
                     let start = tri_list.len() as u32;
                     tri_list.extend(
                         (first / 3..end / 3)
-                            .filter(|&t| lands(s as usize, inside, &tris[3 * t as usize..][..3], &bounds)),
+                            .filter(|&t| lands(corners, &tris[3 * t as usize..][..3], &bounds)),
                     );
                     let end = tri_list.len() as u32;
                     if end > start {

@@ -72,7 +72,6 @@ pub fn adaptive(
     max_triangles: usize,
     max_levels: usize,
 ) -> Adaptive {
-    use std::collections::HashMap;
     let mut pos = positions.to_vec();
     let mut uv = uvs.to_vec();
     let mut tris = tris.to_vec();
@@ -99,7 +98,7 @@ pub fn adaptive(
     };
     // An edge judged whole stays whole: its ends and their virtual vertices do not change, so it
     // is not judged (its midpoint not solved) again in later rounds.
-    let mut settled: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
+    let mut settled: EdgeSet = EdgeSet::default();
     for _ in 0..max_levels {
         let mut edges: Vec<(u32, u32)> = tris
             .iter()
@@ -151,7 +150,7 @@ pub fn adaptive(
         if judged.iter().all(Option::is_none) {
             break;
         }
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut mid: EdgeMap<u32> = EdgeMap::default();
         for (&(a, b), judged) in edges.iter().zip(judged) {
             if judged.is_none() {
                 settled.insert((a, b));
@@ -188,6 +187,30 @@ pub fn adaptive(
     }
     (pos, uv, tris, vp)
 }
+
+/// A hash of an edge's two vertex numbers (FxHash's multiply and rotate: the edges are small
+/// integers from the mesh, not input an adversary picks, and SipHash was a tenth of the pass).
+#[derive(Default)]
+struct EdgeHash(u64);
+
+impl std::hash::Hasher for EdgeHash {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u32(b as u32);
+        }
+    }
+
+    fn write_u32(&mut self, i: u32) {
+        self.0 = (self.0.rotate_left(5) ^ i as u64).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+}
+
+type EdgeSet = std::collections::HashSet<(u32, u32), std::hash::BuildHasherDefault<EdgeHash>>;
+type EdgeMap<V> = std::collections::HashMap<(u32, u32), V, std::hash::BuildHasherDefault<EdgeHash>>;
 
 /// What [`adaptive`] makes: positions, uvs, triangles, and per vertex each class's virtual vertex
 /// (as `virtual_pos` gave it).
