@@ -97,6 +97,8 @@ pub struct SceneBench {
     pub view_stages_ms: std::collections::BTreeMap<String, f64>,
     /// The first view's preparation, when the device compiles its pipelines, ms.
     pub first_view_ms: f64,
+    /// Virtual vertices the adaptive tessellation solved on the CPU per camera change (median).
+    pub view_solves: usize,
     /// Render and compute passes per frame (median).
     pub passes: u32,
     /// Draw calls per frame (median).
@@ -227,6 +229,7 @@ pub fn bench_scene(
     let first_view_ms = start.elapsed().as_secs_f64() * 1e3;
     let (mut frame_ms, mut view_ms, mut gpu_ms) = (Vec::new(), Vec::new(), Vec::new());
     let (mut passes, mut draws, mut tris, mut drawn) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut solves = Vec::new();
     let mut images = Vec::new();
     let mut stages: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
     for i in 0..opts.frames {
@@ -245,6 +248,7 @@ pub fn bench_scene(
         draws.push(t.work.draws as f64);
         tris.push(t.work.triangles as f64);
         drawn.push(r.classes().iter().filter(|c| c.drawn).count() as f64);
+        solves.push(r.tessellation_solves() as f64);
         if traced.contains(&i) {
             images.push((i, r.image(gpu)?.rgba));
         }
@@ -297,6 +301,7 @@ pub fn bench_scene(
         view_stages_ms: stages.into_iter().map(|(k, v)| (k, median(&v))).collect(),
         gpu_frame_ms_median: median(&gpu_ms),
         first_view_ms,
+        view_solves: median(&solves) as usize,
         passes: median(&passes) as u32,
         draws: median(&draws) as u32,
         triangles: median(&tris) as u32,

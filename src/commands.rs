@@ -619,13 +619,14 @@ pub fn bench(a: &BenchArgs) -> Result<(), Failure> {
         eprint!("\r{:<60}\r", "");
         if !a.json {
             println!(
-                "{:18} {}x{}: frame {:.1} ms median ({:.1} p95), view {:.1} ms, GPU {:.1} ms; {} passes, {} draws, {} triangles, {} classes; tracer 1 spp {:.1} ms ({:.2}x); FLIP vs tracer {}x{} spp {:.4} (glass {})",
+                "{:18} {}x{}: frame {:.1} ms median ({:.1} p95), view {:.1} ms ({} CPU solves), GPU {:.1} ms; {} passes, {} draws, {} triangles, {} classes; tracer 1 spp {:.1} ms ({:.2}x); FLIP vs tracer {}x{} spp {:.4} (glass {})",
                 b.scene,
                 b.width,
                 b.height,
                 b.frame_ms_median,
                 b.frame_ms_p95,
                 b.view_cpu_ms_median,
+                b.view_solves,
                 b.gpu_frame_ms_median,
                 b.passes,
                 b.draws,

@@ -488,8 +488,12 @@ pub struct Meshes {
     /// The size of the scene (the diagonal of the meshes' and the eye's bounds).
     pub size: f64,
     /// Per vertex, each drawn class's virtual vertex as the adaptive tessellation solved it
-    /// ([`virtual_vertex`], in slot order); empty without the adaptive tessellation.
+    /// ([`virtual_vertex`], in slot order; where the class does not show, maybe the midpoint of
+    /// the split edge's ends' instead, [`super::tessellate::Adaptive::virtual_vertices`]); empty
+    /// without the adaptive tessellation.
     pub known: Vec<Vec<Option<DVec3>>>,
+    /// The virtual vertices the adaptive tessellation solved.
+    pub solves: usize,
 }
 
 /// The extended solve the GPU does for a stack class (the planes beyond the faces, no check of
@@ -661,12 +665,13 @@ pub fn tessellate_meshes(
         ranges: Vec::new(),
         size,
         known: Vec::new(),
+        solves: 0,
     };
     for m in &scene.meshes {
         let (p, u, t) = tessellate(&m.positions, &m.uvs, &m.indices, max_edge * size, max_triangles);
         let (p, u, t) = match tolerance {
             Some(tol) if !drawn.is_empty() => {
-                let (p, u, t, known) = adaptive(
+                let a = adaptive(
                     &p,
                     &u,
                     &t,
@@ -678,8 +683,9 @@ pub fn tessellate_meshes(
                     max_triangles,
                     10,
                 );
-                out.known.extend(known);
-                (p, u, t)
+                out.known.extend(a.virtual_vertices);
+                out.solves += a.solves;
+                (a.positions, a.uvs, a.tris)
             }
             _ => (p, u, t),
         };

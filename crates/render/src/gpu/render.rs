@@ -472,6 +472,7 @@ fn prepare(
         slots,
         classes,
         tessellated,
+        solves: meshes.solves,
         init_ms: solve_ms + classify_ms,
         compute,
         points: points_b,
@@ -530,6 +531,7 @@ pub struct Renderer {
     slots: prepare::Slots,
     classes: Vec<ClassRow>,
     tessellated: usize,
+    solves: usize,
     init_ms: f64,
     compute: Option<StackFrame>,
     points: wgpu::Buffer,
@@ -921,6 +923,12 @@ impl Renderer {
     /// Triangles after tessellation.
     pub fn triangles(&self) -> usize {
         self.tessellated
+    }
+
+    /// The virtual vertices the view's adaptive tessellation solved on the CPU (each vertex for
+    /// each drawn class where it shows, or where its edge's ends do).
+    pub fn tessellation_solves(&self) -> usize {
+        self.solves
     }
 
     /// The preparation's milliseconds (classification, tessellation, solves).

@@ -72,6 +72,12 @@ pub fn adaptive(
     max_triangles: usize,
     max_levels: usize,
 ) -> Adaptive {
+    // Every solve counted (the view reports them).
+    let solves = std::sync::atomic::AtomicUsize::new(0);
+    let virtual_pos = |c: usize, p: DVec3, near: Hint| {
+        solves.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        virtual_pos(c, p, near)
+    };
     let mut pos = positions.to_vec();
     let mut uv = uvs.to_vec();
     let mut tris = tris.to_vec();
@@ -137,12 +143,26 @@ pub fn adaptive(
             // midpoint (`None`), as the test above does not judge the edge by it: an image
             // narrower than the edge that crosses it between its ends is lost there (it was
             // lost with the edge's own triangles before; a triangle of three such midpoints
-            // now loses it too).
+            // now loses it too). A class whose image shows at neither end (the edge is split for
+            // another class) is not solved either: the midpoint takes the midpoint of the ends'
+            // virtual vertices, a point of the unsplit edge's own image, so that the class draws
+            // there what it drew before the split; unless that point shows the class, where it
+            // is solved. Each class is so refined only where it shows.
             split.then(|| {
                 (0..classes)
-                    .map(|c| match near(c) {
-                        Some(v) => vm[c].unwrap_or_else(|| virtual_pos(c, m, Hint::EdgeEnd(v))),
-                        None => None,
+                    .map(|c| match (vp[a as usize][c], vp[b as usize][c]) {
+                        (Some(va), Some(vb)) if vm[c].is_none() && !seen(c, va) && !seen(c, vb) => {
+                            let chord = 0.5 * (va + vb);
+                            if seen(c, chord) {
+                                virtual_pos(c, m, Hint::EdgeEnd(va))
+                            } else {
+                                Some(chord)
+                            }
+                        }
+                        _ => match near(c) {
+                            Some(v) => vm[c].unwrap_or_else(|| virtual_pos(c, m, Hint::EdgeEnd(v))),
+                            None => None,
+                        },
                     })
                     .collect()
             })
@@ -185,7 +205,13 @@ pub fn adaptive(
             break;
         }
     }
-    (pos, uv, tris, vp)
+    Adaptive {
+        positions: pos,
+        uvs: uv,
+        tris,
+        virtual_vertices: vp,
+        solves: solves.into_inner(),
+    }
 }
 
 /// A hash of an edge's two vertex numbers (FxHash's multiply and rotate: the edges are small
@@ -212,9 +238,20 @@ impl std::hash::Hasher for EdgeHash {
 type EdgeSet = std::collections::HashSet<(u32, u32), std::hash::BuildHasherDefault<EdgeHash>>;
 type EdgeMap<V> = std::collections::HashMap<(u32, u32), V, std::hash::BuildHasherDefault<EdgeHash>>;
 
-/// What [`adaptive`] makes: positions, uvs, triangles, and per vertex each class's virtual vertex
-/// (as `virtual_pos` gave it).
-pub type Adaptive = (Vec<DVec3>, Vec<[f64; 2]>, Vec<[u32; 3]>, Vec<Vec<Option<DVec3>>>);
+/// What [`adaptive`] makes.
+pub struct Adaptive {
+    /// Positions.
+    pub positions: Vec<DVec3>,
+    /// Texture coordinates.
+    pub uvs: Vec<[f64; 2]>,
+    /// Triangles.
+    pub tris: Vec<[u32; 3]>,
+    /// Per vertex, each class's virtual vertex: as `virtual_pos` gave it, or, where the class
+    /// shows at neither end of the edge the vertex splits, the midpoint of the ends'.
+    pub virtual_vertices: Vec<Vec<Option<DVec3>>>,
+    /// The calls of `virtual_pos`.
+    pub solves: usize,
+}
 
 #[cfg(test)]
 mod tests {
@@ -253,7 +290,12 @@ mod tests {
         let tris = [[0, 1, 2], [0, 2, 3]];
         let bend = |_c: usize, p: DVec3, _near: Hint| Some(DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z));
         let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
-        let (p, _, t, vp) = adaptive(
+        let Adaptive {
+            positions: p,
+            tris: t,
+            virtual_vertices: vp,
+            ..
+        } = adaptive(
             &pos,
             &[[0.0, 0.0]; 4],
             &tris,
@@ -298,5 +340,82 @@ mod tests {
             v.iter().sum::<f64>() / v.len().max(1) as f64
         };
         assert!(mean_x(&|x| x.abs() > 1.5) < mean_x(&|x| x.abs() < 0.5));
+    }
+
+    #[test]
+    fn a_class_that_shows_nowhere_near_a_split_is_not_solved_there() {
+        // Class 0 bends the square and shows everywhere (the edges split for it); class 1 moves
+        // it by a curve too but shows nowhere: it is solved at the given corners only, and each
+        // new vertex takes the point of the coarse triangle's image, so that class 1 draws the
+        // square as the unsplit triangles did.
+        let pos = [
+            DVec3::new(-2.0, -2.0, 5.0),
+            DVec3::new(2.0, -2.0, 5.0),
+            DVec3::new(2.0, 2.0, 5.0),
+            DVec3::new(-2.0, 2.0, 5.0),
+        ];
+        let tris = [[0, 1, 2], [0, 2, 3]];
+        let class_1_solves = std::sync::atomic::AtomicUsize::new(0);
+        let map = |c: usize, p: DVec3, _near: Hint| {
+            if c == 1 {
+                class_1_solves.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+            Some(match c {
+                0 => DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z),
+                _ => DVec3::new(p.x + 0.1 * p.y * p.y, p.y, p.z),
+            })
+        };
+        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
+        for class_1_shows in [false, true] {
+            let a = adaptive(
+                &pos,
+                &[[0.0, 0.0]; 4],
+                &tris,
+                2,
+                &map,
+                &project,
+                &|c, _| c == 0 || class_1_shows,
+                0.25,
+                1 << 20,
+                10,
+            );
+            let n = a.positions.len();
+            assert!(n > 4, "no split");
+            // Class 1 solved at the four corners alone, where it shows nowhere.
+            let by_adaptive = class_1_solves.swap(0, std::sync::atomic::Ordering::Relaxed);
+            if class_1_shows {
+                assert!(
+                    by_adaptive >= n,
+                    "class 1 solved {by_adaptive} times for {n} vertices"
+                );
+            } else {
+                assert_eq!(
+                    by_adaptive, 4,
+                    "class 1 solved {by_adaptive} times for {n} vertices"
+                );
+            }
+            for (q, v) in a.positions.iter().zip(&a.virtual_vertices) {
+                assert_eq!(v[0], map(0, *q, Hint::Cold), "class 0 is solved everywhere");
+                if class_1_shows {
+                    assert_eq!(v[1], map(1, *q, Hint::Cold));
+                    continue;
+                }
+                // The coarse triangle's image at q: q's barycentric weights in the original
+                // triangle that holds it, applied to the corners' images (the map's linear part
+                // and its corners' values agree there).
+                let [b0, b1, b2] = if q.x >= q.y { [0, 1, 2] } else { [0, 2, 3] };
+                let (p0, p1, p2) = (pos[b0], pos[b1], pos[b2]);
+                let (e1, e2, d) = (p1 - p0, p2 - p0, *q - p0);
+                let det = e1.x * e2.y - e1.y * e2.x;
+                let (u, w) = ((d.x * e2.y - d.y * e2.x) / det, (e1.x * d.y - e1.y * d.x) / det);
+                let m = |i: usize| map(1, pos[i], Hint::Cold).unwrap();
+                let coarse = m(b0) + u * (m(b1) - m(b0)) + w * (m(b2) - m(b0));
+                let got = v[1].unwrap();
+                assert!(
+                    (got - coarse).length() < 1e-12,
+                    "{q:?}: {got:?}, the coarse image {coarse:?}"
+                );
+            }
+        }
     }
 }
