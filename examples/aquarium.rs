@@ -239,6 +239,11 @@ impl Blit {
         self.bind = Self::bind(gpu, &self.layout, presenter, &self.hud);
     }
 
+    /// The bind group for a presenter that may have a new texture.
+    fn rebind(&mut self, gpu: &Gpu, presenter: &Presenter) {
+        self.bind = Self::bind(gpu, &self.layout, presenter, &self.hud);
+    }
+
     /// Writes `text` into the HUD strip: light letters on a translucent dark band.
     fn write_hud(&self, gpu: &Gpu, text: &str) {
         let width = self.hud.width();
@@ -328,24 +333,28 @@ impl State {
             compatible_surface: Some(&surface),
             ..Default::default()
         }))?;
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            required_limits: adapter.limits(),
-            ..Default::default()
-        }))?;
+        // The device the library asks for (its limits, f32 blending for the layers' sum and
+        // timestamps where the adapter has them).
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&Gpu::descriptor(&adapter, adapter.limits())))?;
         let caps = surface.get_capabilities(&adapter);
-        // The presented frame is sRGB-encoded already: a plain 8-bit swapchain takes it as it is.
-        let format = caps
-            .formats
-            .iter()
-            .copied()
-            .find(|f| {
+        // The presented frame is sRGB-encoded already: a plain 8-bit swapchain takes it as it is,
+        // an sRGB one after the pass decodes it. Other formats (float, 10-bit) are not drawn here.
+        use wgpu::TextureFormat as F;
+        let eight_bit = |srgb: bool| {
+            caps.formats.iter().copied().find(|f| {
                 matches!(
                     f,
-                    wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Rgba8Unorm
-                )
+                    F::Bgra8Unorm | F::Rgba8Unorm | F::Bgra8UnormSrgb | F::Rgba8UnormSrgb
+                ) && f.is_srgb() == srgb
             })
-            .or(caps.formats.first().copied())
-            .ok_or("the window's surface offers no format")?;
+        };
+        let format = eight_bit(false).or(eight_bit(true)).ok_or_else(|| {
+            format!(
+                "the window's surface offers no 8-bit RGBA format ({:?})",
+                caps.formats
+            )
+        })?;
         // The screenshot is read back from the swapchain itself where the surface allows it.
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | (caps.usages & wgpu::TextureUsages::COPY_SRC);
         let inner = window.inner_size();
@@ -421,6 +430,9 @@ impl State {
             self.motion.pose(self.step as f64, &mut self.scene);
             self.renderer.set_scene(&self.gpu, &self.scene)?;
             self.presenter.follow(&self.gpu, &self.renderer)?;
+            // A presenter that had to be made again has a new texture (not here, where the size
+            // stays: a bind group is cheap).
+            self.blit.rebind(&self.gpu, &self.presenter);
         }
         let t1 = Instant::now();
         self.renderer.frame(&self.gpu)?;
@@ -437,8 +449,9 @@ impl State {
                 if last.total > 0.0 { 1e3 / last.total } else { 0.0 }
             ),
         );
-        let texture = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+        let (texture, suboptimal) = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) => (t, false),
+            wgpu::CurrentSurfaceTexture::Suboptimal(t) => (t, true),
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 self.surface.configure(&self.gpu.device, &self.config);
                 return Ok(None);
@@ -456,6 +469,9 @@ impl State {
         };
         self.window.pre_present_notify();
         self.gpu.queue.present(texture);
+        if suboptimal {
+            self.surface.configure(&self.gpu.device, &self.config);
+        }
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
         let times = FrameTimes {
@@ -488,6 +504,7 @@ impl State {
             "hud_rows": HUD_ROWS,
             "frames": self.times.len(),
             "adapter": self.gpu.describe(),
+            "adapter_name": self.gpu.info.name,
             "frame_ms_median": median(|t| t.total),
             "view_ms_median": median(|t| t.view),
             "draw_ms_median": median(|t| t.frame),

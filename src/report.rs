@@ -462,7 +462,7 @@ fn write_needs_section(
     let before: usize = scene.meshes.iter().map(|m| m.indices.len()).sum();
     let _ = writeln!(
         md,
-        "- Drawn: {drawn} layers (the direct view and the classes some sample's ray takes), each one pass of its meshes and one composite pass; {gpu_solved} of them solved on the GPU, the others by the core on the CPU (the adaptive tessellation's f64 answers).",
+        "- Drawn: {drawn} layers (the direct view and the classes some sample's ray takes), each one pass of its meshes and one composite pass; {gpu_solved} of them solved on the GPU, the others by the core on the CPU (in compute mode with a tolerance, all of them: the adaptive tessellation's f64 answers).",
     );
     let _ = writeln!(
         md,

@@ -3,8 +3,10 @@
 //! scene of its last frame. The window below the HUD strip must be what the library renders of
 //! that scene, the fish must have swum and the camera turned, and the example must report its
 //! frame times. Without `xvfb-run` or an adapter the test says so loudly, and fails when `CI` is set.
+#![cfg(unix)]
 mod common;
 
+use std::os::unix::process::CommandExt as _;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -12,25 +14,21 @@ use std::time::{Duration, Instant};
 use vitreous::render::assets::builtin;
 use vitreous::render::compare::{Rgba8, compare};
 use vitreous::render::gpu::render::{RenderOptions, render};
+use vitreous::render::gpu::{Backend, Gpu};
 
 fn on_path(tool: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
 }
 
-/// The example's binary: `cargo test` builds the examples beside the test binaries
-/// (`target/<profile>/examples/`).
-fn example() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let profile = exe.parent().and_then(|deps| deps.parent()).unwrap();
+/// The example's binary: a plain `cargo test` builds the examples beside the test binaries
+/// (`target/<profile>/examples/`); `cargo test --test aquarium` does not.
+fn example() -> Option<PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    let profile = exe.parent().and_then(|deps| deps.parent())?;
     let bin = profile
         .join("examples")
         .join(format!("aquarium{}", std::env::consts::EXE_SUFFIX));
-    assert!(
-        bin.is_file(),
-        "{} is missing: `cargo test` builds the examples (run the tests with cargo)",
-        bin.display()
-    );
-    bin
+    bin.is_file().then_some(bin)
 }
 
 #[test]
@@ -38,7 +36,14 @@ fn the_aquarium_window_shows_what_the_library_renders_of_its_frame() {
     if !on_path("xvfb-run") {
         return common::skip("(the window test): xvfb-run is not installed (apt-get install xvfb xauth)");
     }
-    let Some(gpu) = common::gpu() else { return };
+    let Some(bin) = example() else {
+        return common::skip(
+            "(the window test): the aquarium example is not built (`cargo test` builds it; `--test aquarium` alone does not)",
+        );
+    };
+    if common::gpu().is_none() {
+        return;
+    }
     let dir = std::env::temp_dir().join(format!("vitreous-aquarium-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -48,11 +53,13 @@ fn the_aquarium_window_shows_what_the_library_renders_of_its_frame() {
     let err = std::fs::File::create(dir.join("stderr")).unwrap();
     let mut child = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1024x768x24"])
-        .arg(example())
+        .arg(&bin)
         .args(["--screenshot".as_ref(), png.as_os_str()])
         .args(["--frames", "4", "--size", &format!("{w}x{h}")])
         .stdout(out)
         .stderr(err)
+        // Its own process group, so that a hang kills Xvfb and the example too.
+        .process_group(0)
         .spawn()
         .expect("xvfb-run starts");
     let start = Instant::now();
@@ -61,7 +68,10 @@ fn the_aquarium_window_shows_what_the_library_renders_of_its_frame() {
             break s;
         }
         if start.elapsed() > Duration::from_secs(240) {
-            let _ = child.kill();
+            let _ = Command::new("kill")
+                .args(["-KILL", &format!("-{}", child.id())])
+                .status();
+            let _ = child.wait();
             panic!("the aquarium did not finish in 240 s");
         }
         std::thread::sleep(Duration::from_millis(100));
@@ -80,6 +90,8 @@ fn the_aquarium_window_shows_what_the_library_renders_of_its_frame() {
     assert_eq!(info["window"], serde_json::json!([w, h]), "{info}");
     assert!(info["frame_ms_median"].as_f64().unwrap() > 0.0, "{info}");
     assert!(info["view_ms_median"].as_f64().unwrap() > 0.0, "{info}");
+    // The library renders on the adapter the example drew with.
+    let gpu = Gpu::new(Backend::Auto, info["adapter_name"].as_str()).unwrap();
     let shot = image::open(&png).expect("the screenshot is a PNG").to_rgba8();
     assert_eq!(shot.dimensions(), (w, h));
     // The fish swam and the camera turned: the last frame's scene is not the built-in one.

@@ -699,10 +699,11 @@ pub fn tessellate_meshes(
     out
 }
 
-/// The virtual vertices of a class the GPU does not solve, by the core (f64), relative to the eye
-/// in `xyz`, `w` 0 where solved and 1 where not. `known(i)`: vertex `i`'s virtual vertex as the
-/// adaptive tessellation solved it ([`virtual_vertex`], each midpoint from an end's answer), used
-/// as it is; without it, solved here in chunks of neighbouring vertices, a cylinder's each
+/// The virtual vertices of a class by the core (f64), relative to the eye in `xyz`, `w` 0 where
+/// solved and 1 where not. `known(i)`: vertex `i`'s virtual vertex as the adaptive tessellation
+/// gave it ([`virtual_vertex`], each midpoint from an end's answer, or its split edge's chord
+/// where the class does not show: [`super::tessellate::Adaptive::virtual_vertices`]), used as it
+/// is; without it, solved here in chunks of neighbouring vertices, a cylinder's each
 /// warm-started from the one before.
 pub fn solve_on_cpu(
     scene: &Scene,

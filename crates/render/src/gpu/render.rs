@@ -8,8 +8,9 @@
 //! - View ([`Renderer::new`], [`Renderer::set_camera`], [`Renderer::set_scene`]; per camera and
 //!   size): the class listing, the exact classification of
 //!   every sample's eye ray (a compute pass, read back to give slots only to the classes some ray
-//!   takes), the adaptive tessellation, the virtual vertices (the parallel-stack classes by a
-//!   compute pass, the others by the core on the CPU), each class layer's tile of the atlas
+//!   takes), the adaptive tessellation with the virtual vertices it solves on the CPU in f64 (a
+//!   parallel-stack class's by a compute pass instead without a tolerance, and by the vertex
+//!   shader in [`Mode::Vertex`]), each class layer's tile of the atlas
 //!   (`atlas.rs`) and the triangles that can land in it. [`Renderer::prepare_stages`] times each step.
 //! - Frame ([`Renderer::frame`]): one command buffer and one submit, running only what changed:
 //!   one render pass per atlas page drawing every shown class's virtual meshes into its tile, and
@@ -29,7 +30,8 @@ use crate::scene::Scene;
 /// Where the virtual vertices of the stack classes are solved.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Mode {
-    /// A compute pass writes them into a buffer, which the vertex shader reads.
+    /// A buffer the vertex shader reads: the adaptive tessellation's f64 answers, or, without a
+    /// tolerance, a compute pass's.
     #[default]
     Compute,
     /// The vertex shader solves each vertex itself (three times, once per triangle corner).
@@ -306,20 +308,21 @@ fn prepare(
         }
     }
     // The adaptive tessellation solved every vertex of every drawn class in f64 (the stack
-    // classes by the same extended solve as the GPU's): those answers are taken as they are.
-    // Without it (no tolerance), the stack classes are solved on the GPU (one dispatch, with the
-    // frame's budget) and read back.
-    let known_all = meshes.known.len() == nv;
+    // classes by the same extended solve as the GPU's; where a class does not show, a vertex
+    // may hold its split edge's chord instead): in compute mode those answers are drawn as they
+    // are. Without it (no tolerance), and in vertex mode (whose shader solves every vertex, and
+    // whose layers are culled by the same f32 answers), the stack classes are solved on the GPU
+    // (one dispatch, with the frame's budget) and read back.
+    let known_all = meshes.known.len() == nv && opts.mode == Mode::Compute;
     let solved = if known_all || stack.is_empty() {
         Vec::new()
     } else {
         solver.solve(gpu, &stack, &rel, opts.max_iterations)?
     };
     laps.lap("stack solve");
-    // Whose answers the layers draw: the GPU's where it solved them (the compute pass here, or
-    // the vertex shader every frame in vertex mode), else the core's.
+    // Whose answers the layers draw: the GPU's where it solved them, else the core's.
     for flag in on_gpu.iter_mut() {
-        *flag &= !known_all || opts.mode == Mode::Vertex;
+        *flag &= !known_all;
     }
     let mut next_stack = 0;
     for (k, &ki) in slots.of_slot.iter().enumerate() {
@@ -413,7 +416,9 @@ fn prepare(
     // image: mean FLIP against the tracer the same to 1e-4 on every asset scene).
     let points_b = init("points", bytemuck::cast_slice(&pts));
     laps.lap("solver set-up");
-    let compute = (!stack.is_empty()).then(|| StackFrame {
+    // The stack compute pass, for the frames that solve again (`Renderer::frame_by_stage` after
+    // `invalidate`) and the vertex mode's buffers; not where the core's answers are drawn.
+    let compute = (!stack.is_empty() && !known_all).then(|| StackFrame {
         solver,
         data: init("stack classes", bytemuck::cast_slice(&data)),
         slots: init("stack slots", bytemuck::cast_slice(&stack_slots)),
@@ -925,8 +930,9 @@ impl Renderer {
         self.tessellated
     }
 
-    /// The virtual vertices the view's adaptive tessellation solved on the CPU (each vertex for
-    /// each drawn class where it shows, or where its edge's ends do).
+    /// The virtual vertices the view's adaptive tessellation solved on the CPU: the given vertices
+    /// for every drawn class, a new vertex for the classes that show at its edge's ends or at the
+    /// edge's chord, or that have a path at one end only.
     pub fn tessellation_solves(&self) -> usize {
         self.solves
     }

@@ -43,7 +43,9 @@ pub enum Hint {
     /// where it leads nowhere the solver searches.
     Earlier(DVec3),
     /// The virtual vertex of an end of the edge whose midpoint this is: the image on that end's
-    /// sheet of the class's image, or none where the sheet ends along the edge.
+    /// sheet of the class's image (where the class does not show at that end, maybe the chord
+    /// point that stands in for it, [`Adaptive::virtual_vertices`]), or none where the sheet
+    /// ends along the edge.
     EdgeEnd(DVec3),
 }
 
@@ -151,7 +153,8 @@ pub fn adaptive(
             split.then(|| {
                 (0..classes)
                     .map(|c| match (vp[a as usize][c], vp[b as usize][c]) {
-                        (Some(va), Some(vb)) if vm[c].is_none() && !seen(c, va) && !seen(c, vb) => {
+                        // (The test above solved no midpoint for such a class.)
+                        (Some(va), Some(vb)) if !seen(c, va) && !seen(c, vb) => {
                             let chord = 0.5 * (va + vb);
                             if seen(c, chord) {
                                 virtual_pos(c, m, Hint::EdgeEnd(va))
@@ -367,6 +370,7 @@ mod tests {
         };
         let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
         for class_1_shows in [false, true] {
+            class_1_solves.store(0, std::sync::atomic::Ordering::Relaxed);
             let a = adaptive(
                 &pos,
                 &[[0.0, 0.0]; 4],
