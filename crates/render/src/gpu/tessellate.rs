@@ -260,6 +260,18 @@ pub struct Adaptive {
 mod tests {
     use super::*;
 
+    /// A square of side 4 in z = 5, seen from the origin, as two triangles (below and above its
+    /// diagonal y = x).
+    fn square() -> ([DVec3; 4], [[u32; 3]; 2]) {
+        let pos = [
+            DVec3::new(-2.0, -2.0, 5.0),
+            DVec3::new(2.0, -2.0, 5.0),
+            DVec3::new(2.0, 2.0, 5.0),
+            DVec3::new(-2.0, 2.0, 5.0),
+        ];
+        (pos, [[0, 1, 2], [0, 2, 3]])
+    }
+
     fn area(pos: &[DVec3], t: &[[u32; 3]]) -> f64 {
         t.iter()
             .map(|t| {
@@ -284,13 +296,7 @@ mod tests {
     fn adaptive_tessellation_splits_where_the_image_bends_and_opens_no_crack() {
         // A square in z = 5 seen from the origin; the "class" bends it by x^4, whose curvature grows
         // with x^2, so the edges far from x = 0 need more splitting.
-        let pos = [
-            DVec3::new(-2.0, -2.0, 5.0),
-            DVec3::new(2.0, -2.0, 5.0),
-            DVec3::new(2.0, 2.0, 5.0),
-            DVec3::new(-2.0, 2.0, 5.0),
-        ];
-        let tris = [[0, 1, 2], [0, 2, 3]];
+        let (pos, tris) = square();
         let bend = |_c: usize, p: DVec3, _near: Hint| Some(DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z));
         let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
         let Adaptive {
@@ -351,13 +357,7 @@ mod tests {
         // it by a curve too but shows nowhere: it is solved at the given corners only, and each
         // new vertex takes the point of the coarse triangle's image, so that class 1 draws the
         // square as the unsplit triangles did.
-        let pos = [
-            DVec3::new(-2.0, -2.0, 5.0),
-            DVec3::new(2.0, -2.0, 5.0),
-            DVec3::new(2.0, 2.0, 5.0),
-            DVec3::new(-2.0, 2.0, 5.0),
-        ];
-        let tris = [[0, 1, 2], [0, 2, 3]];
+        let (pos, tris) = square();
         let class_1_solves = std::sync::atomic::AtomicUsize::new(0);
         let map = |c: usize, p: DVec3, _near: Hint| {
             if c == 1 {
