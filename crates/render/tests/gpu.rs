@@ -929,3 +929,35 @@ fn an_invalid_scene_made_in_code_is_refused_not_a_panic() {
         assert!(e.contains(what), "{what}: {e}");
     }
 }
+
+#[test]
+fn a_frame_timed_by_stage_draws_what_a_frame_draws() {
+    // `vitreous render --repeat` and the report time every stage again (`invalidate`, then
+    // `frame_by_stage`): their image must be the frame's, in either mode.
+    use vitreous_render::gpu::render::{Mode, RenderOptions, Renderer};
+    let Some(gpu) = gpu() else { return };
+    for name in ["cube-graphics", "water-tank"] {
+        let scene = assets::builtin(name).unwrap();
+        for mode in [Mode::Compute, Mode::Vertex] {
+            let r = Renderer::new(
+                &gpu,
+                &scene,
+                &RenderOptions {
+                    width: 96,
+                    height: 72,
+                    mode,
+                    ..RenderOptions::default()
+                },
+            )
+            .unwrap();
+            r.frame(&gpu).unwrap();
+            let first = r.image(&gpu).unwrap().rgba;
+            r.invalidate();
+            r.frame_by_stage(&gpu).unwrap();
+            assert!(
+                r.image(&gpu).unwrap().rgba == first,
+                "{name} in {mode:?}: the frame timed by stage drew another image"
+            );
+        }
+    }
+}

@@ -443,7 +443,6 @@ impl Raster {
                 })
                 .collect()
         };
-        let mut projected: Vec<Option<Vec<Corner>>> = vec![None; slots.len()];
         let lands = |corners: &[Corner], tri: &[u32], b: &[u32; 4]| -> bool {
             let mut lo = glam::Vec2::splat(f32::INFINITY);
             let mut hi = glam::Vec2::splat(f32::NEG_INFINITY);
@@ -464,11 +463,18 @@ impl Raster {
                     && hi.y + margin >= b[1] as f32
                     && lo.y - margin <= b[3] as f32)
         };
+        // The draws, in order: each shown layer's bands (its inside prefixes, then itself).
+        struct Job {
+            slot: usize,
+            s: u32,
+            inside: u32,
+            draw: u32,
+        }
+        let mut jobs: Vec<Job> = Vec::new();
         for slot in 0..slots.len() {
             if !slots.active[slot] || slot as u32 == background {
                 continue;
             }
-            let bounds = slots.bounds[slot];
             let over = &slots.overlays[slot];
             let layer = over.iter().copied().chain([slot as u32]).enumerate();
             for (band, s) in layer.take(BANDS as usize) {
@@ -476,7 +482,12 @@ impl Raster {
                     .class(s)
                     .filter(|c| c.inside)
                     .map_or(0, |c| c.prim as u32 + 1);
-                let k = draws.len() as u32;
+                jobs.push(Job {
+                    slot,
+                    s,
+                    inside,
+                    draw: draws.len() as u32,
+                });
                 draws.push(DrawU {
                     slot: s,
                     band: band as u32,
@@ -484,25 +495,42 @@ impl Raster {
                     inside,
                     to_tile: [0.0; 4],
                 });
-                // Only the triangles that can land in the tile: every corner with a path
-                // through the class and on the class's side of the glass, and the virtual
-                // triangle's pixels (2 of margin) meeting the tile.
-                let corners = projected[s as usize].get_or_insert_with(|| corners(s as usize, inside));
-                for &(first, end, texture) in ranges {
-                    let start = tri_list.len() as u32;
-                    tri_list.extend(
-                        (first / 3..end / 3)
-                            .filter(|&t| lands(corners, &tris[3 * t as usize..][..3], &bounds)),
-                    );
-                    let end = tri_list.len() as u32;
-                    if end > start {
-                        calls[slot].push(DrawCall {
-                            vertices: 3 * start..3 * end,
-                            texture,
-                            draw: k,
-                        });
-                    }
+            }
+        }
+        // Each drawn slot's corners once, the slots in parallel.
+        let mut inside_of: Vec<Option<u32>> = vec![None; slots.len()];
+        for j in &jobs {
+            inside_of[j.s as usize] = Some(j.inside);
+        }
+        let projected: Vec<Option<Vec<Corner>>> =
+            crate::par::map_range(slots.len(), |s| inside_of[s].map(|inside| corners(s, inside)));
+        // Only the triangles that can land in the tile: every corner with a path through the
+        // class and on the class's side of the glass, and the virtual triangle's pixels (2 of
+        // margin) meeting the tile. The draws in parallel, each mesh's run apart.
+        let kept: Vec<Vec<Vec<u32>>> = crate::par::map(&jobs, |j| {
+            let corners = projected[j.s as usize].as_deref().unwrap_or(&[]);
+            let bounds = slots.bounds[j.slot];
+            ranges
+                .iter()
+                .map(|&(first, end, _)| {
+                    (first / 3..end / 3)
+                        .filter(|&t| lands(corners, &tris[3 * t as usize..][..3], &bounds))
+                        .collect()
+                })
+                .collect()
+        });
+        for (j, runs) in jobs.iter().zip(kept) {
+            for (&(_, _, texture), run) in ranges.iter().zip(runs) {
+                if run.is_empty() {
+                    continue;
                 }
+                let start = tri_list.len() as u32;
+                tri_list.extend(run);
+                calls[j.slot].push(DrawCall {
+                    vertices: 3 * start..3 * tri_list.len() as u32,
+                    texture,
+                    draw: j.draw,
+                });
             }
         }
         // The class layers: a tile per slot that draws something, on pages of the frame's size.
