@@ -350,7 +350,7 @@ fn gpu_classification_matches_the_oracle() {
         let table: Vec<_> = slots.iter().map(|(k, s)| (0, *k, *s)).collect();
         let background = slots.len() as u32 + 1;
         let (w, h) = (96u32, 72u32);
-        let buf = classifier
+        let (buf, _) = classifier
             .run(&gpu, &[prim], &scene.camera, w, h, &table, background, 1e-4)
             .unwrap();
         let parts = read_u32(&gpu, &buf).unwrap();

@@ -372,7 +372,7 @@ impl App {
                     self.flip = None;
                     self.gallery = None;
                     if let Some(s) = &mut self.screenshot {
-                        s.record(p.prepare_ms, p.timing.wall_ms);
+                        s.record(p.prepare_ms, p.timing.wall_ms, &p.stages);
                     }
                     self.shown = Some(p);
                     if self.message.as_ref().is_some_and(|m| !m.1) {

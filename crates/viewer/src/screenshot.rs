@@ -45,6 +45,8 @@ struct ScriptedOrbit {
     seconds: Option<f64>,
     /// Per turned view shown, the render thread's preparation and first frame, ms.
     prepare_ms: Vec<f64>,
+    /// Per stage of the preparation, its milliseconds in each view.
+    stages: std::collections::BTreeMap<&'static str, Vec<f64>>,
     frame_ms: Vec<f64>,
 }
 
@@ -88,11 +90,14 @@ impl Screenshot {
 
     /// A view was shown: its preparation's and first frame's milliseconds (counted for a turned
     /// view).
-    pub fn record(&mut self, prepare_ms: f64, frame_ms: f64) {
+    pub fn record(&mut self, prepare_ms: f64, frame_ms: f64, stages: &[vitreous_render::gpu::laps::Lap]) {
         let o = &mut self.orbit;
         if o.made > 0 && o.seconds.is_none() {
             o.prepare_ms.push(prepare_ms);
             o.frame_ms.push(frame_ms);
+            for l in stages {
+                o.stages.entry(l.stage).or_default().push(l.ms);
+            }
         }
     }
 
@@ -212,6 +217,11 @@ fn save(
             "views_per_second": orbit.turns as f64 / seconds.max(1e-9),
             "prepare_ms_median": median(&orbit.prepare_ms),
             "frame_ms_median": median(&orbit.frame_ms),
+            "stages_ms_median": orbit
+                .stages
+                .iter()
+                .map(|(k, v)| (k.to_string(), serde_json::json!(median(v))))
+                .collect::<serde_json::Map<_, _>>(),
         });
     }
     std::fs::write(sidecar(path), info.to_string()).map_err(ViewerError::io(sidecar(path)))

@@ -64,6 +64,8 @@ pub struct Prepared {
     pub triangles: usize,
     /// The preparation's milliseconds.
     pub prepare_ms: f64,
+    /// The preparation by stage (`Renderer::prepare_stages`).
+    pub stages: Vec<vitreous_render::gpu::laps::Lap>,
     /// The first frame's times.
     pub timing: Timing,
 }
@@ -271,6 +273,7 @@ fn prepare_view(
         shaders: renderer.shaders().to_vec(),
         triangles: renderer.triangles(),
         prepare_ms: renderer.prepare_ms(),
+        stages: renderer.prepare_stages(),
         timing,
     })
 }

@@ -171,7 +171,7 @@ impl GlassClassifier {
     /// Classifies the `width x height` pixels of `camera` through the primitives into a storage
     /// buffer of `PARTS` packed entries per pixel. `slots` gives each drawn class's slot, by
     /// primitive and key; `background` is the slot of light no drawn class carries (and of paths
-    /// that go on to a second primitive).
+    /// that go on to a second primitive). Returns the buffer and the submission to wait for.
     #[allow(clippy::too_many_arguments)]
     pub fn run(
         &self,
@@ -183,7 +183,7 @@ impl GlassClassifier {
         slots: &[(usize, ClassKey, u32)],
         background: u32,
         min_weight: f32,
-    ) -> Result<wgpu::Buffer, GpuError> {
+    ) -> Result<(wgpu::Buffer, wgpu::SubmissionIndex), GpuError> {
         let size = (width as u64) * (height as u64) * PARTS as u64 * 4;
         if size > gpu.device.limits().max_storage_buffer_binding_size {
             return Err(GpuError::Limits(format!("class weights: {size} bytes")));
@@ -273,8 +273,8 @@ impl GlassClassifier {
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(width.div_ceil(8), height.div_ceil(8), 1);
         }
-        gpu.queue.submit([enc.finish()]);
-        Ok(out)
+        let index = gpu.queue.submit([enc.finish()]);
+        Ok((out, index))
     }
 }
 
@@ -315,8 +315,8 @@ pub fn read_u32(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u32>, GpuError> 
         .device
         .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
     enc.copy_buffer_to_buffer(buffer, 0, &read, 0, size);
-    gpu.queue.submit([enc.finish()]);
-    gpu.read_mapped_as(&read)
+    let index = gpu.queue.submit([enc.finish()]);
+    gpu.read_mapped_after(&read, Some(index))
 }
 
 #[cfg(test)]

@@ -230,6 +230,19 @@ impl Gpu {
         Ok(true)
     }
 
+    /// Waits until the submission `index` has run (`None`: the latest). A renderer on a device
+    /// that a program also submits to (eframe's UI, each repaint) waits for its own work alone:
+    /// the latest submission may be the program's frame, queued behind it.
+    pub(crate) fn wait_for(&self, index: Option<wgpu::SubmissionIndex>) -> Result<(), GpuError> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: index,
+                timeout: None,
+            })
+            .map(|_| ())
+            .map_err(|e| GpuError::Work(e.to_string()))
+    }
+
     /// Maps a `MAP_READ` buffer after the submitted work, waits, and returns its bytes.
     pub fn read_mapped(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
         self.read_mapped_as(buffer)
@@ -238,14 +251,22 @@ impl Gpu {
     /// [`Gpu::read_mapped`] as values of `T`, copied once out of the mapping (which is aligned for
     /// any `T` of at most 16 bytes: wgpu maps at offsets of `MAP_ALIGNMENT`).
     pub fn read_mapped_as<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer) -> Result<Vec<T>, GpuError> {
+        self.read_mapped_after(buffer, None)
+    }
+
+    /// [`Gpu::read_mapped_as`], waiting only for the submission `after` (else for the latest):
+    /// on a device the program shares (eframe's), not for the frames it submitted since.
+    pub(crate) fn read_mapped_after<T: bytemuck::Pod>(
+        &self,
+        buffer: &wgpu::Buffer,
+        after: Option<wgpu::SubmissionIndex>,
+    ) -> Result<Vec<T>, GpuError> {
         let slice = buffer.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Work(e.to_string()))?;
+        self.wait_for(after)?;
         rx.recv()
             .map_err(|e| GpuError::Work(e.to_string()))?
             .map_err(|e| GpuError::Work(e.to_string()))?;

@@ -356,7 +356,7 @@ pub fn classify_pixels_timed(
             .enumerate()
             .map(|(k, c)| (c.prim, c.key, k as u32 + 1))
             .collect();
-        let buf = classifier.run(
+        let (buf, index) = classifier.run(
             gpu,
             &prims,
             &scene.camera,
@@ -366,9 +366,7 @@ pub fn classify_pixels_timed(
             (all - 1) as u32,
             MIN_WEIGHT as f32,
         )?;
-        gpu.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Work(e.to_string()))?;
+        gpu.wait_for(Some(index))?;
         laps.lap("pixel classification");
         let read = read_u32(gpu, &buf)?;
         laps.lap("classification read-back");

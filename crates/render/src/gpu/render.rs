@@ -768,12 +768,6 @@ impl Renderer {
 
     fn frame_unchecked(&self, gpu: &Gpu, by_stage: bool) -> Result<Timing, GpuError> {
         use std::sync::atomic::Ordering::Relaxed;
-        let wait = || -> Result<(), GpuError> {
-            gpu.device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map(|_| ())
-                .map_err(|e| GpuError::Work(e.to_string()))
-        };
         let t0 = Instant::now();
         let compute = self.mode == Mode::Compute;
         let stack = self
@@ -803,14 +797,14 @@ impl Renderer {
             work.dispatches += 1;
         }
         if by_stage && solve {
-            gpu.queue.submit([std::mem::replace(
+            let index = gpu.queue.submit([std::mem::replace(
                 &mut enc,
                 gpu.device
                     .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") }),
             )
             .finish()]);
             work.submits += 1;
-            wait()?;
+            gpu.wait_for(Some(index))?;
         }
         let t1 = Instant::now();
         if raster {
@@ -826,9 +820,9 @@ impl Renderer {
             work.triangles += drawn.triangles;
         }
         if work.passes > 0 || work.submits > 0 {
-            gpu.queue.submit([enc.finish()]);
+            let index = gpu.queue.submit([enc.finish()]);
             work.submits += 1;
-            wait()?;
+            gpu.wait_for(Some(index))?;
         }
         let t2 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
