@@ -77,7 +77,8 @@ pub struct OptionError {
 }
 
 impl OptionError {
-    /// `Err` naming `option` unless `ok`.
+    /// `Err` naming `option` unless `ok` (the renderer's and the tracer's options).
+    #[cfg_attr(not(any(feature = "gpu", feature = "tracer")), allow(dead_code))]
     pub(crate) fn check(
         ok: bool,
         option: &'static str,
