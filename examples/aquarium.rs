@@ -485,7 +485,7 @@ impl State {
             times.total,
             times.view,
             times.frame,
-            self.renderer.slots().len()
+            self.renderer.classes().iter().filter(|c| c.drawn).count()
         );
         self.times.push(times);
         self.step += 1;

@@ -507,7 +507,7 @@ impl Raster {
         // Only the triangles that can land in the tile: every corner with a path through the
         // class and on the class's side of the glass, and the virtual triangle's pixels (2 of
         // margin) meeting the tile. The draws in parallel, each mesh's run apart.
-        let kept: Vec<Vec<Vec<u32>>> = crate::par::map(&jobs, |j| {
+        let landing: Vec<Vec<Vec<u32>>> = crate::par::map(&jobs, |j| {
             let corners = projected[j.s as usize].as_deref().unwrap_or(&[]);
             let bounds = slots.bounds[j.slot];
             ranges
@@ -519,7 +519,7 @@ impl Raster {
                 })
                 .collect()
         });
-        for (j, runs) in jobs.iter().zip(kept) {
+        for (j, runs) in jobs.iter().zip(landing) {
             for (&(_, _, texture), run) in ranges.iter().zip(runs) {
                 if run.is_empty() {
                     continue;

@@ -326,7 +326,7 @@ fn prepare(
     }
     let mut next_stack = 0;
     for (k, &ki) in slots.of_slot.iter().enumerate() {
-        if on_gpu[k + 1] && !known_all {
+        if on_gpu[k + 1] {
             vv.extend_from_slice(&solved[next_stack * nv..(next_stack + 1) * nv]);
             next_stack += 1;
         } else {
