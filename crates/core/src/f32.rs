@@ -6,6 +6,8 @@ pub type Real = f32;
 pub type Vec3 = glam::Vec3;
 /// The 2-D vector type of this precision (cross-sections of curved glass).
 pub type Vec2 = glam::Vec2;
+/// The 3 x 3 matrix type of this precision (Jacobians).
+pub type Mat3 = glam::Mat3;
 
 /// Float functions through `std` or `libm`: the one place that chooses.
 pub(crate) mod math {

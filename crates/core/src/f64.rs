@@ -6,6 +6,8 @@ pub type Real = f64;
 pub type Vec3 = glam::DVec3;
 /// The 2-D vector type of this precision (cross-sections of curved glass).
 pub type Vec2 = glam::DVec2;
+/// The 3 x 3 matrix type of this precision (Jacobians).
+pub type Mat3 = glam::DMat3;
 
 /// Float functions through `std` or `libm`: the one place that chooses.
 pub(crate) mod math {

@@ -482,3 +482,192 @@ fn arbitrary_inputs_never_give_nan() {
         Ok(())
     });
 }
+
+type Solve<'a> = Box<dyn Fn(f64) -> Option<(Vec3, Vec3)> + 'a>;
+
+/// The first-order change of the answer `(V, d)` along a change of one input, by central
+/// differences at the step `h` (an answer at `x - h` and `x + h` from `solve`).
+fn central(h: f64, solve: &dyn Fn(f64) -> Option<(Vec3, Vec3)>) -> Option<(Vec3, Vec3)> {
+    let (vp, dp) = solve(h)?;
+    let (vm, dm) = solve(-h)?;
+    Some(((vp - vm) / (2.0 * h), (dp - dm) / (2.0 * h)))
+}
+
+#[test]
+fn slab_derivatives_match_central_differences() {
+    use vitreous_core::f64::Tangent;
+    let t = run_slabs("slab derivatives", |inst, t| {
+        let (slab, eye, point) = (inst.slab, inst.eye, inst.point);
+        let Ok((s, j)) = slab.refraction_jacobian(eye, point, &OPTS) else {
+            t.count("no answer");
+            return Ok(());
+        };
+        t.worst("condition", s.condition);
+        if !(s.condition < 1e6) {
+            t.count("condition at least 1e6");
+            return Ok(());
+        }
+        // The step: well inside the smallest length of the instance, so that a step moves no
+        // point across a face.
+        let (near, far) = slab.faces_from(eye).unwrap();
+        let lengths = [
+            near.signed_distance(eye).abs(),
+            far.signed_distance(point).abs(),
+            slab.thickness,
+            (point - eye).length(),
+        ];
+        let small = lengths
+            .into_iter()
+            .filter(|l| *l > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let reach = (eye - slab.front.point).length() + (point - slab.front.point).length();
+        let answer = |sl: Slab, e: Vec3, p: Vec3| {
+            let s = sl.refraction(e, p, &OPTS);
+            s.is_solved().then_some((s.virtual_vertex, s.direction))
+        };
+        fn with(slab: Slab, eye: Vec3, point: Vec3, f: impl Fn(&mut Slab, f64) + 'static) -> Solve<'static> {
+            Box::new(move |h: f64| {
+                let mut sl = slab;
+                f(&mut sl, h);
+                let s = sl.refraction(eye, point, &OPTS);
+                s.is_solved().then_some((s.virtual_vertex, s.direction))
+            })
+        }
+        let axis = [Vec3::X, Vec3::Y, Vec3::Z];
+        let mut checks: Vec<(&str, Tangent, f64, Solve)> = Vec::new();
+        for (i, a) in axis.into_iter().enumerate() {
+            let by_point = Tangent {
+                vertex: j.by_position.vertex_by_point.col(i),
+                direction: j.by_position.direction_by_point.col(i),
+            };
+            let by_eye = Tangent {
+                vertex: j.by_position.vertex_by_eye.col(i),
+                direction: j.by_position.direction_by_eye.col(i),
+            };
+            checks.push((
+                "point",
+                by_point,
+                small,
+                Box::new(move |h| answer(slab, eye, point + h * a)),
+            ));
+            checks.push((
+                "eye",
+                by_eye,
+                small,
+                Box::new(move |h| answer(slab, eye + h * a, point)),
+            ));
+        }
+        let n = slab.front.normal;
+        checks.push((
+            "offset",
+            j.by_offset,
+            small,
+            with(slab, eye, point, move |sl, h| sl.front.point += h * n),
+        ));
+        checks.push((
+            "thickness",
+            j.by_thickness,
+            small,
+            with(slab, eye, point, |sl, h| sl.thickness += h),
+        ));
+        for (k, axis) in j.tilt_axes.into_iter().enumerate() {
+            checks.push((
+                "tilt",
+                j.by_tilt[k],
+                small / reach,
+                with(slab, eye, point, move |sl, h| {
+                    sl.front.normal = (n + h * axis).normalize()
+                }),
+            ));
+        }
+        checks.push((
+            "glass index",
+            j.by_n_glass,
+            1.0,
+            with(slab, eye, point, |sl, h| sl.n_glass += h),
+        ));
+        checks.push((
+            "medium index",
+            j.by_n_medium,
+            1.0,
+            with(slab, eye, point, |sl, h| sl.n_medium += h),
+        ));
+        let dist = (s.virtual_vertex - eye).length();
+        // The coordinates' size: a step below about 1e-9 of it is lost in their rounding.
+        let magnitude = [eye, point, slab.front.point]
+            .into_iter()
+            .map(|v| v.abs().max_element())
+            .fold(0.0, f64::max);
+        // A moderate instance: no length below 1e-3 of the coordinates, and well conditioned.
+        let moderate = small >= 1e-3 * magnitude && s.condition < 1e3;
+        // The rounding of a central difference's two answers, times the step: a few ulps of the
+        // vertex's coordinates, and of a unit direction, amplified by the problem's condition.
+        let amplified = s.condition.max(1.0);
+        let noise_v = 8.0 * f64::EPSILON * (magnitude + amplified * s.virtual_vertex.abs().max_element());
+        let noise_d = 8.0 * f64::EPSILON * amplified;
+        for (what, analytic, unit, solve) in &checks {
+            let index = *what == "glass index" || *what == "medium index";
+            // The scale of each column: the larger of the analytic change and the answer's own
+            // scale per unit of the input (the vertex's distance over the unit, one radian over it).
+            let vs = analytic.vertex.length().max(1e-6 * dist / unit);
+            let ds = analytic.direction.length().max(1e-6 / unit);
+            // Central differences are evidence where two steps a factor of 4 apart agree: down a
+            // ladder of steps from 1e-3 of the input's scale, the first such pair.
+            let mut found = None;
+            let mut last: Option<(Vec3, Vec3)> = None;
+            for i in 0..8 {
+                let h = 1e-3 * unit * 0.25f64.powi(i);
+                if !index && h < 1e-9 * magnitude {
+                    break;
+                }
+                let Some(fd) = central(h, solve.as_ref()) else {
+                    last = None;
+                    continue;
+                };
+                if let Some(prev) = last {
+                    // Within 1e-7 of the column's scale, plus the differences' own rounding.
+                    let spread = ((fd.0 - prev.0).length() / (vs + 1e7 * noise_v / h))
+                        .max((fd.1 - prev.1).length() / (ds + 1e7 * noise_d / h));
+                    if spread <= 1e-7 {
+                        found = Some((fd, h));
+                        break;
+                    }
+                }
+                last = Some(fd);
+            }
+            let Some((fd, h)) = found else {
+                t.count("columns where central differences settle at no step");
+                if moderate {
+                    t.count("moderate columns where central differences settle at no step");
+                }
+                continue;
+            };
+            t.count("columns checked");
+            if moderate {
+                t.count("moderate columns checked");
+            }
+            // Within 1e-6 of the column's scale, plus the differences' own rounding.
+            let err = ((fd.0 - analytic.vertex).length() / (vs + 1e6 * noise_v / h))
+                .max((fd.1 - analytic.direction).length() / (ds + 1e6 * noise_d / h));
+            t.worst("relative error", err);
+            prop_assert!(
+                err <= 1e-6,
+                "{what}: analytic {analytic:?}, central {fd:?}, relative error {err:e} ({inst:?})"
+            );
+        }
+        Ok(())
+    });
+    eprintln!("{t:?}");
+    // Every column of a moderate instance is checked, but for a tilt within 1e-6 rad of the
+    // critical angle, which every step crosses (2 of 3994 at the default seed); of the extreme
+    // instances (lengths 1e-6 of the coordinates, 1e-6 rad from grazing), those that central
+    // differences can resolve.
+    assert!(t.get("moderate columns checked") >= 2_000, "{t:?}");
+    t.at_most(
+        "slab derivatives",
+        "moderate columns where central differences settle at no step",
+        "moderate columns checked",
+        0.002,
+    );
+    assert!(t.get("columns checked") >= 10_000, "{t:?}");
+}

@@ -339,6 +339,8 @@ pub fn solve_chain(
         refractions: k,
         virtual_vertex: eye,
         iterations,
+        condition: 0.0,
+        fragile: false,
     };
     let mut length: Real = 0.0;
     for j in 0..=k {

@@ -641,6 +641,8 @@ impl Cylinder {
             weight,
             iterations,
             images: images as u8,
+            condition: 0.0,
+            fragile: false,
         };
         if !(s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite()) {
             return fail(NoPath::NotConverged, iterations);
@@ -662,7 +664,8 @@ impl Cylinder {
                         .weight,
                 )
             })
-            .validated(eye, point, miss_of);
+            .validated(eye, point, miss_of)
+            .conditioned(eye, point, miss_of);
         let section = CrossSection {
             eye: Vec2::new(d, 0.0),
             hits: core::array::from_fn(|i| if i < w.events { w.hit(i) } else { Vec2::ZERO }),

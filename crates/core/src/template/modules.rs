@@ -56,6 +56,13 @@ pub mod slab {
     include!("slab.rs");
 }
 
+pub mod derivative {
+    //! First-order sensitivity of a solved parallel chain: the Jacobians of the virtual vertex and
+    //! the eye ray by implicit differentiation of the stack equation.
+    use super::*;
+    include!("derivative.rs");
+}
+
 pub mod trace {
     //! Forward tracing of an eye ray through a path's events with exact vector Snell's law: the
     //! independent check of every solver and the per-ray classifier's primitive.
@@ -103,6 +110,7 @@ pub mod sphere {
 pub use chain::solve_chain;
 pub use cuboid::Cuboid;
 pub use cylinder::{Cylinder, Wall};
+pub use derivative::{Change, Jacobian, Linear, SlabJacobian, Tangent};
 pub use fresnel::{reflectance, reflectance_exact, reflectance_schlick};
 pub use glass::{Glass, classify, follow};
 pub use path::{Event, Path, Unfolded};

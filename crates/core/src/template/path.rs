@@ -245,6 +245,7 @@ impl Path {
         s.polished(eye, miss_of)
             .reweighed(|d| Some(super::trace::trace(self, eye, d, fresnel).ok()?.weight))
             .validated(eye, point, miss_of)
+            .conditioned(eye, point, miss_of)
     }
 
     fn finish(&self, u: &Unfolded, route: &Route, opts: &SolveOptions) -> Result<Solution, NoPath> {
@@ -321,6 +322,8 @@ impl Path {
             weight: weight.clamp(0.0, 1.0),
             iterations: route.iterations,
             images: 1,
+            condition: route.condition,
+            fragile: route.fragile,
         })
     }
 }
@@ -400,6 +403,11 @@ pub struct Route {
     pub virtual_vertex: Vec3,
     /// The iterations used.
     pub iterations: u32,
+    /// The condition estimate of the answer ([`Solution::condition`]; 0 where the solver leaves it
+    /// to the polish).
+    pub condition: Real,
+    /// Within rounding of the class's boundary ([`Solution::fragile`]).
+    pub fragile: bool,
 }
 
 impl Route {
@@ -428,5 +436,7 @@ fn straight(eye: Vec3, point: Vec3, events: usize) -> Result<Route, NoPath> {
         refractions: 0,
         virtual_vertex: point,
         iterations: 0,
+        condition: 1.0,
+        fragile: false,
     })
 }

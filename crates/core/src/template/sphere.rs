@@ -358,6 +358,8 @@ impl Sphere {
             weight,
             iterations: evaluations,
             images,
+            condition: 0.0,
+            fragile: false,
         };
         let miss_of = |d| {
             let f = super::glass::follow(self, key, eye, d, FresnelModel::Off).ok()?;
@@ -373,7 +375,8 @@ impl Sphere {
                         .weight,
                 )
             })
-            .validated(eye, point, miss_of);
+            .validated(eye, point, miss_of)
+            .conditioned(eye, point, miss_of);
         let stands =
             s.is_solved() && s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite();
         if stands { Ok(s) } else { Err(failed()) }

@@ -32,25 +32,46 @@ pub struct Layers<'a> {
 /// function is concave); any step that leaves the current bracket is replaced by bisection
 /// (geometric when the bracket spans more than a factor of 4). Never returns NaN.
 pub fn solve_tan(layers: &Layers<'_>, x: Real, max_iterations: u32) -> Result<(Real, u32), NoPath> {
+    solve_tan_from(layers, x, max_iterations, None)
+}
+
+/// [`solve_tan`] started from `start` (a neighbouring point's root) where it lies inside the
+/// bracket, else from the lower bound. A Newton step from above the root lands below it (the
+/// function is concave), from where the steps climb monotonically as before; two or three steps
+/// from a neighbour's root instead of five to eight from the bound.
+pub fn solve_tan_from(
+    layers: &Layers<'_>,
+    x: Real,
+    max_iterations: u32,
+    start: Option<Real>,
+) -> Result<(Real, u32), NoPath> {
     let len = layers.h.len().min(layers.n.len()).min(MAX_EVENTS + 1);
     let (h, n) = (&layers.h[..len], &layers.n[..len]);
     let mut n_min = Real::INFINITY;
     for &nj in n {
         n_min = n_min.min(nj);
     }
-    let mut r = [0.0 as Real; MAX_EVENTS + 1];
+    // The layers of the smallest index enter `g` as `h_min tau` (their `r = 1`, `c = 0`); only the
+    // others, `hr[i] = h_j r_j` and `c[i]`, need a square root per evaluation.
+    let mut hr = [0.0 as Real; MAX_EVENTS + 1];
     let mut c = [0.0 as Real; MAX_EVENTS + 1];
+    let mut m = 0;
     let (mut s, mut h_min, mut sup, mut curv) = (0.0 as Real, 0.0 as Real, 0.0 as Real, 0.0 as Real);
     for j in 0..len {
-        r[j] = n_min / n[j];
-        c[j] = ((n[j] - n_min) / n[j]) * ((n[j] + n_min) / n[j]);
-        s += h[j] * r[j];
-        if c[j] == 0.0 {
+        let r = n_min / n[j];
+        let cj = ((n[j] - n_min) / n[j]) * ((n[j] + n_min) / n[j]);
+        s += h[j] * r;
+        if cj == 0.0 {
             h_min += h[j];
         } else {
-            let sc = math::sqrt(c[j]);
-            sup += h[j] * r[j] / sc;
-            curv += h[j] * r[j] / (2.0 * c[j] * sc);
+            let sc = math::sqrt(cj);
+            sup += h[j] * r / sc;
+            curv += h[j] * r / (2.0 * cj * sc);
+            if h[j] != 0.0 {
+                hr[m] = h[j] * r;
+                c[m] = cj;
+                m += 1;
+            }
         }
     }
     if !(x > 0.0) {
@@ -79,28 +100,32 @@ pub fn solve_tan(layers: &Layers<'_>, x: Real, max_iterations: u32) -> Result<(R
     if !hi.is_finite() {
         return Err(NoPath::Unreachable);
     }
+    let (hr, c) = (&hr[..m], &c[..m]);
     let eval = |t: Real| -> (Real, Real) {
-        let (mut g, mut dg) = (-x, 0.0 as Real);
+        let (mut g, mut dg) = (h_min * t - x, h_min);
         if t <= 1.0 {
-            for j in 0..len {
-                let w = 1.0 + c[j] * t * t;
+            for i in 0..hr.len() {
+                let w = 1.0 + c[i] * t * t;
                 let sw = math::sqrt(w);
-                g += h[j] * r[j] * t / sw;
-                dg += h[j] * r[j] / (w * sw);
+                g += hr[i] * t / sw;
+                dg += hr[i] / (w * sw);
             }
         } else {
             let q = 1.0 / t;
-            for j in 0..len {
-                let w = q * q + c[j];
+            for i in 0..hr.len() {
+                let w = q * q + c[i];
                 let sw = math::sqrt(w);
-                g += h[j] * r[j] / sw;
-                dg += h[j] * r[j] * (q * q * q) / (w * sw);
+                g += hr[i] / sw;
+                dg += hr[i] * (q * q * q) / (w * sw);
             }
         }
         (g, dg)
     };
     let (mut a, mut b) = (lo, hi.max(lo));
-    let mut t = lo;
+    let mut t = match start {
+        Some(t0) if t0 > a && t0 < b => t0,
+        _ => lo,
+    };
     let mut iterations = 0;
     while iterations < max_iterations {
         iterations += 1;
@@ -176,6 +201,150 @@ pub fn direction(u: Vec3, e: Vec3, t: Real) -> Vec3 {
     }
 }
 
+/// A parallel chain set up for one eye and point: the common normal `u` (oriented from the eye
+/// towards the point), the layers' thicknesses along it, the lateral offset `X` of the point and
+/// its direction `e` (perpendicular to `u`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setup {
+    /// The unit normal, from the eye towards the point.
+    pub u: Vec3,
+    /// The unit lateral direction (any perpendicular one when `x = 0`).
+    pub e: Vec3,
+    /// The lateral offset `X >= 0`.
+    pub x: Real,
+    /// The layers' thicknesses, `h[0]` the eye's, `h[k]` the point's (layers within rounding of
+    /// zero are zero).
+    pub h: [Real; MAX_EVENTS + 1],
+    /// The number of planes `k`.
+    pub planes: usize,
+}
+
+impl Setup {
+    /// Measures the chain from `eye` to `point`.
+    ///
+    /// Errors: [`NoPath::WrongSide`] naming the first layer of negative thickness (the planes out
+    /// of order for this path; `planes.len()` for the point); no planes, or fewer than `k + 1`
+    /// indices: [`crate::InvalidInput::TooManyEvents`].
+    pub fn new(eye: Vec3, planes: &[Plane], point: Vec3) -> Result<Self, NoPath> {
+        let k = planes.len().min(MAX_EVENTS);
+        if k == 0 {
+            return Err(NoPath::InvalidInput(crate::InvalidInput::TooManyEvents));
+        }
+        let rel = point - eye;
+        let mut u = planes[0].normal;
+        if rel.dot(u) < 0.0 {
+            u = -u;
+        }
+        // Layer thicknesses along the normal, each from the two points that bound it (not from the
+        // eye), so that a 1e-9 slab 1e8 away keeps its digits; `err` bounds each one's rounding.
+        // A layer within rounding of zero is zero (the eye or the point on a surface); a negative
+        // one means the planes are out of order for this path.
+        let mut h = [0.0 as Real; MAX_EVENTS + 1];
+        for j in 0..=k {
+            let a = if j == 0 { eye } else { planes[j - 1].point };
+            let b = if j == k { point } else { planes[j].point };
+            let hj = (b - a).dot(u);
+            let err = 2.0 * Real::EPSILON * (a.length() + b.length());
+            if hj < -err {
+                return Err(NoPath::WrongSide { event: j as u8 });
+            }
+            h[j] = if hj <= err { 0.0 } else { hj };
+        }
+        let lateral = rel - rel.dot(u) * u;
+        let x = lateral.length();
+        let e = if x > 0.0 {
+            lateral / x
+        } else {
+            u.any_orthonormal_vector()
+        };
+        Ok(Self {
+            u,
+            e,
+            x,
+            h,
+            planes: k,
+        })
+    }
+}
+
+/// The smallest of the indices.
+#[inline]
+pub fn smallest(n: &[Real]) -> Real {
+    let mut n_min = Real::INFINITY;
+    for &nj in n {
+        n_min = n_min.min(nj);
+    }
+    n_min
+}
+
+/// How far a stack answer can be trusted: the relative condition number of the virtual vertex on
+/// the point, and whether the answer lies within rounding of its class's boundary.
+///
+/// With Snell's invariant `s = n_j sin(theta_j)`, the stack equation is
+/// `f(s) = sum_j h_j s / sqrt(n_j^2 - s^2) - X = 0`, `f'(s) = sum_j h_j / (n_j cos^3 theta_j)`, and
+/// the virtual vertex is `V = E + n_0 A d`, `A = sum_j h_j / (n_j cos theta_j)`. Moving the point
+/// by a unit step across the path's plane turns `V` about the eye (`|dV| = 1`); along `e` (`dX = 1`)
+/// and along `u` (`dh_k = 1`) it changes `s` by `ds = 1 / f'` and `-tan(theta_k) / f'`, and
+/// `|dV|^2 = (n_0 dA)^2 + (|V - E| ds / (n_0 cos theta_0))^2` with `dA = [1/(n_k cos theta_k)] + s ds B`,
+/// `B = sum_j h_j / (n_j cos theta_j)^3`. The condition is the largest of the three over
+/// `|V - E| / |P - E|`: 1 for a point seen directly; it grows without bound at grazing incidence and at
+/// the critical angle, where `V` runs off to infinity.
+///
+/// Fragile: the layers of the smallest index meet the light within rounding of grazing
+/// (`cos^2 theta_m <= 64 eps (1 + n_0 / n_m)`): the rounding of the returned direction alone may
+/// turn the refraction into the layer into a total reflection (the eye in the denser medium, at the
+/// critical angle) or miss the plane (grazing).
+pub fn conditioning(tau: Real, h: &[Real], n: &[Real], n_min: Real, dist_pe: Real) -> (Real, bool) {
+    let len = h.len().min(n.len());
+    if len == 0 {
+        return (1.0, false);
+    }
+    let n0 = n[0];
+    let sin_m = if tau <= 1.0 {
+        tau / math::sqrt(1.0 + tau * tau)
+    } else {
+        1.0 / math::sqrt(1.0 + 1.0 / (tau * tau))
+    };
+    let s = n_min * sin_m;
+    let (mut fs, mut a, mut b) = (0.0 as Real, 0.0 as Real, 0.0 as Real);
+    let (mut sec0, mut tan_k, mut inv_k) = (1.0 as Real, 0.0 as Real, 0.0 as Real);
+    for j in 0..len {
+        let t = layer_tan(tau, n_min, n[j]);
+        let sec = math::sqrt(1.0 + t * t);
+        // 1 / (n_j cos theta_j) and its cube over n_j^2.
+        let inv = sec / n[j];
+        a += h[j] * inv;
+        fs += h[j] * inv * sec * sec;
+        b += h[j] * inv * inv * inv;
+        if j == 0 {
+            sec0 = sec;
+        }
+        if j + 1 == len {
+            tan_k = t;
+            inv_k = inv;
+        }
+    }
+    let dist = n0 * a;
+    let cos2_m = 1.0 / (1.0 + tau * tau);
+    let fragile = cos2_m <= 64.0 * Real::EPSILON * (1.0 + n0 / n_min);
+    if !(fs > 0.0) || !(dist > 0.0) || !(dist_pe > 0.0) {
+        return (1.0, fragile);
+    }
+    // `dA` term by term up to 45 degrees in the layers of the smallest index, beyond from
+    // `d(s A) = dX` (as in [`super::derivative::Linear::tangent`]): no cancellation either way.
+    let column = |ds: Real, da: Real, dx: Real| -> Real {
+        let da = if tau <= 1.0 { da + s * ds * b } else { (dx - a * ds) / s };
+        let along = n0 * da;
+        let across = dist * ds * sec0 / n0;
+        math::sqrt(along * along + across * across)
+    };
+    let by_x = column(1.0 / fs, 0.0, 1.0);
+    let by_depth = column(-tan_k / fs, inv_k, 0.0);
+    let largest = by_x.max(by_depth).max(1.0);
+    let condition = largest * dist_pe / dist;
+    (if condition.is_finite() { condition } else { Real::MAX }, fragile)
+}
+
 /// Solves a chain of parallel refracting planes (after unfolding) from `eye` to `point`.
 ///
 /// `planes[i]` separates layer `i` (index `indices[i]`) from layer `i + 1`; `indices[0]` is the
@@ -191,54 +360,36 @@ pub fn solve_stack(
     point: Vec3,
     opts: &SolveOptions,
 ) -> Result<Route, NoPath> {
+    solve_stack_from(eye, planes, indices, point, opts, None).map(|(route, _)| route)
+}
+
+/// [`solve_stack`] with the root started from `start` (a neighbouring point's, see
+/// [`solve_tan_from`]); also returns the root `tau` for the next point.
+pub fn solve_stack_from(
+    eye: Vec3,
+    planes: &[Plane],
+    indices: &[Real],
+    point: Vec3,
+    opts: &SolveOptions,
+    start: Option<Real>,
+) -> Result<(Route, Real), NoPath> {
     let k = planes.len().min(MAX_EVENTS);
     if k == 0 || indices.len() < k + 1 {
         return Err(NoPath::InvalidInput(crate::InvalidInput::TooManyEvents));
     }
-    let rel = point - eye;
-    let mut u = planes[0].normal;
-    if rel.dot(u) < 0.0 {
-        u = -u;
-    }
-    // Layer thicknesses along the normal, each from the two points that bound it (not from the
-    // eye), so that a 1e-9 slab 1e8 away keeps its digits; `err[j]` bounds each one's rounding.
-    let mut h = [0.0 as Real; MAX_EVENTS + 1];
-    let mut err = [0.0 as Real; MAX_EVENTS + 1];
-    for j in 0..=k {
-        let a = if j == 0 { eye } else { planes[j - 1].point };
-        let b = if j == k { point } else { planes[j].point };
-        h[j] = (b - a).dot(u);
-        err[j] = 2.0 * Real::EPSILON * (a.length() + b.length());
-    }
-    // A layer within rounding of zero is zero (the eye or the point on a surface); a negative
-    // one means the planes are out of order for this path.
-    for j in 0..=k {
-        if h[j] < -err[j] {
-            return Err(NoPath::WrongSide { event: j as u8 });
-        }
-        if h[j] <= err[j] {
-            h[j] = 0.0;
-        }
-    }
-    let lateral = rel - rel.dot(u) * u;
-    let x = lateral.length();
-    let e = if x > 0.0 {
-        lateral / x
-    } else {
-        u.any_orthonormal_vector()
-    };
+    let Setup { u, e, x, h, .. } = Setup::new(eye, planes, point)?;
     let n = &indices[..=k];
-    let (tau, iterations) = solve_tan(&Layers { h: &h[..=k], n }, x, opts.max_iterations)?;
-    let mut n_min = Real::INFINITY;
-    for &nj in n {
-        n_min = n_min.min(nj);
-    }
+    let (tau, iterations) = solve_tan_from(&Layers { h: &h[..=k], n }, x, opts.max_iterations, start)?;
+    let n_min = smallest(n);
+    let (condition, fragile) = conditioning(tau, &h[..=k], n, n_min, (point - eye).length());
     let mut route = Route {
         points: [eye; MAX_EVENTS + 2],
         dirs: [u; MAX_EVENTS + 1],
         refractions: k,
         virtual_vertex: eye,
         iterations,
+        condition,
+        fragile,
     };
     let (mut depth, mut lat, mut depth_v) = (0.0 as Real, 0.0 as Real, 0.0 as Real);
     for j in 0..=k {
@@ -253,5 +404,5 @@ pub fn solve_stack(
     }
     route.points[k + 1] = point;
     route.virtual_vertex = eye + depth_v * u + x * e;
-    Ok(route)
+    Ok((route, tau))
 }
