@@ -103,7 +103,7 @@ fn run_stability(json: bool, seed: u64) -> ExitCode {
     } else {
         eprint!("\r{:<60}\r", "");
         println!(
-            "{:<40} {:<11} {:>5} {:>11} {:>7} {:>8} {:>5} {:>11} {:>11} {:>5} {:>5}  result",
+            "{:<40} {:<11} {:>5} {:>11} {:>7} {:>8} {:>5} {:>11} {:>11} {:>5} {:>5} {:>9} {:>7}  result",
             "case",
             "solver",
             "n",
@@ -114,7 +114,9 @@ fn run_stability(json: bool, seed: u64) -> ExitCode {
             "miss f32",
             "dev f32",
             "iter",
-            "fail"
+            "fail",
+            "cond",
+            "fragile"
         );
         for r in &reports {
             let dev = if r.f32_checked {
@@ -123,7 +125,7 @@ fn run_stability(json: bool, seed: u64) -> ExitCode {
                 format!("({:.1e})", r.max_rel_dev_f32)
             };
             println!(
-                "{:<40} {:<11} {:>5} {:>11.2e} {:>7.0e} {:>8.3} {:>5} {:>11.2e} {:>11} {:>5} {:>5}  {}",
+                "{:<40} {:<11} {:>5} {:>11.2e} {:>7.0e} {:>8.3} {:>5} {:>11.2e} {:>11} {:>5} {:>5} {:>9.1e} {:>7}  {}",
                 r.name,
                 r.solver,
                 r.instances,
@@ -135,11 +137,13 @@ fn run_stability(json: bool, seed: u64) -> ExitCode {
                 dev,
                 r.max_iterations,
                 r.failures + r.false_solutions,
+                r.max_condition,
+                r.fragile,
                 if r.passed() { "pass" } else { "FAIL" }
             );
         }
         println!(
-            "bounds: f64 relative miss <= the bound column, or 32 ulp of the path's amplification of rounding for the 'ampl' instances (of bound: the worst miss over its bound); f32 deviation from f64 <= {:.0e} (in parentheses: not held, scene beyond f32); every answer traced by the independent oracle",
+            "bounds: f64 relative miss <= the bound column, or 32 ulp of the path's amplification of rounding for the 'ampl' instances (of bound: the worst miss over its bound); f32 deviation from f64 <= {:.0e} (in parentheses: not held, scene beyond f32); every answer traced by the independent oracle; cond: the largest condition estimate of the virtual vertex on the point, fragile: answers flagged within rounding of their class's boundary",
             stability::F32_BOUND
         );
         for r in reports.iter().filter(|r| !r.passed()) {

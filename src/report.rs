@@ -834,25 +834,27 @@ fn stability_section() -> String {
     let reports = stability::run_all();
     let passed = reports.iter().filter(|r| r.passed()).count();
     let mut md = format!(
-        "## 5. Numerical stability\n\nThe `vitreous stability` table (seed {}): {passed} of {} rows pass. Each answer's eye ray is traced forward with exact Snell's law; the miss is relative to the path's length. The worst case of each row names its inputs, so that it can be rerun.\n\n",
+        "## 5. Numerical stability\n\nThe `vitreous stability` table (seed {}): {passed} of {} rows pass. Each answer's eye ray is traced forward with exact Snell's law; the miss is relative to the path's length. The worst case of each row names its inputs, so that it can be rerun. Condition: the largest estimate of the virtual vertex's relative condition number on the point (1 for a point seen directly); fragile: solved answers flagged as within rounding of their class's boundary (the critical angle, grazing).\n\n",
         stability::SEED,
         reports.len()
     );
     let _ = writeln!(
         md,
-        "| case | solver | instances | max miss f64 | bound | max f32 deviation | failures | result | worst case |"
+        "| case | solver | instances | max miss f64 | bound | max f32 deviation | condition | fragile | failures | result | worst case |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &reports {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {:.2e} | {:.0e} | {:.2e} | {} | {} | {} |",
+            "| {} | {} | {} | {:.2e} | {:.0e} | {:.2e} | {:.1e} | {} | {} | {} | {} |",
             r.name,
             r.solver,
             r.instances,
             r.max_rel_miss_f64,
             r.f64_bound,
             r.max_rel_dev_f32,
+            r.max_condition,
+            r.fragile,
             r.failures + r.false_solutions,
             if r.passed() { "pass" } else { "FAIL" },
             r.worst.replace('|', "/")

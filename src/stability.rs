@@ -152,6 +152,11 @@ pub struct CaseReport {
     pub max_rel_miss_at_bound: f64,
     /// Instances whose bound is 32 ulp of the path's amplification of rounding, not the case's.
     pub amplified: usize,
+    /// The largest condition estimate ([`Solution::condition`]) of the solved instances.
+    pub max_condition: f64,
+    /// Solved instances flagged as within rounding of their class's boundary
+    /// ([`Solution::fragile`]).
+    pub fragile: usize,
     /// Primitive instances judged on the solver's extended surfaces (a box's planes, a cylinder's
     /// walls) because the answer's ray leaves the finite glass within rounding of an edge or the
     /// solver found an image beyond the finite walls.
@@ -165,6 +170,14 @@ impl CaseReport {
             && self.false_solutions == 0
             && self.max_miss_of_bound <= 1.0
             && (!self.f32_checked || self.max_rel_dev_f32 <= F32_BOUND)
+    }
+
+    /// Records a solved answer's condition estimate and fragile flag.
+    pub(crate) fn conditioning(&mut self, s: &Solution) {
+        if s.is_solved() {
+            self.max_condition = self.max_condition.max(s.condition);
+            self.fragile += usize::from(s.fragile);
+        }
     }
 
     /// Records a solved instance's relative miss against its bound (the case's, or raised by the
@@ -1031,6 +1044,8 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
         max_rel_miss_at_bound: 0.0,
         amplified: 0,
         extended: 0,
+        max_condition: 0.0,
+        fragile: 0,
     };
     let mut worst_miss = -1.0;
     for inst in &instances {
@@ -1043,6 +1058,7 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
         };
         let s = path.solve(inst.eye, inst.point, &opts);
         r.max_iterations = r.max_iterations.max(s.iterations);
+        r.conditioning(&s);
         let p32 = vitreous_core::twin::path(&path, inst.eye);
         let s32 = p32.solve(
             vitreous_core::f32::Vec3::ZERO,

@@ -566,6 +566,7 @@ pub(super) fn check(
     let (eye, point) = (inst.eye, inst.point);
     let s = prim.solve(key, eye, point, opts);
     r.max_iterations = r.max_iterations.max(s.iterations);
+    r.conditioning(&s);
     if !super::all_finite(&s) {
         r.false_solutions += 1;
         r.worst = format!("non-finite answer at eye {eye:?} point {point:?}");
