@@ -58,6 +58,35 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
+    // Many points from one eye: the slab's three-layer equation from the last point's root.
+    let slab32 = vitreous_core::f32::Slab::new(
+        vitreous_core::f32::Vec3::ZERO,
+        vitreous_core::f32::Vec3::Z,
+        1.0,
+        1.5,
+        1.0,
+    )
+    .unwrap();
+    let mut out = Vec::with_capacity(N);
+    let mut out32 = Vec::with_capacity(N);
+    g.bench_function("slab_many_f64", |b| {
+        b.iter(|| {
+            slab.refraction_many(black_box(eye), &pts, &opts, &mut out);
+            black_box(&out);
+        })
+    });
+    g.bench_function("slab_many_f32", |b| {
+        b.iter(|| {
+            slab32.refraction_many(black_box(eye32), &pts32, &opts, &mut out32);
+            black_box(&out32);
+        })
+    });
+    g.bench_function("slab_path_many_f64", |b| {
+        b.iter(|| {
+            through.solve_many(black_box(eye), &pts, &opts, &mut out);
+            black_box(&out);
+        })
+    });
     g.bench_function("slab_core_equation_f64", |b| {
         // The stack equation alone (Eq. 6 generalised), without the 3-D set-up and checks.
         let h = [10.0, 1.0, 3.0];
@@ -74,6 +103,12 @@ fn bench(c: &mut Criterion) {
             for p in &reflected {
                 black_box(internal.solve(black_box(eye), *p, &opts));
             }
+        })
+    });
+    g.bench_function("unfolded_two_round_trips_many_f64", |b| {
+        b.iter(|| {
+            internal.solve_many(black_box(eye), &reflected, &opts, &mut out);
+            black_box(&out);
         })
     });
     // A water cube seen through its top face, leaving by a side face: the non-parallel chain.
@@ -95,6 +130,12 @@ fn bench(c: &mut Criterion) {
             for p in &cpts {
                 black_box(chain.solve(black_box(ceye), *p, &opts));
             }
+        })
+    });
+    g.bench_function("chain_many_f64", |b| {
+        b.iter(|| {
+            chain.solve_many(black_box(ceye), &cpts, &opts, &mut out);
+            black_box(&out);
         })
     });
     g.throughput(Throughput::Elements(N as u64));
@@ -158,6 +199,13 @@ fn primitives(c: &mut Criterion) {
             }
         })
     });
+    let mut out = Vec::with_capacity(N);
+    g.bench_function("cuboid_side_tir_many_f64", |b| {
+        b.iter(|| {
+            cube.solve_many(black_box(eye), &pts, &tir, &opts, &mut out);
+            black_box(&out);
+        })
+    });
     // Water: in through the top, out through the left face (the Fermat chain, polished).
     let water = d::Cuboid::axis_aligned(d::Vec3::ZERO, [1.0, 1.0, 1.0], 1.33, 1.0).unwrap();
     let weye = d::Vec3::new(6.0, 1.6, 0.2);
@@ -169,6 +217,12 @@ fn primitives(c: &mut Criterion) {
             for p in &wpts {
                 black_box(water.solve(black_box(weye), *p, &adj, &opts));
             }
+        })
+    });
+    g.bench_function("cuboid_water_adjacent_many_f64", |b| {
+        b.iter(|| {
+            water.solve_many(black_box(weye), &wpts, &adj, &opts, &mut out);
+            black_box(&out);
         })
     });
     // A drinking glass, four refractions (Fig. 19).
@@ -196,6 +250,12 @@ fn primitives(c: &mut Criterion) {
             }
         })
     });
+    g.bench_function("cylinder_four_refractions_many_f64", |b| {
+        b.iter(|| {
+            cup.solve_many(black_box(ceye), &cpts, &four, &opts, &mut out);
+            black_box(&out);
+        })
+    });
     // A ball lens: the two-refraction transmission.
     let ball = d::Sphere::new(d::Vec3::ZERO, 1.0, 1.5, 1.0).unwrap();
     let beye = d::Vec3::new(0.3, 0.2, 6.0);
@@ -207,6 +267,12 @@ fn primitives(c: &mut Criterion) {
             for p in &bpts {
                 black_box(ball.solve(black_box(beye), *p, &through, &opts));
             }
+        })
+    });
+    g.bench_function("sphere_transmission_many_f64", |b| {
+        b.iter(|| {
+            ball.solve_many(black_box(beye), &bpts, &through, &opts, &mut out);
+            black_box(&out);
         })
     });
     // The same, each solve started from a neighbouring point's eye ray (1e-3 away), as the

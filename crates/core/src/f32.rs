@@ -23,6 +23,9 @@ pub(crate) mod math {
         pub fn atan2(y: f32, x: f32) -> f32 {
             y.atan2(x)
         }
+        pub fn atan(x: f32) -> f32 {
+            x.atan()
+        }
         pub fn ln(x: f32) -> f32 {
             x.ln()
         }
@@ -47,6 +50,9 @@ pub(crate) mod math {
         }
         pub fn atan2(y: f32, x: f32) -> f32 {
             libm::atan2f(y, x)
+        }
+        pub fn atan(x: f32) -> f32 {
+            libm::atanf(x)
         }
         pub fn ln(x: f32) -> f32 {
             libm::logf(x)

@@ -23,6 +23,9 @@ pub(crate) mod math {
         pub fn atan2(y: f64, x: f64) -> f64 {
             y.atan2(x)
         }
+        pub fn atan(x: f64) -> f64 {
+            x.atan()
+        }
         pub fn ln(x: f64) -> f64 {
             x.ln()
         }
@@ -47,6 +50,9 @@ pub(crate) mod math {
         }
         pub fn atan2(y: f64, x: f64) -> f64 {
             libm::atan2(y, x)
+        }
+        pub fn atan(x: f64) -> f64 {
+            libm::atan(x)
         }
         pub fn ln(x: f64) -> f64 {
             libm::log(x)

@@ -503,7 +503,7 @@ fn slab_derivatives_match_central_differences() {
             return Ok(());
         };
         t.worst("condition", s.condition);
-        if !(s.condition < 1e6) {
+        if s.condition >= 1e6 {
             t.count("condition at least 1e6");
             return Ok(());
         }

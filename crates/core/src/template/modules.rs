@@ -63,6 +63,12 @@ pub mod derivative {
     include!("derivative.rs");
 }
 
+pub mod batch {
+    //! Many points at once: a path unfolded once, the slab's three-layer equation, warm starts along a mesh.
+    use super::*;
+    include!("batch.rs");
+}
+
 pub mod trace {
     //! Forward tracing of an eye ray through a path's events with exact vector Snell's law: the
     //! independent check of every solver and the per-ray classifier's primitive.

@@ -248,7 +248,7 @@ impl Path {
             .conditioned(eye, point, miss_of)
     }
 
-    fn finish(&self, u: &Unfolded, route: &Route, opts: &SolveOptions) -> Result<Solution, NoPath> {
+    pub(crate) fn finish(&self, u: &Unfolded, route: &Route, opts: &SolveOptions) -> Result<Solution, NoPath> {
         // Reflections: the unfolded segment of their layer must cross the mirrored plane, in order.
         let scale = route.scale();
         let tol = 64.0 * Real::EPSILON * scale;

@@ -296,7 +296,17 @@ pub fn smallest(n: &[Real]) -> Real {
 /// critical angle) or miss the plane (grazing). Over the 200,000 slabs of `tests/conditioning.rs`
 /// every answer whose ray leaves the path traced forward lies within `3 eps (1 + n_0 / n_m)`.
 pub fn conditioning(tau: Real, h: &[Real], n: &[Real], n_min: Real, dist_pe: Real) -> (Real, bool) {
-    let len = h.len().min(n.len());
+    let len = h.len().min(n.len()).min(MAX_EVENTS + 1);
+    let mut tan = [0.0 as Real; MAX_EVENTS + 1];
+    for j in 0..len {
+        tan[j] = layer_tan(tau, n_min, n[j]);
+    }
+    conditioning_of(tau, &tan[..len], h, n, n_min, dist_pe)
+}
+
+/// [`conditioning`] given each layer's `tan(theta_j)` (as the solve computed them).
+pub fn conditioning_of(tau: Real, tan: &[Real], h: &[Real], n: &[Real], n_min: Real, dist_pe: Real) -> (Real, bool) {
+    let len = tan.len().min(h.len()).min(n.len());
     if len == 0 {
         return (1.0, false);
     }
@@ -308,9 +318,9 @@ pub fn conditioning(tau: Real, h: &[Real], n: &[Real], n_min: Real, dist_pe: Rea
     };
     let s = n_min * sin_m;
     let (mut fs, mut a, mut b) = (0.0 as Real, 0.0 as Real, 0.0 as Real);
-    let (mut sec0, mut tan_k, mut inv_k) = (1.0 as Real, 0.0 as Real, 0.0 as Real);
+    let (mut sec0, mut inv_k) = (1.0 as Real, 0.0 as Real);
     for j in 0..len {
-        let t = layer_tan(tau, n_min, n[j]);
+        let t = tan[j];
         let sec = math::sqrt(1.0 + t * t);
         // 1 / (n_j cos theta_j) and its cube over n_j^2.
         let inv = sec / n[j];
@@ -321,10 +331,10 @@ pub fn conditioning(tau: Real, h: &[Real], n: &[Real], n_min: Real, dist_pe: Rea
             sec0 = sec;
         }
         if j + 1 == len {
-            tan_k = t;
             inv_k = inv;
         }
     }
+    let tan_k = tan[len - 1];
     let dist = n0 * a;
     let cos2_m = 1.0 / (1.0 + tau * tau);
     let fragile = cos2_m <= 16.0 * Real::EPSILON * (1.0 + n0 / n_min);
@@ -382,7 +392,11 @@ pub fn solve_stack_from(
     let n = &indices[..=k];
     let (tau, iterations) = solve_tan_from(&Layers { h: &h[..=k], n }, x, opts.max_iterations, start)?;
     let n_min = smallest(n);
-    let (condition, fragile) = conditioning(tau, &h[..=k], n, n_min, (point - eye).length());
+    let mut tan = [0.0 as Real; MAX_EVENTS + 1];
+    for j in 0..=k {
+        tan[j] = layer_tan(tau, n_min, n[j]);
+    }
+    let (condition, fragile) = conditioning_of(tau, &tan[..=k], &h[..=k], n, n_min, (point - eye).length());
     let mut route = Route {
         points: [eye; MAX_EVENTS + 2],
         dirs: [u; MAX_EVENTS + 1],
@@ -394,7 +408,7 @@ pub fn solve_stack_from(
     };
     let (mut depth, mut lat, mut depth_v) = (0.0 as Real, 0.0 as Real, 0.0 as Real);
     for j in 0..=k {
-        let t = layer_tan(tau, n_min, n[j]);
+        let t = tan[j];
         route.dirs[j] = direction(u, e, t);
         depth_v += h[j] * tan_ratio(tau, n_min, n[0], n[j]);
         if j < k {

@@ -1,0 +1,382 @@
+use super::cuboid::Cuboid;
+use super::cylinder::Cylinder;
+use super::fresnel::event_weight;
+use super::glass::Glass;
+use super::path::Path;
+use super::slab::Slab;
+use super::solution::Solution;
+use super::sphere::Sphere;
+use super::stack::{layer_tan, solve_stack_from};
+use crate::{ClassKey, Interaction, InvalidInput, MAX_EVENTS, NoPath, SolveOptions, Status};
+use alloc::vec::Vec;
+
+impl Path {
+    /// Solves every point of `points` from one eye, into `out` (cleared first; one answer per
+    /// point, in order). The path is checked and unfolded once; a parallel chain starts each
+    /// point's root from the last solved point's (points along a mesh are neighbours). Each answer
+    /// is [`Path::solve`]'s but for the rounding of the root (within a few ulps).
+    pub fn solve_many(&self, eye: Vec3, points: &[Vec3], opts: &SolveOptions, out: &mut Vec<Solution>) {
+        out.clear();
+        out.reserve(points.len());
+        // The planes do not depend on the point: one unfolding serves them all.
+        let unfolded = self.unfold(Vec3::ZERO);
+        let parallel = unfolded.refractions > 0 && unfolded.is_parallel();
+        if self.validate().is_err() || !eye.is_finite() || !parallel {
+            out.extend(points.iter().map(|p| self.solve(eye, *p, opts)));
+            return;
+        }
+        let k = unfolded.refractions;
+        let planes = &unfolded.planes[..k];
+        let indices = &unfolded.indices[..=k];
+        let mut start = None;
+        for &point in points {
+            if !point.is_finite() {
+                out.push(Solution::failed(InvalidInput::NonFinite.into(), eye, point, 0));
+                continue;
+            }
+            let solved = solve_stack_from(eye, planes, indices, unfolded.mirror(point), opts, start)
+                .ok()
+                .and_then(|(route, tau)| Some((self.finish(&unfolded, &route, opts).ok()?, tau)));
+            match solved {
+                Some((s, tau)) if finite(&s) && s.weight.is_finite() => {
+                    start = Some(tau);
+                    out.push(s);
+                }
+                // The general solve says why, naming the event as it does.
+                _ => out.push(self.solve(eye, point, opts)),
+            }
+        }
+    }
+}
+
+fn finite(s: &Solution) -> bool {
+    s.virtual_vertex.is_finite() && s.direction.is_finite() && s.theta.is_finite() && s.phi.is_finite()
+}
+
+/// The slab's transmission for one eye, set up once: the stack equation of its three layers
+/// reduced to one square root, `g(t) = h_lin t + hr t / sqrt(1 + c t^2) - X` (the layers of the
+/// smaller index enter linearly; those of the larger index, the glass or the medium on both
+/// sides, share one term).
+#[derive(Clone, Copy, Debug)]
+struct SlabEye {
+    eye: Vec3,
+    /// From the eye into the slab.
+    u: Vec3,
+    far_point: Vec3,
+    far_len: Real,
+    /// The eye's layer.
+    h0: Real,
+    thickness: Real,
+    glass_denser: bool,
+    /// `n_min / n_max` and `1 - (n_min / n_max)^2`, its square root.
+    r: Real,
+    c: Real,
+    sqrt_c: Real,
+    n_min: Real,
+    n: [Real; 3],
+}
+
+impl Slab {
+    /// The virtual vertices of many points seen from one eye through the slab
+    /// ([`Slab::refraction`] of each, into `out`, cleared first). The eye's set-up is done once,
+    /// the slab equation is solved in its three-layer form (one square root an iteration) from the
+    /// last point's root, and any point off the common case (on a face within rounding, on the
+    /// eye's side) goes to the general solver. Each answer is [`Slab::refraction`]'s within a
+    /// few ulps.
+    pub fn refraction_many(&self, eye: Vec3, points: &[Vec3], opts: &SolveOptions, out: &mut Vec<Solution>) {
+        out.clear();
+        out.reserve(points.len());
+        let Some(setup) = self.eye_setup(eye) else {
+            out.extend(points.iter().map(|p| self.refraction(eye, *p, opts)));
+            return;
+        };
+        let mut start = None;
+        for &point in points {
+            match setup.solve(point, opts, start) {
+                Some((s, tau)) => {
+                    start = Some(tau);
+                    out.push(s);
+                }
+                None => out.push(self.refraction(eye, point, opts)),
+            }
+        }
+    }
+
+    fn eye_setup(&self, eye: Vec3) -> Option<SlabEye> {
+        let (near, far) = self.faces_from(eye).ok()?;
+        let u = -near.normal;
+        let h0 = (near.point - eye).dot(u);
+        // The eye on a face within rounding: the general solver's zero layer.
+        if !(h0 > 2.0 * Real::EPSILON * (eye.length() + near.point.length())) {
+            return None;
+        }
+        let (ng, nm) = (self.n_glass, self.n_medium);
+        let (lo, hi) = if ng > nm { (nm, ng) } else { (ng, nm) };
+        let c = ((hi - lo) / hi) * ((hi + lo) / hi);
+        if c == 0.0 {
+            return None;
+        }
+        Some(SlabEye {
+            eye,
+            u,
+            far_point: far.point,
+            far_len: far.point.length(),
+            h0,
+            thickness: (far.point - near.point).dot(u),
+            glass_denser: ng > nm,
+            r: lo / hi,
+            c,
+            sqrt_c: math::sqrt(c),
+            n_min: lo,
+            n: [nm, ng, nm],
+        })
+    }
+}
+
+impl SlabEye {
+    /// One point's answer and root, or `None` where the general solver must answer.
+    fn solve(&self, point: Vec3, opts: &SolveOptions, start: Option<Real>) -> Option<(Solution, Real)> {
+        let u = self.u;
+        let h2 = (point - self.far_point).dot(u);
+        // Strictly behind the far face by more than the general solver's rounding bound
+        // (`|P| <= |P|_1`, so this is the stricter test).
+        if !(h2 > 2.0 * Real::EPSILON * (self.far_len + point.abs().element_sum())) || !point.is_finite() {
+            return None;
+        }
+        let rel = point - self.eye;
+        let lateral = rel - rel.dot(u) * u;
+        let x = lateral.length();
+        if !(x > 0.0) {
+            return None;
+        }
+        let e = lateral / x;
+        let (h0, h1) = (self.h0, self.thickness);
+        let (h_lin, hr) = if self.glass_denser {
+            (h0 + h2, h1 * self.r)
+        } else {
+            (h1, (h0 + h2) * self.r)
+        };
+        let (tau, iterations) = root(h_lin, hr, self.c, self.sqrt_c, x, opts.max_iterations, start)?;
+        let [nm, ng, _] = self.n;
+        let t0 = layer_tan(tau, self.n_min, nm);
+        let t1 = layer_tan(tau, self.n_min, ng);
+        let (sec0, sec1) = (math::sqrt(1.0 + t0 * t0), math::sqrt(1.0 + t1 * t1));
+        let d0 = (u + t0 * e) / sec0;
+        let (cos0, cos1) = (1.0 / sec0, 1.0 / sec1);
+        // Fresnel is symmetric: leaving the glass at `cos1` reflects as entering it at `cos0`;
+        // the exact reflectance from both cosines, which the solve has.
+        let t = match opts.fresnel {
+            crate::FresnelModel::Exact => {
+                let rs = (nm * cos0 - ng * cos1) / (nm * cos0 + ng * cos1);
+                let rp = (nm * cos1 - ng * cos0) / (nm * cos1 + ng * cos0);
+                1.0 - (0.5 * (rs * rs + rp * rp)).clamp(0.0, 1.0)
+            }
+            model => event_weight(model, Interaction::Refract, cos0, nm, ng),
+        };
+        // `V = E + (X / tan(theta_0)) u + X e`: the point of the eye ray at the point's offset.
+        let virtual_vertex = self.eye + (x / t0) * u + x * e;
+        let (condition, fragile) = self.conditioning(tau, [t0, t1], [sec0, sec1], [h0, h1, h2], rel.length());
+        let s = Solution {
+            status: Status::Solved,
+            virtual_vertex,
+            direction: d0,
+            theta: math::atan(t0),
+            phi: math::atan(t1),
+            weight: (t * t).clamp(0.0, 1.0),
+            iterations,
+            images: 1,
+            condition,
+            fragile,
+        };
+        (finite(&s) && t0 > 0.0).then_some((s, tau))
+    }
+}
+
+impl SlabEye {
+    /// [`super::stack::conditioning_of`] for the slab's three layers, from the solve's tangents and
+    /// secants (`[eye's and point's, glass's]`).
+    fn conditioning(&self, tau: Real, tan: [Real; 2], sec: [Real; 2], h: [Real; 3], dist_pe: Real) -> (Real, bool) {
+        let [nm, ng, _] = self.n;
+        let (inv_m, inv_g) = (sec[0] / nm, sec[1] / ng);
+        let (hm, hg) = (h[0] + h[2], h[1]);
+        let a = hm * inv_m + hg * inv_g;
+        let fs = hm * inv_m * sec[0] * sec[0] + hg * inv_g * sec[1] * sec[1];
+        let b = hm * inv_m * inv_m * inv_m + hg * inv_g * inv_g * inv_g;
+        // `sin(theta_m)` in the layers of the smallest index.
+        let (t_m, sec_m) = if self.glass_denser { (tan[0], sec[0]) } else { (tan[1], sec[1]) };
+        let s = self.n_min * t_m / sec_m;
+        let dist = nm * a;
+        let fragile = 1.0 / (1.0 + tau * tau) <= 16.0 * Real::EPSILON * (1.0 + nm / self.n_min);
+        if !(fs > 0.0 && dist > 0.0 && dist_pe > 0.0) {
+            return (1.0, fragile);
+        }
+        let column2 = |ds: Real, da: Real, dx: Real| -> Real {
+            let da = if tau <= 1.0 { da + s * ds * b } else { (dx - a * ds) / s };
+            let along = nm * da;
+            let across = dist * ds * sec[0] / nm;
+            along * along + across * across
+        };
+        let by_x = column2(1.0 / fs, 0.0, 1.0);
+        let by_depth = column2(-tan[0] / fs, inv_m, 0.0);
+        let largest = math::sqrt(by_x.max(by_depth).max(1.0));
+        let condition = largest * dist_pe / dist;
+        (if condition.is_finite() { condition } else { Real::MAX }, fragile)
+    }
+}
+
+/// About `sqrt(eps)` of this precision: `2^-26` in f64, `2^-11` in f32 (`sqrt(eps)` is
+/// `2^-11.5`; the cube of either is below the precision's rounding).
+const SQRT_EPS: Real = if Real::EPSILON > 1e-10 { 1.0 / 2048.0 } else { 1.0 / 67108864.0 };
+
+/// The root of `g(t) = h_lin t + hr t / sqrt(1 + c t^2) - x` (the stack equation of a slab, see
+/// [`super::stack::solve_tan_from`], whose safeguards it keeps), from `start` where it lies in the
+/// bracket.
+fn root(
+    h_lin: Real,
+    hr: Real,
+    c: Real,
+    sqrt_c: Real,
+    x: Real,
+    max_iterations: u32,
+    start: Option<Real>,
+) -> Option<(Real, u32)> {
+    let s = h_lin + hr;
+    let sup = hr / sqrt_c;
+    if !(h_lin > 0.0 && s > 0.0) {
+        return None;
+    }
+    let lo = if x > sup { (x / s).max((x - sup) / h_lin) } else { x / s };
+    let hi = x / h_lin;
+    if !hi.is_finite() {
+        return None;
+    }
+    let (mut a, mut b) = (lo, hi.max(lo));
+    let mut t = match start {
+        Some(t0) if t0 > a && t0 < b => t0,
+        _ => lo,
+    };
+    for iterations in 1..=max_iterations {
+        // `g`, `g'` and `g''`: Halley's steps, cubic, two or three from the bound.
+        let (g, dg, ddg) = if t <= 1.0 {
+            let w = 1.0 + c * t * t;
+            let iw = 1.0 / w;
+            let p = hr * iw / math::sqrt(w);
+            (h_lin * t - x + p * t * w, h_lin + p, -3.0 * c * t * p * iw)
+        } else {
+            let q = 1.0 / t;
+            let w = q * q + c;
+            let iw = 1.0 / w;
+            let p = hr * iw / math::sqrt(w);
+            (h_lin * t - x + p * w, h_lin + p * (q * q * q), -3.0 * c * (q * q * q * q) * p * iw)
+        };
+        if g == 0.0 {
+            return Some((t, iterations));
+        }
+        if g < 0.0 {
+            a = t;
+        } else {
+            b = t;
+        }
+        if b - a <= 4.0 * Real::EPSILON * b {
+            return Some((t, iterations));
+        }
+        let newton = g / dg;
+        if math::abs(newton) <= 2.0 * Real::EPSILON * t || math::abs(g) <= 8.0 * Real::EPSILON * x {
+            return Some((t - newton, iterations));
+        }
+        let den = 2.0 * dg * dg - g * ddg;
+        let step = if den > 0.0 { 2.0 * g * dg / den } else { newton };
+        let mut next = t - step;
+        // A Halley step below `sqrt(eps)` of the root leaves an error of its cube: done.
+        if den > 0.0 && math::abs(step) <= SQRT_EPS * t && next > a && next < b {
+            return Some((next, iterations));
+        }
+        if !(next > a && next < b) {
+            next = if a > 0.0 && b > 4.0 * a {
+                math::sqrt(a * b)
+            } else {
+                0.5 * (a + b)
+            };
+        }
+        t = next;
+    }
+    None
+}
+
+impl Cuboid {
+    /// [`Cuboid::solve`] of every point from one eye through one class, into `out` (cleared
+    /// first): the class's path is built once and solved by [`Path::solve_many`].
+    pub fn solve_many(
+        &self,
+        eye: Vec3,
+        points: &[Vec3],
+        key: &ClassKey,
+        opts: &SolveOptions,
+        out: &mut Vec<Solution>,
+    ) {
+        out.clear();
+        let failed = |reason: NoPath, out: &mut Vec<Solution>| {
+            out.extend(points.iter().map(|p| Solution::failed(reason, eye, *p, 0)));
+        };
+        if !eye.is_finite() {
+            return failed(InvalidInput::NonFinite.into(), out);
+        }
+        if self.contains(eye) {
+            return failed(NoPath::EyeInsideGlass, out);
+        }
+        match self.path(key) {
+            Ok(p) => p.solve_many(eye, points, opts, out),
+            Err(e) => failed(e, out),
+        }
+    }
+}
+
+/// Points along a mesh, each solved from its predecessor's eye ray: the warm start of curved glass.
+fn along<F>(points: &[Vec3], out: &mut Vec<Solution>, mut solve: F)
+where
+    F: FnMut(Vec3, Option<Vec3>) -> Solution,
+{
+    out.clear();
+    out.reserve(points.len());
+    let mut last: Option<Vec3> = None;
+    for &p in points {
+        let s = solve(p, last);
+        last = s.is_solved().then_some(s.direction);
+        out.push(s);
+    }
+}
+
+impl Sphere {
+    /// Every point from one eye through one class, into `out` (cleared first), each solved from
+    /// its predecessor's eye ray ([`Sphere::solve_toward`]): for points along a mesh, a few
+    /// secant steps instead of a scan of the cross-section. Where a class has several images the
+    /// answer is the one nearest that ray (the sheet the mesh is on), not necessarily
+    /// [`Sphere::solve`]'s nearest the line of sight.
+    pub fn solve_many(
+        &self,
+        eye: Vec3,
+        points: &[Vec3],
+        key: &ClassKey,
+        opts: &SolveOptions,
+        out: &mut Vec<Solution>,
+    ) {
+        along(points, out, |p, last| self.solve_toward(eye, p, key, opts, last));
+    }
+}
+
+impl Cylinder {
+    /// Every point from one eye through one class, into `out` (cleared first), each solved from
+    /// its predecessor's eye ray ([`Cylinder::solve_toward`]), as [`Sphere::solve_many`].
+    pub fn solve_many(
+        &self,
+        eye: Vec3,
+        points: &[Vec3],
+        key: &ClassKey,
+        opts: &SolveOptions,
+        out: &mut Vec<Solution>,
+    ) {
+        along(points, out, |p, last| self.solve_toward(eye, p, key, opts, last));
+    }
+}
+
+const _: () = assert!(MAX_EVENTS >= 2);
