@@ -87,6 +87,47 @@ fn bench(c: &mut Criterion) {
             black_box(&out);
         })
     });
+    // Derivatives: the answer with its Jacobians in the point and the eye (the cost against
+    // `slab_f64`), and with every parameter of the slab too.
+    g.bench_function("slab_path_jacobian_f64", |b| {
+        b.iter(|| {
+            for p in &pts {
+                black_box(through.jacobian(black_box(eye), *p, &opts).ok());
+            }
+        })
+    });
+    g.bench_function("slab_jacobian_all_parameters_f64", |b| {
+        b.iter(|| {
+            for p in &pts {
+                black_box(slab.refraction_jacobian(black_box(eye), *p, &opts).ok());
+            }
+        })
+    });
+    // A camera behind a flat port: the pixel and its 2 x 3 Jacobian.
+    let port = d::FlatPort::new(
+        d::Pinhole {
+            fx: 800.0,
+            fy: 800.0,
+            cx: 640.0,
+            cy: 480.0,
+        },
+        d::Vec3::new(0.0, 0.017, 1.0),
+        0.05,
+        0.012,
+        [1.0, 1.49, 1.34],
+    )
+    .unwrap();
+    let water: Vec<_> = pts
+        .iter()
+        .map(|p| d::Vec3::new(0.1 * p.x, 0.1 * p.y, 0.5 - p.z))
+        .collect();
+    g.bench_function("flat_port_project_f64", |b| {
+        b.iter(|| {
+            for p in &water {
+                black_box(port.project(*p, &opts).ok());
+            }
+        })
+    });
     g.bench_function("slab_core_equation_f64", |b| {
         // The stack equation alone (Eq. 6 generalised), without the 3-D set-up and checks.
         let h = [10.0, 1.0, 3.0];

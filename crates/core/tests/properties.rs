@@ -671,3 +671,86 @@ fn slab_derivatives_match_central_differences() {
     );
     assert!(t.get("columns checked") >= 10_000, "{t:?}");
 }
+
+#[test]
+fn path_jacobians_through_mirrors_match_central_differences() {
+    use vitreous_core::NoPath;
+    use vitreous_core::f64::Cuboid;
+    use vitreous_core::{ClassKey, Interaction::*};
+    let slab = Slab::new(Vec3::ZERO, Vec3::Z, 1.0, 1.5, 1.0).unwrap();
+    let eye = Vec3::new(0.3, -0.2, 3.0);
+    let cube = Cuboid::axis_aligned(Vec3::ZERO, [1.0, 1.0, 1.0], 1.5, 1.0).unwrap();
+    let tir = ClassKey::from_events(&[(2, Refract), (1, Reflect), (3, Refract)]).unwrap();
+    let cases = [
+        (slab.internal_path(eye, 2).unwrap(), eye, Vec3::new(1.2, 0.7, 1.5)),
+        (
+            slab.transmission_path(eye).unwrap(),
+            eye,
+            Vec3::new(1.2, 0.7, -2.5),
+        ),
+        (cube.path(&tir).unwrap(), Vec3::new(1.6, 4.0, 2.4), Vec3::ZERO),
+    ];
+    for (path, eye, mut center) in cases {
+        if center == Vec3::ZERO {
+            // Where the class's light leaves the cube: an eye ray through the top, traced forward.
+            let d = (Vec3::new(-0.6, 1.0, 0.0) - eye).normalize();
+            let t = vitreous_core::f64::trace(&path, eye, d, FresnelModel::Off).unwrap();
+            center = t.origin + 0.8 * t.direction;
+        }
+        let mut checked = 0;
+        for i in 0..40 {
+            let t = i as f64 / 40.0;
+            let point = center + 0.3 * Vec3::new((7.0 * t).sin(), (5.0 * t).cos(), (3.0 * t).sin());
+            let Ok((s, j)) = path.jacobian(eye, point, &OPTS) else {
+                continue;
+            };
+            let h = 1e-6;
+            for (k, a) in [Vec3::X, Vec3::Y, Vec3::Z].into_iter().enumerate() {
+                for (moved, vertex, dir) in [
+                    (0, j.vertex_by_point.col(k), j.direction_by_point.col(k)),
+                    (1, j.vertex_by_eye.col(k), j.direction_by_eye.col(k)),
+                ] {
+                    let at = |sign: f64| {
+                        let (e, p) = if moved == 0 {
+                            (eye, point + sign * h * a)
+                        } else {
+                            (eye + sign * h * a, point)
+                        };
+                        path.solve(e, p, &OPTS)
+                    };
+                    let (plus, minus) = (at(1.0), at(-1.0));
+                    assert!(plus.is_solved() && minus.is_solved());
+                    let fv = (plus.virtual_vertex - minus.virtual_vertex) / (2.0 * h);
+                    let fd = (plus.direction - minus.direction) / (2.0 * h);
+                    let dist = (s.virtual_vertex - eye).length();
+                    let scale = 1.0 + vertex.length();
+                    assert!(
+                        (fv - vertex).length() <= 1e-6 * scale,
+                        "{fv} vs {vertex} ({path:?})"
+                    );
+                    assert!(
+                        (fd - dir).length() <= 1e-6 * (1.0 / dist + dir.length()),
+                        "{fd} vs {dir}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 60, "{checked} columns ({path:?})");
+    }
+    // A Fermat chain has no closed form here: said so, not guessed.
+    let top = Plane::new(Vec3::new(0.0, 0.0, 1.0), Vec3::Z).unwrap();
+    let side = Plane::new(Vec3::new(1.0, 0.0, 0.0), Vec3::X).unwrap();
+    let chain = Path::new(1.0).refract(top, 1.33).refract(side, 1.0);
+    let ceye = Vec3::new(-1.0, 0.5, 1.3);
+    let t = vitreous_core::f64::trace(
+        &chain,
+        ceye,
+        Vec3::new(1.0, 0.05, -0.3).normalize(),
+        FresnelModel::Off,
+    )
+    .unwrap();
+    let p = t.origin + t.direction;
+    assert!(chain.solve(ceye, p, &OPTS).is_solved());
+    assert_eq!(chain.jacobian(ceye, p, &OPTS).unwrap_err(), NoPath::Unsupported);
+}

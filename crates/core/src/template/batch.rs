@@ -36,7 +36,7 @@ impl Path {
             }
             let solved = solve_stack_from(eye, planes, indices, unfolded.mirror(point), opts, start)
                 .ok()
-                .and_then(|(route, tau)| Some((self.finish(&unfolded, &route, opts).ok()?, tau)));
+                .and_then(|r| Some((self.finish(&unfolded, &r.route, opts).ok()?, r.tau)));
             match solved {
                 Some((s, tau)) if finite(&s) && s.weight.is_finite() => {
                     start = Some(tau);

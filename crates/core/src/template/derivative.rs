@@ -26,7 +26,16 @@ pub struct Linear {
     q: [Vec3; MAX_EVENTS],
     n: [Real; MAX_EVENTS + 1],
     tan: [Real; MAX_EVENTS + 1],
-    sec: [Real; MAX_EVENTS + 1],
+    /// `1 / (n_j cos theta_j)`, and `h_j s / (n_j cos^3 theta_j)` (the index terms' weight).
+    inv: [Real; MAX_EVENTS + 1],
+    index_weight: [Real; MAX_EVENTS + 1],
+    /// `1 / n_j`.
+    inv_n: [Real; MAX_EVENTS + 1],
+    /// `sum_j h_j / (n_j cos theta_j)^3`, `1 / (f_s n_0)`, `1 / D`, `cos theta_0`.
+    cubes: Real,
+    inv_fs_n0: Real,
+    inv_dist: Real,
+    cos0: Real,
     s: Real,
     tau: Real,
     fs: Real,
@@ -103,16 +112,42 @@ impl Linear {
             return Err(InvalidInput::TooManyEvents.into());
         }
         let set = Setup::new(eye, planes, point)?;
-        let mut n = [1.0 as Real; MAX_EVENTS + 1];
-        n[..=k].copy_from_slice(&indices[..=k]);
         let (tau, _) = solve_tan(
             &Layers {
                 h: &set.h[..=k],
-                n: &n[..=k],
+                n: &indices[..=k],
             },
             set.x,
             opts.max_iterations,
         )?;
+        Self::at_root(eye, planes, indices, point, tau)
+    }
+
+    /// [`Linear::new`] at the root `tau = tan(theta_m)` a solve already found
+    /// ([`super::stack::solve_stack_from`]).
+    ///
+    /// Errors: those of [`Setup::new`]; [`NoPath::Unreachable`] where the linearisation is not
+    /// finite.
+    pub fn at_root(eye: Vec3, planes: &[Plane], indices: &[Real], point: Vec3, tau: Real) -> Result<Self, NoPath> {
+        Self::of_setup(eye, planes, indices, point, Setup::new(eye, planes, point)?, tau)
+    }
+
+    /// [`Linear::at_root`] of a chain already measured ([`Setup::new`] of the same eye, planes
+    /// and point).
+    pub fn of_setup(
+        eye: Vec3,
+        planes: &[Plane],
+        indices: &[Real],
+        point: Vec3,
+        set: Setup,
+        tau: Real,
+    ) -> Result<Self, NoPath> {
+        let k = planes.len().min(MAX_EVENTS);
+        if k == 0 || indices.len() < k + 1 || set.planes != k {
+            return Err(InvalidInput::TooManyEvents.into());
+        }
+        let mut n = [1.0 as Real; MAX_EVENTS + 1];
+        n[..=k].copy_from_slice(&indices[..=k]);
         let n_min = smallest(&n[..=k]);
         let mut q = [Vec3::ZERO; MAX_EVENTS];
         for (qj, p) in q.iter_mut().zip(&planes[..k]) {
@@ -128,6 +163,14 @@ impl Linear {
         }
         let sin0 = tan[0] / sec[0];
         let s = n[0] * sin0;
+        let (mut inv, mut index_weight, mut inv_n) = ([0.0 as Real; MAX_EVENTS + 1], [0.0 as Real; MAX_EVENTS + 1], [1.0 as Real; MAX_EVENTS + 1]);
+        let mut cubes = 0.0 as Real;
+        for j in 0..=k {
+            inv_n[j] = 1.0 / n[j];
+            inv[j] = sec[j] * inv_n[j];
+            index_weight[j] = set.h[j] * sec[j] * sec[j] * sec[j] * s * inv_n[j];
+            cubes += set.h[j] * inv[j] * inv[j] * inv[j];
+        }
         let dist = n[0] * a;
         let dir = set.u / sec[0] + sin0 * set.e;
         if !(fs > 0.0 && dist > 0.0 && dist.is_finite() && fs.is_finite()) {
@@ -140,7 +183,13 @@ impl Linear {
             q,
             n,
             tan,
-            sec,
+            inv,
+            index_weight,
+            inv_n,
+            cubes,
+            inv_fs_n0: 1.0 / (fs * n[0]),
+            inv_dist: 1.0 / dist,
+            cos0: 1.0 / sec[0],
             s,
             tau,
             fs,
@@ -162,7 +211,7 @@ impl Linear {
     /// The answer's first-order change along `c`.
     pub fn tangent(&self, c: &Change) -> Tangent {
         let k = self.set.planes;
-        let (u, e, h) = (self.set.u, self.set.e, &self.set.h);
+        let (u, h) = (self.set.u, &self.set.h);
         let du = c.normal - c.normal.dot(u) * u;
         // The layers' thicknesses and the lateral offset.
         let mut dh = [0.0 as Real; MAX_EVENTS + 1];
@@ -187,58 +236,77 @@ impl Linear {
         let rel = self.point - self.eye;
         let drel = c.point - c.eye;
         let dl = drel - drel.dot(u) * u - rel.dot(du) * u - rel.dot(u) * du;
-        let dx = e.dot(dl);
         // Snell's invariant, implicitly, relative to the eye's index: `n_0 d(sin theta_0) =
         // ds - s dn_0 / n_0`, whose index terms `f_{n_j} dn_j - (s / n_0) dn_0 f_s` are, layer by
         // layer, `h_j s (dn_j / n_j - dn_0 / n_0) / (n_j cos^3 theta_j)`: zero without
         // cancellation for a layer whose index moves with the eye's (near grazing each term is
         // huge, their difference the answer).
-        let n0 = self.n[0];
-        let rel0 = c.indices[0] / n0;
-        let (mut fh, mut fn_) = (0.0 as Real, 0.0 as Real);
+        let rel0 = c.indices[0] / self.n[0];
+        let (mut fh, mut fn_, mut da) = (0.0 as Real, 0.0 as Real, 0.0 as Real);
         for j in 0..=k {
             fh += self.tan[j] * dh[j];
-            let sec = self.sec[j];
-            fn_ += h[j] * sec * sec * sec * self.s / self.n[j] * (c.indices[j] / self.n[j] - rel0);
+            fn_ += self.index_weight[j] * (c.indices[j] * self.inv_n[j] - rel0);
+            let inv = self.inv[j];
+            da += dh[j] * inv - h[j] * self.n[j] * c.indices[j] * inv * inv * inv;
         }
-        let dsin0 = (dx - fh + fn_) / self.fs / n0;
-        let ds = n0 * dsin0 + self.s * rel0;
+        self.respond(c.eye, dl, du, fh, fn_, c.indices[0], da)
+    }
+
+    /// The change of the answer from the changes of the set-up: the eye's `de`, the lateral
+    /// offset's `dl`, the normal's `du`, `fh = sum_j tan(theta_j) dh_j`, the index terms `fn` (see
+    /// [`Linear::tangent`]), the eye's index `dn0`, and the explicit part of `dA`,
+    /// `sum_j dh_j / (n_j cos theta_j) - h_j n_j dn_j / (n_j cos theta_j)^3`.
+    #[allow(clippy::too_many_arguments)]
+    fn respond(&self, de: Vec3, dl: Vec3, du: Vec3, fh: Real, fn_: Real, dn0: Real, da_explicit: Real) -> Tangent {
+        let (u, e) = (self.set.u, self.set.e);
+        let n0 = self.n[0];
+        let dx = e.dot(dl);
+        let dsin0 = (dx - fh + fn_) * self.inv_fs_n0;
+        let ds = n0 * dsin0 + self.s * dn0 / n0;
         // The eye ray.
         let dcos0 = -self.tan[0] * dsin0;
-        let ddir = dcos0 * u + du / self.sec[0] + dsin0 * e + (dl - e.dot(dl) * e) / self.dist;
+        let ddir = dcos0 * u + du * self.cos0 + dsin0 * e + (dl - dx * e) * self.inv_dist;
         // The distance `D = n_0 A`: `dA` term by term where the layers meet the light at most at
         // 45 degrees, else from `d(s A) = dX` (`s A = X` on the solution), which has no
         // cancellation where the terms `h_j (s ds - n_j dn_j) / (n_j cos theta_j)^3` grow (near
         // grazing or the critical angle) and cancel.
         let a = self.dist / n0;
         let da = if self.tau <= 1.0 {
-            let mut da = 0.0 as Real;
-            for j in 0..=k {
-                let inv = self.sec[j] / self.n[j];
-                da += dh[j] * inv + h[j] * (self.s * ds - self.n[j] * c.indices[j]) * inv * inv * inv;
-            }
-            da
+            da_explicit + self.s * ds * self.cubes
         } else {
             (dx - a * ds) / self.s
         };
-        let ddist = c.indices[0] * a + n0 * da;
+        let ddist = dn0 * a + n0 * da;
         Tangent {
-            vertex: c.eye + ddist * self.dir + self.dist * ddir,
+            vertex: de + ddist * self.dir + self.dist * ddir,
             direction: ddir,
         }
     }
 
+    /// The answer's change for a change `de` of the eye and `dp` of the (unfolded) point, the
+    /// planes staying: [`Linear::tangent`] without the planes' and indices' terms.
+    pub fn moved(&self, de: Vec3, dp: Vec3) -> Tangent {
+        let (k, u, h) = (self.set.planes, self.set.u, &self.set.h);
+        // Only the eye's and the point's layers change (a zero one stays on its plane).
+        let dh0 = if h[0] > 0.0 { -de.dot(u) } else { 0.0 };
+        let dhk = if h[k] > 0.0 { dp.dot(u) } else { 0.0 };
+        let drel = dp - de;
+        let dl = drel - drel.dot(u) * u;
+        let fh = self.tan[0] * dh0 + self.tan[k] * dhk;
+        let da = dh0 * self.inv[0] + dhk * self.inv[k];
+        self.respond(de, dl, Vec3::ZERO, fh, 0.0, 0.0, da)
+    }
+
+    /// `dd / dM` alone: three tangents.
+    pub fn direction_by_point(&self) -> Mat3 {
+        let column = |dp: Vec3| self.moved(Vec3::ZERO, dp).direction;
+        Mat3::from_cols(column(Vec3::X), column(Vec3::Y), column(Vec3::Z))
+    }
+
     /// The Jacobians with respect to the (unfolded) point and the eye.
     pub fn jacobian(&self) -> Jacobian {
-        let column = |eye: Vec3, point: Vec3| {
-            self.tangent(&Change {
-                eye,
-                point,
-                ..Change::default()
-            })
-        };
-        let by_point = [column(Vec3::ZERO, Vec3::X), column(Vec3::ZERO, Vec3::Y), column(Vec3::ZERO, Vec3::Z)];
-        let by_eye = [column(Vec3::X, Vec3::ZERO), column(Vec3::Y, Vec3::ZERO), column(Vec3::Z, Vec3::ZERO)];
+        let by_point = [Vec3::X, Vec3::Y, Vec3::Z].map(|a| self.moved(Vec3::ZERO, a));
+        let by_eye = [Vec3::X, Vec3::Y, Vec3::Z].map(|a| self.moved(a, Vec3::ZERO));
         Jacobian {
             vertex_by_point: Mat3::from_cols(by_point[0].vertex, by_point[1].vertex, by_point[2].vertex),
             direction_by_point: Mat3::from_cols(
@@ -260,18 +328,21 @@ impl Path {
     /// Errors: why the point has no answer ([`Path::solve`]'s status), and [`NoPath::Unsupported`]
     /// for a path whose unfolded planes are not parallel (a Fermat chain) or that has no refraction.
     pub fn jacobian(&self, eye: Vec3, point: Vec3, opts: &SolveOptions) -> Result<(Solution, Jacobian), NoPath> {
-        let sol = self.solve(eye, point, opts).into_result()?;
         let u = self.unfold(point);
-        if u.refractions == 0 || !u.is_parallel() {
+        if self.validate().is_err() || !eye.is_finite() || !point.is_finite() || u.refractions == 0 || !u.is_parallel() {
+            // The one-point solve says why there is no answer; a chain has no closed form here.
+            self.solve(eye, point, opts).into_result()?;
             return Err(NoPath::Unsupported);
         }
-        let lin = Linear::new(
-            eye,
-            &u.planes[..u.refractions],
-            &u.indices[..u.refractions + 1],
-            u.point,
-            opts,
-        )?;
+        let (planes, indices) = (&u.planes[..u.refractions], &u.indices[..u.refractions + 1]);
+        // The answer as `Path::solve` gives it, and its root for the linearisation.
+        let solved = super::stack::solve_stack_from(eye, planes, indices, u.point, opts, None)
+            .ok()
+            .and_then(|r| Some((self.finish(&u, &r.route, opts).ok()?, r.tau, r.setup)));
+        let Some((sol, tau, setup)) = solved else {
+            return Err(self.solve(eye, point, opts).into_result().err().unwrap_or(NoPath::NotConverged));
+        };
+        let lin = Linear::of_setup(eye, planes, indices, u.point, setup, tau)?;
         let mut j = lin.jacobian();
         // The unfolded point is the point mirrored in order: its Jacobian the mirrors' product.
         let mut m = Mat3::IDENTITY;

@@ -63,6 +63,13 @@ pub mod derivative {
     include!("derivative.rs");
 }
 
+pub mod flat_port {
+    //! A pinhole camera behind a flat port (underwater housings, aquarium walls): projection with
+    //! its Jacobian, and the ray in the water that a pixel sees.
+    use super::*;
+    include!("flat_port.rs");
+}
+
 pub mod batch {
     //! Many points at once: a path unfolded once, the slab's three-layer equation, warm starts along a mesh.
     use super::*;
@@ -116,6 +123,7 @@ pub mod sphere {
 pub use chain::solve_chain;
 pub use cuboid::Cuboid;
 pub use cylinder::{Cylinder, Wall};
+pub use flat_port::{FlatPort, Pinhole, Projection, WaterRay};
 pub use derivative::{Change, Jacobian, Linear, SlabJacobian, Tangent};
 pub use fresnel::{reflectance, reflectance_exact, reflectance_schlick};
 pub use glass::{Glass, classify, follow};

@@ -371,11 +371,23 @@ pub fn solve_stack(
     point: Vec3,
     opts: &SolveOptions,
 ) -> Result<Route, NoPath> {
-    solve_stack_from(eye, planes, indices, point, opts, None).map(|(route, _)| route)
+    solve_stack_from(eye, planes, indices, point, opts, None).map(|r| r.route)
+}
+
+/// A solved stack: its route, the root `tau = tan(theta_m)` (a start for a neighbouring point, the
+/// linearisation's point) and the set-up it was solved in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rooted {
+    /// The route, as [`solve_stack`] returns it.
+    pub route: Route,
+    /// The root of the stack equation.
+    pub tau: Real,
+    /// The chain as measured from the eye to the point.
+    pub setup: Setup,
 }
 
 /// [`solve_stack`] with the root started from `start` (a neighbouring point's, see
-/// [`solve_tan_from`]); also returns the root `tau` for the next point.
+/// [`solve_tan_from`]); also returns the root and the set-up.
 pub fn solve_stack_from(
     eye: Vec3,
     planes: &[Plane],
@@ -383,12 +395,13 @@ pub fn solve_stack_from(
     point: Vec3,
     opts: &SolveOptions,
     start: Option<Real>,
-) -> Result<(Route, Real), NoPath> {
+) -> Result<Rooted, NoPath> {
     let k = planes.len().min(MAX_EVENTS);
     if k == 0 || indices.len() < k + 1 {
         return Err(NoPath::InvalidInput(crate::InvalidInput::TooManyEvents));
     }
-    let Setup { u, e, x, h, .. } = Setup::new(eye, planes, point)?;
+    let setup = Setup::new(eye, planes, point)?;
+    let Setup { u, e, x, h, .. } = setup;
     let n = &indices[..=k];
     let (tau, iterations) = solve_tan_from(&Layers { h: &h[..=k], n }, x, opts.max_iterations, start)?;
     let n_min = smallest(n);
@@ -419,5 +432,5 @@ pub fn solve_stack_from(
     }
     route.points[k + 1] = point;
     route.virtual_vertex = eye + depth_v * u + x * e;
-    Ok((route, tau))
+    Ok(Rooted { route, tau, setup })
 }
