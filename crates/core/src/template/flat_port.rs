@@ -103,7 +103,7 @@ impl FlatPort {
         if !(len > 0.0) {
             return Err(InvalidInput::ZeroNormal);
         }
-        if !(pinhole.fx > 0.0 && pinhole.fy > 0.0 && distance > 0.0 && thickness > 0.0) || !(normal.z > 0.0) {
+        if !(pinhole.fx > 0.0 && pinhole.fy > 0.0 && distance > 0.0 && thickness > 0.0 && normal.z > 0.0) {
             return Err(InvalidInput::BadPrimitive);
         }
         for n in [n_air, n_glass, n_water] {
