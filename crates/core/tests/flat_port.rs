@@ -152,10 +152,10 @@ fn bad_ports_and_points_are_refused_by_name() {
     ));
     assert!(cam.project(Vec3::new(f64::NAN, 0.0, 1.0), &opts).is_err());
     assert!(cam.unproject(Vec2::new(f64::INFINITY, 0.0)).is_err());
-    // A pixel far outside the view: its ray grazes out of the glass into the water, or is
-    // totally reflected; either way an error, not a NaN.
-    match cam.unproject(Vec2::new(1e9, 0.0)) {
-        Ok(r) => assert!(r.direction.is_finite() && r.origin.is_finite()),
-        Err(_) => {}
-    }
+    // A pixel far outside the view: its ray grazes the inner face and enters the water at the
+    // limit angle `asin(n_air / n_water)`, finite.
+    let r = cam.unproject(Vec2::new(1e9, 480.0)).unwrap();
+    assert!(r.direction.is_finite() && r.origin.is_finite());
+    let sin = (1.0 - r.direction.z * r.direction.z).sqrt();
+    assert!((sin - 1.0 / 1.333).abs() < 1e-6, "{sin}");
 }
