@@ -40,6 +40,26 @@
 //! assert!(traced.relative_miss(point, eye) < 1e-12);
 //! ```
 //!
+//! For many points, derivatives and cameras: [`f64::Path::solve_many`] and
+//! [`f64::Slab::refraction_many`] solve many points from one eye; [`f64::Path::jacobian`] and
+//! [`f64::Slab::refraction_jacobian`] differentiate the answer (implicitly, through the stack
+//! equation); every [`f64::Solution`] has a `condition` estimate and a `fragile` flag; a
+//! [`f64::FlatPort`] is a pinhole camera behind a flat port, projecting with the pixel's Jacobian:
+//!
+//! ```
+//! use vitreous_core::{FlatPort, Pinhole, SolveOptions, Vec3};
+//!
+//! let pinhole = Pinhole { fx: 800.0, fy: 800.0, cx: 640.0, cy: 480.0 };
+//! // 50 mm to the port, 12 mm of acrylic; air, acrylic, sea water.
+//! let port = FlatPort::new(pinhole, Vec3::Z, 0.05, 0.012, [1.0, 1.49, 1.34]).unwrap();
+//! let point = Vec3::new(0.3, -0.2, 2.0);
+//! let seen = port.project(point, &SolveOptions::default()).unwrap();
+//! // The pixel's ray in the water passes through the point.
+//! assert!(port.unproject(seen.pixel).unwrap().distance(point) < 1e-12);
+//! // d(pixel.x)/d(point.x): the focal length over the depth, magnified by the water.
+//! assert!(seen.by_point[0].x > 800.0 / 2.0);
+//! ```
+//!
 //! `no_std`: build with `--no-default-features --features libm`. Every float function goes through
 //! one shim per precision, which calls `std` or `libm`.
 #![cfg_attr(not(feature = "std"), no_std)]

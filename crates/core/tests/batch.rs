@@ -254,3 +254,36 @@ fn primitive_batches_give_the_one_point_answers() {
         assert!(same >= 50, "{same} of {single} single-image points solved alike");
     }
 }
+
+#[test]
+fn parallel_batches_give_the_serial_answers() {
+    #[cfg(feature = "parallel")]
+    {
+        let slab = Slab::new(Vec3::ZERO, Vec3::Z, 1.0, 1.5, 1.0).unwrap();
+        let eye = Vec3::new(0.3, -0.2, 10.0);
+        let mut rng = Rng(0xba7c_4004);
+        let points = along(&mut rng, Vec3::new(0.0, 0.0, -4.0), 3.0, 5000);
+        let (mut serial, mut parallel) = (Vec::new(), Vec::new());
+        slab.refraction_many(eye, &points, &OPTS, &mut serial);
+        slab.refraction_many_parallel(eye, &points, &OPTS, &mut parallel);
+        assert_eq!(serial.len(), parallel.len());
+        for (a, b) in serial.iter().zip(&parallel) {
+            assert!(deviation(a, b, eye) <= 64.0 * f64::EPSILON, "{a:?} vs {b:?}");
+        }
+        let path = slab.transmission_path(eye).unwrap();
+        path.solve_many(eye, &points, &OPTS, &mut serial);
+        path.solve_many_parallel(eye, &points, &OPTS, &mut parallel);
+        for (a, b) in serial.iter().zip(&parallel) {
+            assert!(deviation(a, b, eye) <= 64.0 * f64::EPSILON, "{a:?} vs {b:?}");
+        }
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        // The workspace's tests build the core with `parallel` (the renderer asks for it).
+        assert!(
+            std::env::var("CI").is_err(),
+            "built without the `parallel` feature under CI"
+        );
+        eprintln!("SKIPPED: vitreous-core built without the `parallel` feature");
+    }
+}

@@ -379,4 +379,67 @@ impl Cylinder {
     }
 }
 
+/// Points per task of the `*_parallel` batches: each task warm-starts along its own run of
+/// points, so that a run long enough for the starts to pay is kept whole.
+#[cfg(feature = "parallel")]
+pub const CHUNK: usize = 1024;
+
+/// `solve` over runs of [`CHUNK`] points on rayon's pool, the answers in order into `out`.
+#[cfg(feature = "parallel")]
+fn in_parallel(points: &[Vec3], out: &mut Vec<Solution>, solve: impl Fn(&[Vec3], &mut Vec<Solution>) + Sync) {
+    use rayon::prelude::*;
+    let parts: Vec<Vec<Solution>> = points
+        .par_chunks(CHUNK)
+        .map(|run| {
+            let mut part = Vec::new();
+            solve(run, &mut part);
+            part
+        })
+        .collect();
+    out.clear();
+    out.reserve(points.len());
+    for part in parts {
+        out.extend(part);
+    }
+}
+
+#[cfg(feature = "parallel")]
+impl Path {
+    /// [`Path::solve_many`] on rayon's pool, by runs of [`CHUNK`] points (the same answers).
+    pub fn solve_many_parallel(&self, eye: Vec3, points: &[Vec3], opts: &SolveOptions, out: &mut Vec<Solution>) {
+        in_parallel(points, out, |run, part| self.solve_many(eye, run, opts, part));
+    }
+}
+
+#[cfg(feature = "parallel")]
+impl Slab {
+    /// [`Slab::refraction_many`] on rayon's pool, by runs of [`CHUNK`] points (the same answers).
+    pub fn refraction_many_parallel(&self, eye: Vec3, points: &[Vec3], opts: &SolveOptions, out: &mut Vec<Solution>) {
+        in_parallel(points, out, |run, part| self.refraction_many(eye, run, opts, part));
+    }
+}
+
+/// The `solve_many_parallel` of a primitive: its `solve_many` by runs of [`CHUNK`] points.
+#[cfg(feature = "parallel")]
+macro_rules! parallel_primitive {
+    ($($t:ty),*) => {$(
+        impl $t {
+            /// `solve_many` on rayon's pool, by runs of [`CHUNK`] points, each run warm-started
+            /// along itself (the same answers but where a run's first point starts cold).
+            pub fn solve_many_parallel(
+                &self,
+                eye: Vec3,
+                points: &[Vec3],
+                key: &ClassKey,
+                opts: &SolveOptions,
+                out: &mut Vec<Solution>,
+            ) {
+                in_parallel(points, out, |run, part| self.solve_many(eye, run, key, opts, part));
+            }
+        }
+    )*};
+}
+#[cfg(feature = "parallel")]
+parallel_primitive!(Cuboid, Sphere, Cylinder);
+
 const _: () = assert!(MAX_EVENTS >= 2);
