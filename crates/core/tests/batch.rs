@@ -287,3 +287,53 @@ fn parallel_batches_give_the_serial_answers() {
         eprintln!("SKIPPED: vitreous-core built without the `parallel` feature");
     }
 }
+
+#[test]
+fn the_vertex_alone_is_the_stacks_vertex() {
+    use vitreous_core::f64::stack::{solve_stack, solve_vertex};
+    let mut rng = Rng(0xba7c_4005);
+    let mut compared = 0;
+    for _ in 0..200 {
+        let normal = rng.vector(1.0).normalize();
+        let slab = Slab::new(
+            rng.vector(1.0),
+            normal,
+            rng.log_range(1e-3, 1e2),
+            1.0 + 2.0 * rng.unit(),
+            1.0,
+        )
+        .unwrap();
+        let eye = slab.front.point + normal * rng.log_range(1e-3, 1e3) + rng.vector(1.0);
+        let behind = slab.back().point - normal * rng.log_range(1e-3, 1e2);
+        // A slab's transmission and an internal round trip, unfolded.
+        let (Ok(through), Ok(inside)) = (slab.transmission_path(eye), slab.internal_path(eye, 1)) else {
+            continue;
+        };
+        for path in [through, inside] {
+            let u = path.unfold(Vec3::ZERO);
+            let (planes, indices) = (&u.planes[..u.refractions], &u.indices[..u.refractions + 1]);
+            for p in along(&mut rng, behind, 1.0, 16) {
+                let p = u.mirror(p);
+                let (Ok(route), Ok(v)) = (
+                    solve_stack(eye, planes, indices, p, &OPTS),
+                    solve_vertex(eye, planes, indices, p, &OPTS),
+                ) else {
+                    assert_eq!(
+                        solve_stack(eye, planes, indices, p, &OPTS).err(),
+                        solve_vertex(eye, planes, indices, p, &OPTS).err()
+                    );
+                    continue;
+                };
+                let scale = (route.virtual_vertex - eye).length();
+                assert!(
+                    (route.virtual_vertex - v).length()
+                        <= 64.0 * f64::EPSILON * scale * route.condition.max(1.0),
+                    "{} vs {v}",
+                    route.virtual_vertex
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared >= 2000, "{compared}");
+}

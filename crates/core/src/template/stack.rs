@@ -374,6 +374,40 @@ pub fn solve_stack(
     solve_stack_from(eye, planes, indices, point, opts, None).map(|r| r.route)
 }
 
+/// The virtual vertex alone of a parallel chain ([`solve_stack`]'s, without the route, the
+/// crossings, the weights or the condition): what a renderer draws. `V = E + (X / tan(theta_0)) u
+/// + X e`, the point of the eye ray at the point's lateral offset (`E + (sum_j h_j / n_j) n_0 u` at
+/// `X = 0`).
+///
+/// Errors: those of [`solve_stack`].
+pub fn solve_vertex(
+    eye: Vec3,
+    planes: &[Plane],
+    indices: &[Real],
+    point: Vec3,
+    opts: &SolveOptions,
+) -> Result<Vec3, NoPath> {
+    let k = planes.len().min(MAX_EVENTS);
+    if k == 0 || indices.len() < k + 1 {
+        return Err(NoPath::InvalidInput(crate::InvalidInput::TooManyEvents));
+    }
+    let Setup { u, e, x, h, .. } = Setup::new(eye, planes, point)?;
+    let n = &indices[..=k];
+    let (tau, _) = solve_tan_from(&Layers { h: &h[..=k], n }, x, opts.max_iterations, None)?;
+    let t0 = layer_tan(tau, smallest(n), n[0]);
+    let depth = if t0 > 0.0 {
+        x / t0
+    } else {
+        let mut d = 0.0 as Real;
+        for j in 0..=k {
+            d += h[j] * (n[0] / n[j]);
+        }
+        d
+    };
+    let v = eye + depth * u + x * e;
+    if v.is_finite() { Ok(v) } else { Err(NoPath::NotConverged) }
+}
+
 /// A solved stack: its route, the root `tau = tan(theta_m)` (a start for a neighbouring point, the
 /// linearisation's point) and the set-up it was solved in.
 #[derive(Clone, Copy, Debug, PartialEq)]

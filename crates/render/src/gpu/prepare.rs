@@ -518,15 +518,14 @@ pub fn virtual_vertex(
         return None;
     }
     if let Some(u) = unfolded {
-        return vitreous_core::f64::stack::solve_stack(
+        return vitreous_core::f64::stack::solve_vertex(
             eye,
             &u.planes[..u.refractions],
             &u.indices[..u.refractions + 1],
             u.mirror(p),
             opts,
         )
-        .ok()
-        .map(|r| r.virtual_vertex);
+        .ok();
     }
     let toward = |v: DVec3| Some((v - eye).normalize()).filter(|t| t.is_finite());
     let s = match (g.primitive, near) {
