@@ -159,3 +159,38 @@ fn bad_ports_and_points_are_refused_by_name() {
     let sin = (1.0 - r.direction.z * r.direction.z).sqrt();
     assert!((sin - 1.0 / 1.333).abs() < 1e-6, "{sin}");
 }
+
+#[test]
+fn the_f32_port_projects_where_the_f64_port_does() {
+    use vitreous_core::f32 as s;
+    let opts = SolveOptions::default();
+    let mut rng = Rng(0xf1a7_904a);
+    let cam = port(0.05, [1.0, 1.49, 1.333]);
+    let cam32 = s::FlatPort::new(
+        s::Pinhole {
+            fx: 800.0,
+            fy: 820.0,
+            cx: 640.0,
+            cy: 480.0,
+        },
+        cam.normal.as_vec3(),
+        0.05,
+        0.012,
+        [1.0, 1.49, 1.333],
+    )
+    .unwrap();
+    let mut worst: f64 = 0.0;
+    for p in cloud(&mut rng, 300) {
+        let a = cam.project(p, &opts).unwrap();
+        let b = cam32.project(p.as_vec3(), &opts).unwrap();
+        let px = (b.pixel.as_dvec2() - a.pixel).length();
+        worst = worst.max(px);
+        // f32 keeps about 1e-7 of the 1000-pixel image: a hundredth of a pixel is ample.
+        assert!(px <= 1e-2, "{px} px at {p}");
+        for r in 0..2 {
+            let d = (b.by_point[r].as_dvec3() - a.by_point[r]).length();
+            assert!(d <= 1e-3 * a.by_point[r].length(), "{d} of {}", a.by_point[r]);
+        }
+    }
+    eprintln!("f32 against f64: worst {worst:e} px");
+}
