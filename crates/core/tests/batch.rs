@@ -10,23 +10,8 @@ const OPTS: SolveOptions = SolveOptions {
     max_iterations: 64,
 };
 
-/// A fixed-seed xorshift.
-struct Rng(u64);
-
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn log_range(&mut self, a: f64, b: f64) -> f64 {
-        (a.ln() + self.unit() * (b.ln() - a.ln())).exp()
-    }
-    fn vector(&mut self, scale: f64) -> Vec3 {
-        Vec3::new(self.unit() - 0.5, self.unit() - 0.5, self.unit() - 0.5) * 2.0 * scale
-    }
-}
+mod common;
+use common::Rng;
 
 /// The largest deviation of two answers, relative to the answer's scale and amplified by its
 /// condition: `V` over `|V - E|`, the direction and the angles absolute; the weight absolute over

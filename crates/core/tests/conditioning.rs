@@ -11,20 +11,8 @@ use vitreous_core::{FresnelModel, SolveOptions};
 use vitreous_oracle::convert::planes;
 use vitreous_oracle::{Fresnel, judge_planes};
 
-/// A fixed-seed xorshift: the sweep is the same on every run.
-struct Rng(u64);
-
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn log_range(&mut self, a: f64, b: f64) -> f64 {
-        (a.ln() + self.unit() * (b.ln() - a.ln())).exp()
-    }
-}
+mod common;
+use common::Rng;
 
 #[test]
 fn an_answer_whose_ray_leaves_the_path_is_flagged() {

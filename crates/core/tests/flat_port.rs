@@ -23,17 +23,8 @@ fn port(tilt: f64, indices: [f64; 3]) -> FlatPort {
     .unwrap()
 }
 
-/// A fixed-seed xorshift.
-struct Rng(u64);
-
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+mod common;
+use common::Rng;
 
 /// Points in the water across the field of view, 0.1 to 20 m away.
 fn cloud(rng: &mut Rng, count: usize) -> Vec<Vec3> {

@@ -95,3 +95,27 @@ pub fn run<S: Strategy>(
     }
     total
 }
+
+/// A fixed-seed xorshift: the same sweep on every run, for the tests that draw their own
+/// instances rather than proptest's.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// Uniform in `[0, 1)`.
+    pub fn unit(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Log-uniform in `[a, b)`.
+    pub fn log_range(&mut self, a: f64, b: f64) -> f64 {
+        (a.ln() + self.unit() * (b.ln() - a.ln())).exp()
+    }
+
+    /// Uniform in the cube of half-side `scale`.
+    pub fn vector(&mut self, scale: f64) -> vitreous_core::f64::Vec3 {
+        vitreous_core::f64::Vec3::new(self.unit() - 0.5, self.unit() - 0.5, self.unit() - 0.5) * 2.0 * scale
+    }
+}
