@@ -68,6 +68,9 @@ fn a_slab_batch_gives_the_one_point_answers() {
         points.push(slab.back().point);
         points.push(eye + normal);
         points.push(Vec3::NAN);
+        // On the normal through the eye: no lateral offset.
+        points
+            .push(eye - normal * (rng.log_range(1.0, 10.0) * thickness + normal.dot(eye - slab.front.point)));
         slab.refraction_many(eye, &points, &OPTS, &mut out);
         assert_eq!(out.len(), points.len());
         for (p, s) in points.iter().zip(&out) {
@@ -91,6 +94,29 @@ fn a_slab_batch_gives_the_one_point_answers() {
     }
     eprintln!("{compared} answers, {solved} solved, worst deviation {worst:e}");
     assert!(solved >= 10_000, "{solved}");
+}
+
+#[test]
+fn a_slab_the_one_point_solve_refuses_is_refused_by_the_batch() {
+    let eye = Vec3::new(0.3, -0.2, 10.0);
+    let points = [Vec3::new(1.0, 2.0, -3.0), Vec3::new(-1.0, 0.5, -2.0)];
+    let good = Slab::new(Vec3::ZERO, Vec3::Z, 1.0, 1.5, 1.0).unwrap();
+    // The fields are public: an index out of range, no thickness, a normal not of unit length.
+    let mut bad = [good; 3];
+    bad[0].n_glass = 5000.0;
+    bad[1].thickness = -1.0;
+    bad[2].front.normal = Vec3::new(0.0, 0.0, 3.0);
+    let mut out = Vec::new();
+    for slab in bad {
+        slab.refraction_many(eye, &points, &OPTS, &mut out);
+        for (p, s) in points.iter().zip(&out) {
+            let one = slab.refraction(eye, *p, &OPTS);
+            assert!(
+                deviation(&one, s, eye) <= 64.0 * f64::EPSILON,
+                "{one:?} vs {s:?} ({slab:?})"
+            );
+        }
+    }
 }
 
 #[test]
@@ -181,6 +207,9 @@ fn primitive_batches_give_the_one_point_answers() {
         let one = cube.solve(eye, *p, &tir, &OPTS);
         assert!(deviation(&one, s, eye) <= 64.0 * f64::EPSILON, "{one:?} vs {s:?}");
     }
+    // A point that is not finite says so, in the batch as alone.
+    cube.solve_many(eye, &[Vec3::NAN], &tir, &OPTS, &mut out);
+    assert_eq!(out[0].status, cube.solve(eye, Vec3::NAN, &tir, &OPTS).status);
     // The eye inside: every answer says so.
     cube.solve_many(Vec3::ZERO, &points, &tir, &OPTS, &mut out);
     assert!(

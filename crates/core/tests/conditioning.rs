@@ -1,6 +1,7 @@
 //! The condition estimate and the fragile flag over a random sweep of slabs: an answer whose own
-//! eye ray, traced forward, does not take the path must be flagged; the flag must be rare; a
-//! large miss of the traced ray must come with a large condition.
+//! eye ray, traced forward, does not take the path must be flagged; the flag must be rare; the
+//! estimate must lie within its bounds of the Jacobian's norm. And the shooting solvers' estimate
+//! against the measured sensitivity of their eye rays.
 //!
 //! The sweep spans the stability table's ranges: thickness 1e-4 to 1e4, the eye 1e-4 to 1e4 in
 //! front of the slab and the point as far behind it, lateral offsets 1e-5 to 1e5; half the
@@ -96,4 +97,77 @@ fn an_answer_whose_ray_leaves_the_path_is_flagged() {
         compared >= 5_000 && outside * 100 <= compared,
         "{outside} of {compared}"
     );
+}
+
+/// A one-point solve, its eye and its point.
+type Case<'a> = (&'a dyn Fn(Vec3) -> vitreous_core::f64::Solution, Vec3, Vec3);
+
+/// The shooting solvers' estimate (from the forward trace) against the measured sensitivity of
+/// the eye ray: over many small relative moves of the point, the largest `|dd| |M - E| / |dM|`
+/// (the relative change of `V` across the eye ray) lies between half the estimate and the estimate.
+#[test]
+fn the_traced_estimate_is_the_rays_sensitivity() {
+    use vitreous_core::f64::{Cuboid, Cylinder, Sphere, Wall, trace};
+    use vitreous_core::{ClassKey, FresnelModel, Interaction::*};
+    let opts = SolveOptions::default();
+    let water = Cuboid::axis_aligned(Vec3::ZERO, [1.0, 1.0, 1.0], 1.33, 1.0).unwrap();
+    let adjacent = ClassKey::from_events(&[(2, Refract), (1, Refract)]).unwrap();
+    let ball = Sphere::new(Vec3::ZERO, 1.0, 1.5, 1.0).unwrap();
+    let through = ClassKey::from_events(&[(0, Refract), (0, Refract)]).unwrap();
+    let cup = Cylinder::new(
+        Vec3::ZERO,
+        Vec3::Z,
+        3.0,
+        1.0,
+        Some(Wall {
+            thickness: 0.1,
+            bottom: 0.3,
+        }),
+        1.5,
+        1.0,
+    )
+    .unwrap();
+    let four = ClassKey::from_events(&[(0, Refract), (1, Refract), (1, Refract), (0, Refract)]).unwrap();
+    let mut rng = Rng(0x5eed_2019);
+    let water_eye = Vec3::new(6.0, 1.6, 0.2);
+    let water_path = water.path(&adjacent).unwrap();
+    let cases: [Case; 3] = [
+        (&|p| water.solve(water_eye, p, &adjacent, &opts), water_eye, {
+            let t = trace(
+                &water_path,
+                water_eye,
+                (Vec3::new(0.0, 1.0, 0.2) - water_eye).normalize(),
+                FresnelModel::Off,
+            )
+            .unwrap();
+            t.origin + t.direction
+        }),
+        (
+            &|p| ball.solve(Vec3::new(0.3, 0.2, 6.0), p, &through, &opts),
+            Vec3::new(0.3, 0.2, 6.0),
+            Vec3::new(0.1, 0.0, -3.0),
+        ),
+        (
+            &|p| cup.solve(Vec3::new(5.0, 0.3, 2.2), p, &four, &opts),
+            Vec3::new(5.0, 0.3, 2.2),
+            Vec3::new(-2.5, 0.2, 1.5),
+        ),
+    ];
+    for (solve, eye, point) in cases {
+        let s = solve(point);
+        assert!(s.is_solved() && !s.fragile, "{s:?}");
+        let scale = (point - eye).length();
+        let mut largest: f64 = 0.0;
+        for _ in 0..64 {
+            let dm = rng.vector(1.0).normalize() * 1e-7 * scale;
+            let moved = solve(point + dm);
+            assert!(moved.is_solved());
+            largest = largest.max((moved.direction - s.direction).length() * scale / dm.length());
+        }
+        assert!(
+            largest <= 1.05 * s.condition && largest >= 0.5 * s.condition,
+            "measured {largest:e} against the estimate {:e}",
+            s.condition
+        );
+    }
 }

@@ -495,7 +495,7 @@ fn central(h: f64, solve: &dyn Fn(f64) -> Option<(Vec3, Vec3)>) -> Option<(Vec3,
 
 #[test]
 fn slab_derivatives_match_central_differences() {
-    use vitreous_core::f64::Tangent;
+    use vitreous_core::f64::derivative::Tangent;
     let t = run_slabs("slab derivatives", |inst, t| {
         let (slab, eye, point) = (inst.slab, inst.eye, inst.point);
         let Ok((s, j)) = slab.refraction_jacobian(eye, point, &OPTS) else {

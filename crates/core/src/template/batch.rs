@@ -7,14 +7,16 @@ use super::slab::Slab;
 use super::solution::Solution;
 use super::sphere::Sphere;
 use super::stack::{layer_tan, solve_stack_from};
-use crate::{ClassKey, Interaction, InvalidInput, MAX_EVENTS, NoPath, SolveOptions, Status};
+use crate::{ClassKey, Interaction, InvalidInput, MAX_EVENTS, SolveOptions, Status};
 use alloc::vec::Vec;
 
 impl Path {
     /// Solves every point of `points` from one eye, into `out` (cleared first; one answer per
     /// point, in order). The path is checked and unfolded once; a parallel chain starts each
     /// point's root from the last solved point's (points along a mesh are neighbours). Each answer
-    /// is [`Path::solve`]'s but for the rounding of the root (within a few ulps).
+    /// is [`Path::solve`]'s but for the rounding of the root (within a few ulps), and for its
+    /// iteration count: under a tight `max_iterations` a warm start may converge where the cold
+    /// one does not.
     pub fn solve_many(&self, eye: Vec3, points: &[Vec3], opts: &SolveOptions, out: &mut Vec<Solution>) {
         out.clear();
         out.reserve(points.len());
@@ -82,7 +84,8 @@ impl Slab {
     /// the slab equation is solved in its three-layer form (one square root an iteration) from the
     /// last point's root, and any point off the common case (on a face within rounding, on the
     /// eye's side) goes to the general solver. Each answer is [`Slab::refraction`]'s within a
-    /// few ulps.
+    /// few ulps (and its iterations fewer: Halley's steps; under a tight `max_iterations` it may
+    /// converge where the one-point solve does not).
     pub fn refraction_many(&self, eye: Vec3, points: &[Vec3], opts: &SolveOptions, out: &mut Vec<Solution>) {
         out.clear();
         out.reserve(points.len());
@@ -103,7 +106,11 @@ impl Slab {
     }
 
     fn eye_setup(&self, eye: Vec3) -> Option<SlabEye> {
-        let (near, far) = self.faces_from(eye).ok()?;
+        // The slab as `refraction` checks it (its fields are public): indices in range, unit
+        // normals (the path's events are normalised); else every point goes to the general solve.
+        let path = self.transmission_path(eye).ok()?;
+        path.validate().ok()?;
+        let [near, far] = [path.events()[0].plane, path.events()[1].plane];
         let u = -near.normal;
         let h0 = (near.point - eye).dot(u);
         // The eye on a face within rounding: the general solver's zero layer.
@@ -116,13 +123,17 @@ impl Slab {
         if c == 0.0 {
             return None;
         }
+        let thickness = (far.point - near.point).dot(u);
+        if !(thickness > 2.0 * Real::EPSILON * (far.point.length() + near.point.length())) {
+            return None;
+        }
         Some(SlabEye {
             eye,
             u,
             far_point: far.point,
             far_len: far.point.length(),
             h0,
-            thickness: (far.point - near.point).dot(u),
+            thickness,
             glass_denser: ng > nm,
             r: lo / hi,
             c,
@@ -315,18 +326,10 @@ impl Cuboid {
         out: &mut Vec<Solution>,
     ) {
         out.clear();
-        let failed = |reason: NoPath, out: &mut Vec<Solution>| {
-            out.extend(points.iter().map(|p| Solution::failed(reason, eye, *p, 0)));
-        };
-        if !eye.is_finite() {
-            return failed(InvalidInput::NonFinite.into(), out);
-        }
-        if self.contains(eye) {
-            return failed(NoPath::EyeInsideGlass, out);
-        }
         match self.path(key) {
-            Ok(p) => p.solve_many(eye, points, opts, out),
-            Err(e) => failed(e, out),
+            Ok(p) if eye.is_finite() && !self.contains(eye) => p.solve_many(eye, points, opts, out),
+            // Each point says why as the one-point solve does (a non-finite point first).
+            _ => out.extend(points.iter().map(|p| self.solve(eye, *p, key, opts))),
         }
     }
 }
@@ -405,7 +408,7 @@ fn in_parallel(points: &[Vec3], out: &mut Vec<Solution>, solve: impl Fn(&[Vec3],
 
 #[cfg(feature = "parallel")]
 impl Path {
-    /// [`Path::solve_many`] on rayon's pool, by runs of [`CHUNK`] points (the same answers).
+    /// [`Path::solve_many`] on rayon's pool, by runs of [`CHUNK`] points (the same answers but for the roots' rounding: each run's first point starts cold).
     pub fn solve_many_parallel(&self, eye: Vec3, points: &[Vec3], opts: &SolveOptions, out: &mut Vec<Solution>) {
         in_parallel(points, out, |run, part| self.solve_many(eye, run, opts, part));
     }
@@ -413,7 +416,7 @@ impl Path {
 
 #[cfg(feature = "parallel")]
 impl Slab {
-    /// [`Slab::refraction_many`] on rayon's pool, by runs of [`CHUNK`] points (the same answers).
+    /// [`Slab::refraction_many`] on rayon's pool, by runs of [`CHUNK`] points (the same answers but for the roots' rounding: each run's first point starts cold).
     pub fn refraction_many_parallel(&self, eye: Vec3, points: &[Vec3], opts: &SolveOptions, out: &mut Vec<Solution>) {
         in_parallel(points, out, |run, part| self.refraction_many(eye, run, opts, part));
     }

@@ -664,8 +664,7 @@ impl Cylinder {
                         .weight,
                 )
             })
-            .validated(eye, point, miss_of)
-            .conditioned(eye, point, miss_of);
+            .validated(eye, point, miss_of);
         let section = CrossSection {
             eye: Vec2::new(d, 0.0),
             hits: core::array::from_fn(|i| if i < w.events { w.hit(i) } else { Vec2::ZERO }),

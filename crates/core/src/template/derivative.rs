@@ -99,7 +99,8 @@ impl Linear {
     /// Solves the parallel chain `planes` (refracting, in order from the eye, indices as for
     /// [`super::stack::solve_stack`]) from `eye` to `point` and keeps what its derivatives need.
     ///
-    /// Errors: those of [`super::stack::solve_stack`].
+    /// Errors: those of [`super::stack::solve_stack`]; [`NoPath::Unreachable`] where the
+    /// linearisation is not finite.
     pub fn new(
         eye: Vec3,
         planes: &[Plane],
@@ -208,7 +209,8 @@ impl Linear {
         self.dir
     }
 
-    /// The answer's first-order change along `c`.
+    /// The answer's first-order change along `c`. A layer of zero thickness (the eye or the point
+    /// on a plane, within rounding) stays zero: the derivative with that end held on its plane.
     pub fn tangent(&self, c: &Change) -> Tangent {
         let k = self.set.planes;
         let (u, h) = (self.set.u, &self.set.h);
@@ -342,6 +344,9 @@ impl Path {
         let Some((sol, tau, setup)) = solved else {
             return Err(self.solve(eye, point, opts).into_result().err().unwrap_or(NoPath::NotConverged));
         };
+        if !(sol.virtual_vertex.is_finite() && sol.direction.is_finite() && sol.theta.is_finite() && sol.phi.is_finite() && sol.weight.is_finite()) {
+            return Err(NoPath::NotConverged);
+        }
         let lin = Linear::of_setup(eye, planes, indices, u.point, setup, tau)?;
         let mut j = lin.jacobian();
         // The unfolded point is the point mirrored in order: its Jacobian the mirrors' product.
@@ -394,7 +399,7 @@ impl Slab {
         let n = self.front.normal;
         // `u` runs from the eye into the slab: against the near face's outward normal.
         let sign = if lin.set.u.dot(n) >= 0.0 { 1.0 } else { -1.0 };
-        let front_is_near = near.point == self.front.point;
+        let front_is_near = self.front.signed_distance(eye) >= 0.0;
         let with_points = |front: Vec3, back: Vec3, normal: Vec3| {
             let mut c = Change {
                 normal: sign * normal,

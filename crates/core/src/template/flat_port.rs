@@ -162,6 +162,9 @@ impl FlatPort {
         let Some((sol, tau, setup)) = solved else {
             return Err(path.solve(Vec3::ZERO, point, opts).into_result().err().unwrap_or(NoPath::NotConverged));
         };
+        if !(sol.virtual_vertex.is_finite() && sol.direction.is_finite() && sol.weight.is_finite()) {
+            return Err(NoPath::NotConverged);
+        }
         let lin = Linear::of_setup(Vec3::ZERO, &planes, &indices, point, setup, tau)?;
         let d = sol.direction;
         if !(d.z > 0.0) {
@@ -183,7 +186,8 @@ impl FlatPort {
     /// The ray in the water that a pixel sees: its camera ray refracted through both faces.
     ///
     /// Errors: a non-finite pixel; [`NoPath::TotalInternalReflection`] for a pixel whose ray is
-    /// totally reflected in the port (beyond the housing's field of view).
+    /// totally reflected in the port, [`NoPath::MissedInterface`] for one whose ray runs along or
+    /// away from a tilted port (beyond the housing's field of view).
     pub fn unproject(&self, pixel: Vec2) -> Result<WaterRay, NoPath> {
         if !pixel.is_finite() {
             return Err(InvalidInput::NonFinite.into());

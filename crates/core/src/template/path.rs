@@ -245,7 +245,6 @@ impl Path {
         s.polished(eye, miss_of)
             .reweighed(|d| Some(super::trace::trace(self, eye, d, fresnel).ok()?.weight))
             .validated(eye, point, miss_of)
-            .conditioned(eye, point, miss_of)
     }
 
     pub(crate) fn finish(&self, u: &Unfolded, route: &Route, opts: &SolveOptions) -> Result<Solution, NoPath> {

@@ -24,8 +24,10 @@ pub struct Solution {
     /// slab equation is monotonic), possibly more for curved glass near its caustics, where this
     /// solution is the one nearest the straight line of sight; 0 when there is no path.
     pub images: u8,
-    /// The relative condition number of the virtual vertex on the point: how many times a small
-    /// relative change of the point, `|dM| / |M - E|`, is amplified in `|dV| / |V - E|`. 1 for a
+    /// An estimate of the relative condition number of the virtual vertex on the point: how many
+    /// times a small relative change of the point, `|dM| / |M - E|`, is amplified in
+    /// `|dV| / |V - E|` (within a factor of 2 either way; `M` the unfolded point for a path with
+    /// mirrors; `Real::MAX` where it overflows or the answer is fragile by its own traces). 1 for a
     /// point seen directly; it grows without bound towards grazing incidence and the critical
     /// angle. Parallel chains (slabs, a box's stack classes) give it in closed form
     /// ([`super::stack::conditioning`]); the solvers that polish by shooting (Fermat chains, curved
@@ -126,41 +128,37 @@ impl Solution {
     /// flattens its equations (a stationary point of a Fermat chain whose segment runs backwards;
     /// a ball's path within rounding of the critical angle, totally reflected once traced): such a
     /// point is not a path.
+    ///
+    /// A standing answer gets its [`Solution::condition`] and [`Solution::fragile`] from three more
+    /// traces, the direction turned by `256 eps` towards three directions 120 degrees apart across
+    /// it: if one of them does not take the path, the answer is within rounding of the class's
+    /// boundary (fragile: a boundary within that turn lies on the side of one of them). Their
+    /// differences give the miss's Jacobian `J` in the direction (3 x 2, second order:
+    /// `J e1 = (2 m_a - m_b - m_c) / 3h`, `J e2 = (m_b - m_c) / (sqrt(3) h)`); a change `dM` of the
+    /// point moves the direction by at most `|dM| / sigma_min(J)`, and `V` (at its distance from
+    /// the eye) across the eye ray by that times `|V - E|`: the condition is `|M - E| / sigma_min(J)`.
     pub fn validated(self, eye: Vec3, point: Vec3, miss_of: impl Fn(Vec3) -> Option<(Vec3, Real)>) -> Self {
         if !self.is_solved() {
             return self;
         }
         match miss_of(self.direction) {
-            Some((m, length)) if m.length() <= (64.0 * math::sqrt(Real::EPSILON)).min(1e-3) * length => self,
-            _ => Self::failed(NoPath::NotConverged, eye, point, self.iterations),
-        }
-    }
-
-    /// The answer with its [`Solution::condition`] and [`Solution::fragile`] estimated from its own
-    /// eye ray traced forward (`miss_of`, as for [`Solution::polished`]), for the solvers that have
-    /// no closed form of them. Four traces, the direction turned by `+-256 eps` about two axes
-    /// across it: if one of them does not take the path, the answer is within rounding of the
-    /// class's boundary (fragile). Their central differences give the miss's Jacobian `J` in the
-    /// direction (3 x 2, to about 0.4 %); a change `dM` of the point moves the direction by at most
-    /// `|dM| / sigma_min(J)`, and `V` (at its distance from the eye) across the eye ray by that times
-    /// `|V - E|`: the condition is `|M - E| / sigma_min(J)`.
-    pub fn conditioned(self, eye: Vec3, point: Vec3, miss_of: impl Fn(Vec3) -> Option<(Vec3, Real)>) -> Self {
-        if !self.is_solved() {
-            return self;
+            Some((m, length)) if m.length() <= (64.0 * math::sqrt(Real::EPSILON)).min(1e-3) * length => {}
+            _ => return Self::failed(NoPath::NotConverged, eye, point, self.iterations),
         }
         let d = self.direction;
         let h = 256.0 * Real::EPSILON;
         let (e1, e2) = d.any_orthonormal_pair();
-        let turn = |e: Vec3, sign: Real| miss_of((d + sign * h * e).normalize()).map(|(m, _)| m);
-        let (Some(p1), Some(m1), Some(p2), Some(m2)) = (turn(e1, 1.0), turn(e1, -1.0), turn(e2, 1.0), turn(e2, -1.0))
-        else {
+        let s3 = 0.5 * math::sqrt(3.0);
+        let turn = |a: Real, b: Real| miss_of((d + h * (a * e1 + b * e2)).normalize()).map(|(m, _)| m);
+        let (Some(ma), Some(mb), Some(mc)) = (turn(1.0, 0.0), turn(-0.5, s3), turn(-0.5, -s3)) else {
             return Self {
                 fragile: true,
                 condition: Real::MAX,
                 ..self
             };
         };
-        let (j1, j2) = ((p1 - m1) / (2.0 * h), (p2 - m2) / (2.0 * h));
+        let j1 = (2.0 * ma - mb - mc) / (3.0 * h);
+        let j2 = (mb - mc) / (2.0 * s3 * h);
         let (a, b, c) = (j1.dot(j1), j1.dot(j2), j2.dot(j2));
         let half = 0.5 * (a - c);
         let smallest = 0.5 * (a + c) - math::sqrt(half * half + b * b);

@@ -375,8 +375,7 @@ impl Sphere {
                         .weight,
                 )
             })
-            .validated(eye, point, miss_of)
-            .conditioned(eye, point, miss_of);
+            .validated(eye, point, miss_of);
         let stands =
             s.is_solved() && s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite();
         if stands { Ok(s) } else { Err(failed()) }

@@ -287,8 +287,10 @@ pub fn smallest(n: &[Real]) -> Real {
 /// and along `u` (`dh_k = 1`) it changes `s` by `ds = 1 / f'` and `-tan(theta_k) / f'`, and
 /// `|dV|^2 = (n_0 dA)^2 + (|V - E| ds / (n_0 cos theta_0))^2` with `dA = [1/(n_k cos theta_k)] + s ds B`,
 /// `B = sum_j h_j / (n_j cos theta_j)^3`. The condition is the largest of the three over
-/// `|V - E| / |P - E|`: 1 for a point seen directly; it grows without bound at grazing incidence and at
-/// the critical angle, where `V` runs off to infinity.
+/// `|V - E| / |P - E|` (the largest column of the Jacobian in the path's frame: within `sqrt(3)`
+/// below its norm): 1 for a point seen directly; it grows without bound at grazing incidence and
+/// at the critical angle, where `V` runs off to infinity. `P` and `dist_pe` are the unfolded
+/// point's (the mirrors keep `|dP|`, not `|P - E|`). Where a term overflows: `Real::MAX`.
 ///
 /// Fragile: the layers of the smallest index meet the light within rounding of grazing
 /// (`cos^2 theta_m <= 16 eps (1 + n_0 / n_m)`): the rounding of the returned direction alone may
@@ -351,9 +353,12 @@ pub fn conditioning_of(tau: Real, tan: &[Real], h: &[Real], n: &[Real], n_min: R
     };
     let by_x = column(1.0 / fs, 0.0, 1.0);
     let by_depth = column(-tan_k / fs, inv_k, 0.0);
+    if !(by_x.is_finite() && by_depth.is_finite() && dist.is_finite()) {
+        return (Real::MAX, fragile);
+    }
     let largest = by_x.max(by_depth).max(1.0);
     let condition = largest * dist_pe / dist;
-    (if condition.is_finite() { condition } else { Real::MAX }, fragile)
+    (if condition.is_finite() && condition > 0.0 { condition } else { Real::MAX }, fragile)
 }
 
 /// Solves a chain of parallel refracting planes (after unfolding) from `eye` to `point`.
