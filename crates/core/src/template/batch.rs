@@ -2,7 +2,8 @@ use super::cuboid::Cuboid;
 use super::cylinder::Cylinder;
 use super::fresnel::event_weight;
 use super::glass::Glass;
-use super::path::Path;
+use super::path::{Path, Route};
+use super::plane::Plane;
 use super::slab::Slab;
 use super::solution::Solution;
 use super::sphere::Sphere;
@@ -30,15 +31,21 @@ impl Path {
         let k = unfolded.refractions;
         let planes = &unfolded.planes[..k];
         let indices = &unfolded.indices[..=k];
+        let fast = StackEye::new(eye, planes, indices);
         let mut start = None;
         for &point in points {
             if !point.is_finite() {
                 out.push(Solution::failed(InvalidInput::NonFinite.into(), eye, point, 0));
                 continue;
             }
-            let solved = solve_stack_from(eye, planes, indices, unfolded.mirror(point), opts, start)
-                .ok()
-                .and_then(|r| Some((self.finish(&unfolded, &r.route, opts).ok()?, r.tau)));
+            let mirrored = unfolded.mirror(point);
+            let rooted = match fast.as_ref().and_then(|f| f.solve(mirrored, opts, start)) {
+                Some(r) => Some(r),
+                None => solve_stack_from(eye, planes, indices, mirrored, opts, start)
+                    .ok()
+                    .map(|r| (r.route, r.tau)),
+            };
+            let solved = rooted.and_then(|(route, tau)| Some((self.finish(&unfolded, &route, opts).ok()?, tau)));
             match solved {
                 Some((s, tau)) if finite(&s) && s.weight.is_finite() => {
                     start = Some(tau);
@@ -167,7 +174,12 @@ impl SlabEye {
         } else {
             (h1, (h0 + h2) * self.r)
         };
-        let (tau, iterations) = root(h_lin, hr, self.c, self.sqrt_c, x, opts.max_iterations, start)?;
+        let term = Term {
+            hr,
+            c: self.c,
+            sqrt_c: self.sqrt_c,
+        };
+        let (tau, iterations) = root(h_lin, &[term], x, opts.max_iterations, start)?;
         let [nm, ng, _] = self.n;
         let t0 = layer_tan(tau, self.n_min, nm);
         let t1 = layer_tan(tau, self.n_min, ng);
@@ -239,20 +251,24 @@ impl SlabEye {
 /// `2^-11.5`; the cube of either is below the precision's rounding).
 const SQRT_EPS: Real = if Real::EPSILON > 1e-10 { 1.0 / 2048.0 } else { 1.0 / 67108864.0 };
 
-/// The root of `g(t) = h_lin t + hr t / sqrt(1 + c t^2) - x` (the stack equation of a slab, see
-/// [`super::stack::solve_tan_from`], whose safeguards it keeps), from `start` where it lies in the
-/// bracket.
-fn root(
-    h_lin: Real,
+/// A term of the stack equation: the layers of one index above the smallest, `hr t / sqrt(1 + c t^2)`
+/// (`hr = sum h_j r_j`, `r = n_min / n`, `c = 1 - r^2`).
+#[derive(Clone, Copy, Debug, Default)]
+struct Term {
     hr: Real,
     c: Real,
     sqrt_c: Real,
-    x: Real,
-    max_iterations: u32,
-    start: Option<Real>,
-) -> Option<(Real, u32)> {
-    let s = h_lin + hr;
-    let sup = hr / sqrt_c;
+}
+
+/// The root of `g(t) = h_lin t + sum_i hr_i t / sqrt(1 + c_i t^2) - x` (the stack equation with
+/// its layers grouped by index, see [`super::stack::solve_tan_from`], whose bracket and safeguards
+/// it keeps) by Halley's steps, from `start` where it lies in the bracket.
+fn root(h_lin: Real, terms: &[Term], x: Real, max_iterations: u32, start: Option<Real>) -> Option<(Real, u32)> {
+    let (mut s, mut sup) = (h_lin, 0.0 as Real);
+    for term in terms {
+        s += term.hr;
+        sup += term.hr / term.sqrt_c;
+    }
     if !(h_lin > 0.0 && s > 0.0) {
         return None;
     }
@@ -268,18 +284,27 @@ fn root(
     };
     for iterations in 1..=max_iterations {
         // `g`, `g'` and `g''`: Halley's steps, cubic, two or three from the bound.
-        let (g, dg, ddg) = if t <= 1.0 {
-            let w = 1.0 + c * t * t;
-            let iw = 1.0 / w;
-            let p = hr * iw / math::sqrt(w);
-            (h_lin * t - x + p * t * w, h_lin + p, -3.0 * c * t * p * iw)
+        let (mut g, mut dg, mut ddg) = (h_lin * t - x, h_lin, 0.0 as Real);
+        if t <= 1.0 {
+            for term in terms {
+                let w = 1.0 + term.c * t * t;
+                let iw = 1.0 / w;
+                let p = term.hr * iw / math::sqrt(w);
+                g += p * t * w;
+                dg += p;
+                ddg -= 3.0 * term.c * t * p * iw;
+            }
         } else {
             let q = 1.0 / t;
-            let w = q * q + c;
-            let iw = 1.0 / w;
-            let p = hr * iw / math::sqrt(w);
-            (h_lin * t - x + p * w, h_lin + p * (q * q * q), -3.0 * c * (q * q * q * q) * p * iw)
-        };
+            for term in terms {
+                let w = q * q + term.c;
+                let iw = 1.0 / w;
+                let p = term.hr * iw / math::sqrt(w);
+                g += p * w;
+                dg += p * (q * q * q);
+                ddg -= 3.0 * term.c * (q * q * q * q) * p * iw;
+            }
+        }
         if g == 0.0 {
             return Some((t, iterations));
         }
@@ -312,6 +337,169 @@ fn root(
         t = next;
     }
     None
+}
+
+/// A parallel chain seen from one eye, set up once: the normal's orientation, the layers between
+/// the planes (fixed: only the point's layer depends on the point) and the stack equation's terms
+/// grouped by index. [`StackEye::solve`] answers a point, or `None` where the general solve must
+/// (the point on a plane within rounding, on the other side, straight along the normal).
+struct StackEye<'a> {
+    eye: Vec3,
+    u: Vec3,
+    /// `u` is the first plane's normal (else its opposite): the general solve's orientation for
+    /// points with `(M - E).n > 0` (else `< 0`).
+    along_normal: bool,
+    planes: &'a [Plane],
+    indices: &'a [Real],
+    /// Every layer's thickness but the point's (`h[k]`, per point).
+    h: [Real; MAX_EVENTS + 1],
+    n_min: Real,
+    /// The layers of the smallest index but the point's, and the other groups' fixed terms.
+    h_lin: Real,
+    terms: [Term; MAX_EVENTS + 1],
+    groups: usize,
+    /// Each layer's group (`usize::MAX`: the smallest index), its group's index.
+    group_of: [usize; MAX_EVENTS + 1],
+    group_n: [Real; MAX_EVENTS + 1],
+}
+
+impl<'a> StackEye<'a> {
+    fn new(eye: Vec3, planes: &'a [Plane], indices: &'a [Real]) -> Option<Self> {
+        let k = planes.len();
+        if k == 0 || indices.len() != k + 1 || !eye.is_finite() {
+            return None;
+        }
+        let n0 = planes[0].normal;
+        let along_normal = (planes[0].point - eye).dot(n0) > 0.0;
+        let u = if along_normal { n0 } else { -n0 };
+        let mut h = [0.0 as Real; MAX_EVENTS + 1];
+        for j in 0..k {
+            let (a, b) = if j == 0 { (eye, planes[0].point) } else { (planes[j - 1].point, planes[j].point) };
+            let hj = (b - a).dot(u);
+            let err = 2.0 * Real::EPSILON * (a.length() + b.length());
+            // The eye on the first plane, or planes out of order: the general solve's cases.
+            if hj < -err || (j == 0 && hj <= err) {
+                return None;
+            }
+            h[j] = if hj <= err { 0.0 } else { hj };
+        }
+        let n_min = super::stack::smallest(indices);
+        let mut out = Self {
+            eye,
+            u,
+            along_normal,
+            planes,
+            indices,
+            h,
+            n_min,
+            h_lin: 0.0,
+            terms: [Term::default(); MAX_EVENTS + 1],
+            groups: 0,
+            group_of: [usize::MAX; MAX_EVENTS + 1],
+            group_n: [0.0; MAX_EVENTS + 1],
+        };
+        for j in 0..=k {
+            let nj = indices[j];
+            let c = ((nj - n_min) / nj) * ((nj + n_min) / nj);
+            if c == 0.0 {
+                continue;
+            }
+            let g = match out.group_n[..out.groups].iter().position(|&n| n == nj) {
+                Some(g) => g,
+                None => {
+                    let g = out.groups;
+                    out.groups += 1;
+                    out.group_n[g] = nj;
+                    out.terms[g] = Term {
+                        hr: 0.0,
+                        c,
+                        sqrt_c: math::sqrt(c),
+                    };
+                    g
+                }
+            };
+            out.group_of[j] = g;
+        }
+        for j in 0..k {
+            match out.group_of[j] {
+                usize::MAX => out.h_lin += h[j],
+                g => out.terms[g].hr += h[j] * (n_min / indices[j]),
+            }
+        }
+        Some(out)
+    }
+
+    /// The route to the (unfolded) point and its root, as [`super::stack::solve_stack_from`]
+    /// gives them, or `None` for the general solve.
+    fn solve(&self, point: Vec3, opts: &SolveOptions, start: Option<Real>) -> Option<(Route, Real)> {
+        let (k, u) = (self.planes.len(), self.u);
+        let rel = point - self.eye;
+        let side = rel.dot(if self.along_normal { u } else { -u });
+        if !(if self.along_normal { side >= 0.0 } else { side < 0.0 }) || !point.is_finite() {
+            return None;
+        }
+        let last = self.planes[k - 1].point;
+        let hk = (point - last).dot(u);
+        if !(hk > 2.0 * Real::EPSILON * (last.length() + point.length())) {
+            return None;
+        }
+        let lateral = rel - rel.dot(u) * u;
+        let x = lateral.length();
+        if !(x > 0.0) {
+            return None;
+        }
+        let e = lateral / x;
+        let (mut h_lin, mut terms) = (self.h_lin, self.terms);
+        match self.group_of[k] {
+            usize::MAX => h_lin += hk,
+            g => terms[g].hr += hk * (self.n_min / self.indices[k]),
+        }
+        let (tau, iterations) = root(h_lin, &terms[..self.groups], x, opts.max_iterations, start)?;
+        // One tangent and direction per group.
+        let mut group_tan = [0.0 as Real; MAX_EVENTS + 1];
+        let mut group_dir = [u; MAX_EVENTS + 1];
+        for g in 0..self.groups {
+            group_tan[g] = layer_tan(tau, self.n_min, self.group_n[g]);
+            group_dir[g] = super::stack::direction(u, e, group_tan[g]);
+        }
+        let dir_min = super::stack::direction(u, e, tau);
+        let mut h = self.h;
+        h[k] = hk;
+        let mut tan = [0.0 as Real; MAX_EVENTS + 1];
+        let mut route = Route {
+            points: [self.eye; MAX_EVENTS + 2],
+            dirs: [u; MAX_EVENTS + 1],
+            refractions: k,
+            virtual_vertex: self.eye,
+            iterations,
+            condition: 0.0,
+            fragile: false,
+        };
+        let (mut depth, mut lat) = (0.0 as Real, 0.0 as Real);
+        for j in 0..=k {
+            let (t, d) = match self.group_of[j] {
+                usize::MAX => (tau, dir_min),
+                g => (group_tan[g], group_dir[g]),
+            };
+            tan[j] = t;
+            route.dirs[j] = d;
+            if j < k {
+                depth += h[j];
+                lat += h[j] * t;
+                route.points[j + 1] = self.eye + depth * u + lat * e;
+            }
+        }
+        route.points[k + 1] = point;
+        if !(tan[0] > 0.0) {
+            return None;
+        }
+        route.virtual_vertex = self.eye + (x / tan[0]) * u + x * e;
+        let (condition, fragile) =
+            super::stack::conditioning_of(tau, &tan[..=k], &h[..=k], self.indices, self.n_min, rel.length());
+        route.condition = condition;
+        route.fragile = fragile;
+        Some((route, tau))
+    }
 }
 
 impl Cuboid {
