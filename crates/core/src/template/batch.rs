@@ -398,8 +398,7 @@ impl<'a> StackEye<'a> {
             group_of: [usize::MAX; MAX_EVENTS + 1],
             group_n: [0.0; MAX_EVENTS + 1],
         };
-        for j in 0..=k {
-            let nj = indices[j];
+        for (j, &nj) in indices.iter().enumerate() {
             let c = ((nj - n_min) / nj) * ((nj + n_min) / nj);
             if c == 0.0 {
                 continue;
