@@ -154,8 +154,9 @@ fn a_path_batch_gives_the_one_point_answers() {
     let mut out = Vec::new();
     let slab = Slab::new(Vec3::ZERO, Vec3::Z, 1.0, 1.5, 1.0).unwrap();
     let eye = Vec3::new(0.3, -0.2, 10.0);
-    // A slab's transmission and two internal round trips (mirrors), the water cube's chain (no
-    // batch form: the one-point solve itself).
+    // A slab's transmission and two internal round trips (mirrors): the one-point answers to a
+    // few ulps. The water cube's chain: each warm start polished by shooting to the forward
+    // trace's floor, as the one-point solve is from its own start: the same ray within 1e-12.
     let top = Plane::new(Vec3::new(0.0, 0.0, 1.0), Vec3::Z).unwrap();
     let side = Plane::new(Vec3::new(1.0, 0.0, 0.0), Vec3::X).unwrap();
     let cases = [
@@ -163,22 +164,29 @@ fn a_path_batch_gives_the_one_point_answers() {
             slab.transmission_path(eye).unwrap(),
             eye,
             Vec3::new(0.0, 0.0, -3.0),
+            64.0 * f64::EPSILON,
         ),
-        (slab.internal_path(eye, 2).unwrap(), eye, Vec3::new(0.0, 0.0, 1.5)),
+        (
+            slab.internal_path(eye, 2).unwrap(),
+            eye,
+            Vec3::new(0.0, 0.0, 1.5),
+            64.0 * f64::EPSILON,
+        ),
         (
             Path::new(1.0).refract(top, 1.33).refract(side, 1.0),
             Vec3::new(-1.0, 0.5, 1.3),
             Vec3::new(2.0, 0.5, 0.2),
+            1e-12,
         ),
     ];
-    for (path, eye, center) in cases {
+    for (path, eye, center, tolerance) in cases {
         let points = along(&mut rng, center, 0.5, 512);
         path.solve_many(eye, &points, &OPTS, &mut out);
         let mut solved = 0;
         for (p, s) in points.iter().zip(&out) {
             let one = path.solve(eye, *p, &OPTS);
             let d = deviation(&one, s, eye);
-            assert!(d <= 64.0 * f64::EPSILON, "{d:e}: {one:?} vs {s:?}");
+            assert!(d <= tolerance, "{d:e}: {one:?} vs {s:?}");
             solved += one.is_solved() as usize;
         }
         assert!(solved >= 50, "{solved} solved of {}", points.len());

@@ -23,10 +23,12 @@ impl Path {
         out.reserve(points.len());
         // The planes do not depend on the point: one unfolding serves them all.
         let unfolded = self.unfold(Vec3::ZERO);
-        let parallel = unfolded.refractions > 0 && unfolded.is_parallel();
-        if self.validate().is_err() || !eye.is_finite() || !parallel {
+        if self.validate().is_err() || !eye.is_finite() || unfolded.refractions == 0 {
             out.extend(points.iter().map(|p| self.solve(eye, *p, opts)));
             return;
+        }
+        if !unfolded.is_parallel() {
+            return self.chain_many(&unfolded, eye, points, opts, out);
         }
         let k = unfolded.refractions;
         let planes = &unfolded.planes[..k];
@@ -54,6 +56,63 @@ impl Path {
                 // The general solve says why, naming the event as it does.
                 _ => out.push(self.solve(eye, point, opts)),
             }
+        }
+    }
+}
+
+impl Path {
+    /// A Fermat chain's points, each started from the last solved point's crossings
+    /// ([`super::chain::solve_chain_from`]), finished and polished as [`Path::solve`] does; a
+    /// point whose warm solve does not stand is solved cold.
+    fn chain_many(
+        &self,
+        unfolded: &super::path::Unfolded,
+        eye: Vec3,
+        points: &[Vec3],
+        opts: &SolveOptions,
+        out: &mut Vec<Solution>,
+    ) {
+        let k = unfolded.refractions;
+        let (planes, indices) = (&unfolded.planes[..k], &unfolded.indices[..=k]);
+        let mut last: Option<[Vec3; MAX_EVENTS]> = None;
+        for &point in points {
+            let warm = last.as_ref().and_then(|crossings| {
+                if !point.is_finite() {
+                    return None;
+                }
+                let route =
+                    super::chain::solve_chain_from(eye, planes, indices, unfolded.mirror(point), opts, Some(&crossings[..k]))
+                        .ok()?;
+                let s = self.finish(unfolded, &route, opts).ok()?;
+                let s = self.polish(eye, point, s, opts.fresnel);
+                let stands = s.is_solved() && finite(&s) && s.weight.is_finite();
+                stands.then_some((s, route))
+            });
+            let s = match warm {
+                Some((s, route)) => {
+                    let mut crossings = [Vec3::ZERO; MAX_EVENTS];
+                    crossings[..k].copy_from_slice(&route.points[1..=k]);
+                    last = Some(crossings);
+                    s
+                }
+                None => {
+                    let s = self.solve(eye, point, opts);
+                    // The cold solve's crossings start the next point: the route of its answer.
+                    last = if s.is_solved() {
+                        super::chain::solve_chain(eye, planes, indices, unfolded.mirror(point), opts)
+                            .ok()
+                            .map(|r| {
+                                let mut crossings = [Vec3::ZERO; MAX_EVENTS];
+                                crossings[..k].copy_from_slice(&r.points[1..=k]);
+                                crossings
+                            })
+                    } else {
+                        None
+                    };
+                    s
+                }
+            };
+            out.push(s);
         }
     }
 }

@@ -130,6 +130,22 @@ pub fn solve_chain(
     point: Vec3,
     opts: &SolveOptions,
 ) -> Result<Route, NoPath> {
+    solve_chain_from(eye, planes, indices, point, opts, None)
+}
+
+/// [`solve_chain`] started from `start`, the crossings of a neighbouring point's route (one per
+/// plane, projected on it): Newton on the exact optical length from there, with no smoothing
+/// stages (a neighbour's crossings lie within the quadratic basin; where a segment shrinks to
+/// zero near them the iteration may stall, and the caller solves cold). Without a start, or with
+/// one that is not finite, as [`solve_chain`].
+pub fn solve_chain_from(
+    eye: Vec3,
+    planes: &[Plane],
+    indices: &[Real],
+    point: Vec3,
+    opts: &SolveOptions,
+    start: Option<&[Vec3]>,
+) -> Result<Route, NoPath> {
     let k = planes.len().min(MAX_EVENTS);
     if k == 0 || indices.len() < k + 1 {
         return Err(NoPath::InvalidInput(crate::InvalidInput::TooManyEvents));
@@ -144,7 +160,16 @@ pub fn solve_chain(
         b1[i] = p;
         b2[i] = q;
     }
-    if !shooting_start(eye, planes, n, point, &mut x[..k]) {
+    let warm = match start {
+        Some(s) if s.len() >= k && s[..k].iter().all(|p| p.is_finite()) => {
+            for i in 0..k {
+                x[i] = s[i] - planes[i].signed_distance(s[i]) * planes[i].normal;
+            }
+            true
+        }
+        _ => false,
+    };
+    if !warm && !shooting_start(eye, planes, n, point, &mut x[..k]) {
         // The straight line from the eye to the point, each crossing projected on its plane.
         for i in 0..k {
             let f = (i + 1) as Real / (k + 1) as Real;
@@ -168,7 +193,7 @@ pub fn solve_chain(
             x[i] = eye + t * (point - eye);
         }
     }
-    let mut mu: Real = if uniform { 0.0 } else { 1e-2 * scale };
+    let mut mu: Real = if uniform || warm { 0.0 } else { 1e-2 * scale };
     let mut f_val = optical_length(eye, &x[..k], point, n, mu);
     let mut iterations = 0;
     let mut converged = uniform;
