@@ -47,7 +47,8 @@ impl Path {
                     .ok()
                     .map(|r| (r.route, r.tau)),
             };
-            let solved = rooted.and_then(|(route, tau)| Some((self.finish(&unfolded, &route, opts).ok()?, tau)));
+            let solved =
+                rooted.and_then(|(route, tau)| Some((self.finish(&unfolded, &route, opts).ok()?, tau)));
             match solved {
                 Some((s, tau)) if finite(&s) && s.weight.is_finite() => {
                     start = Some(tau);
@@ -80,9 +81,15 @@ impl Path {
                 if !point.is_finite() {
                     return None;
                 }
-                let route =
-                    super::chain::solve_chain_from(eye, planes, indices, unfolded.mirror(point), opts, Some(&crossings[..k]))
-                        .ok()?;
+                let route = super::chain::solve_chain_from(
+                    eye,
+                    planes,
+                    indices,
+                    unfolded.mirror(point),
+                    opts,
+                    Some(&crossings[..k]),
+                )
+                .ok()?;
                 let s = self.finish(unfolded, &route, opts).ok()?;
                 let s = self.polish(eye, point, s, opts.fresnel);
                 let stands = s.is_solved() && finite(&s) && s.weight.is_finite();
@@ -277,7 +284,14 @@ impl SlabEye {
 impl SlabEye {
     /// [`super::stack::conditioning_of`] for the slab's three layers, from the solve's tangents and
     /// secants (`[eye's and point's, glass's]`).
-    fn conditioning(&self, tau: Real, tan: [Real; 2], sec: [Real; 2], h: [Real; 3], dist_pe: Real) -> (Real, bool) {
+    fn conditioning(
+        &self,
+        tau: Real,
+        tan: [Real; 2],
+        sec: [Real; 2],
+        h: [Real; 3],
+        dist_pe: Real,
+    ) -> (Real, bool) {
         let [nm, ng, _] = self.n;
         let (inv_m, inv_g) = (sec[0] / nm, sec[1] / ng);
         let (hm, hg) = (h[0] + h[2], h[1]);
@@ -285,7 +299,11 @@ impl SlabEye {
         let fs = hm * inv_m * sec[0] * sec[0] + hg * inv_g * sec[1] * sec[1];
         let b = hm * inv_m * inv_m * inv_m + hg * inv_g * inv_g * inv_g;
         // `sin(theta_m)` in the layers of the smallest index.
-        let (t_m, sec_m) = if self.glass_denser { (tan[0], sec[0]) } else { (tan[1], sec[1]) };
+        let (t_m, sec_m) = if self.glass_denser {
+            (tan[0], sec[0])
+        } else {
+            (tan[1], sec[1])
+        };
         let s = self.n_min * t_m / sec_m;
         let dist = nm * a;
         let fragile = 1.0 / (1.0 + tau * tau) <= 16.0 * Real::EPSILON * (1.0 + nm / self.n_min);
@@ -293,7 +311,11 @@ impl SlabEye {
             return (1.0, fragile);
         }
         let column2 = |ds: Real, da: Real, dx: Real| -> Real {
-            let da = if tau <= 1.0 { da + s * ds * b } else { (dx - a * ds) / s };
+            let da = if tau <= 1.0 {
+                da + s * ds * b
+            } else {
+                (dx - a * ds) / s
+            };
             let along = nm * da;
             let across = dist * ds * sec[0] / nm;
             along * along + across * across
@@ -302,13 +324,24 @@ impl SlabEye {
         let by_depth = column2(-tan[0] / fs, inv_m, 0.0);
         let largest = math::sqrt(by_x.max(by_depth).max(1.0));
         let condition = largest * dist_pe / dist;
-        (if condition.is_finite() { condition } else { Real::MAX }, fragile)
+        (
+            if condition.is_finite() {
+                condition
+            } else {
+                Real::MAX
+            },
+            fragile,
+        )
     }
 }
 
 /// About `sqrt(eps)` of this precision: `2^-26` in f64, `2^-11` in f32 (`sqrt(eps)` is
 /// `2^-11.5`; the cube of either is below the precision's rounding).
-const SQRT_EPS: Real = if Real::EPSILON > 1e-10 { 1.0 / 2048.0 } else { 1.0 / 67108864.0 };
+const SQRT_EPS: Real = if Real::EPSILON > 1e-10 {
+    1.0 / 2048.0
+} else {
+    1.0 / 67108864.0
+};
 
 /// A term of the stack equation: the layers of one index above the smallest, `hr t / sqrt(1 + c t^2)`
 /// (`hr = sum h_j r_j`, `r = n_min / n`, `c = 1 - r^2`).
@@ -322,7 +355,13 @@ struct Term {
 /// The root of `g(t) = h_lin t + sum_i hr_i t / sqrt(1 + c_i t^2) - x` (the stack equation with
 /// its layers grouped by index, see [`super::stack::solve_tan_from`], whose bracket and safeguards
 /// it keeps) by Halley's steps, from `start` where it lies in the bracket.
-fn root(h_lin: Real, terms: &[Term], x: Real, max_iterations: u32, start: Option<Real>) -> Option<(Real, u32)> {
+fn root(
+    h_lin: Real,
+    terms: &[Term],
+    x: Real,
+    max_iterations: u32,
+    start: Option<Real>,
+) -> Option<(Real, u32)> {
     let (mut s, mut sup) = (h_lin, 0.0 as Real);
     for term in terms {
         s += term.hr;
@@ -331,7 +370,11 @@ fn root(h_lin: Real, terms: &[Term], x: Real, max_iterations: u32, start: Option
     if !(h_lin > 0.0 && s > 0.0) {
         return None;
     }
-    let lo = if x > sup { (x / s).max((x - sup) / h_lin) } else { x / s };
+    let lo = if x > sup {
+        (x / s).max((x - sup) / h_lin)
+    } else {
+        x / s
+    };
     let hi = x / h_lin;
     if !hi.is_finite() {
         return None;
@@ -433,7 +476,11 @@ impl<'a> StackEye<'a> {
         let u = if along_normal { n0 } else { -n0 };
         let mut h = [0.0 as Real; MAX_EVENTS + 1];
         for j in 0..k {
-            let (a, b) = if j == 0 { (eye, planes[0].point) } else { (planes[j - 1].point, planes[j].point) };
+            let (a, b) = if j == 0 {
+                (eye, planes[0].point)
+            } else {
+                (planes[j - 1].point, planes[j].point)
+            };
             let hj = (b - a).dot(u);
             let err = 2.0 * Real::EPSILON * (a.length() + b.length());
             // The eye on the first plane, or planes out of order: the general solve's cases.
@@ -493,7 +540,12 @@ impl<'a> StackEye<'a> {
         let (k, u) = (self.planes.len(), self.u);
         let rel = point - self.eye;
         let side = rel.dot(if self.along_normal { u } else { -u });
-        if !(if self.along_normal { side >= 0.0 } else { side < 0.0 }) || !point.is_finite() {
+        if !(if self.along_normal {
+            side >= 0.0
+        } else {
+            side < 0.0
+        }) || !point.is_finite()
+        {
             return None;
         }
         let last = self.planes[k - 1].point;
@@ -655,7 +707,13 @@ fn in_parallel(points: &[Vec3], out: &mut Vec<Solution>, solve: impl Fn(&[Vec3],
 #[cfg(feature = "parallel")]
 impl Path {
     /// [`Path::solve_many`] on rayon's pool, by runs of [`CHUNK`] points (the same answers but for the roots' rounding: each run's first point starts cold).
-    pub fn solve_many_parallel(&self, eye: Vec3, points: &[Vec3], opts: &SolveOptions, out: &mut Vec<Solution>) {
+    pub fn solve_many_parallel(
+        &self,
+        eye: Vec3,
+        points: &[Vec3],
+        opts: &SolveOptions,
+        out: &mut Vec<Solution>,
+    ) {
         in_parallel(points, out, |run, part| self.solve_many(eye, run, opts, part));
     }
 }
@@ -663,8 +721,16 @@ impl Path {
 #[cfg(feature = "parallel")]
 impl Slab {
     /// [`Slab::refraction_many`] on rayon's pool, by runs of [`CHUNK`] points (the same answers but for the roots' rounding: each run's first point starts cold).
-    pub fn refraction_many_parallel(&self, eye: Vec3, points: &[Vec3], opts: &SolveOptions, out: &mut Vec<Solution>) {
-        in_parallel(points, out, |run, part| self.refraction_many(eye, run, opts, part));
+    pub fn refraction_many_parallel(
+        &self,
+        eye: Vec3,
+        points: &[Vec3],
+        opts: &SolveOptions,
+        out: &mut Vec<Solution>,
+    ) {
+        in_parallel(points, out, |run, part| {
+            self.refraction_many(eye, run, opts, part)
+        });
     }
 }
 

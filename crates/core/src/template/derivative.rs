@@ -129,7 +129,13 @@ impl Linear {
     ///
     /// Errors: those of [`Setup::new`]; [`NoPath::Unreachable`] where the linearisation is not
     /// finite.
-    pub fn at_root(eye: Vec3, planes: &[Plane], indices: &[Real], point: Vec3, tau: Real) -> Result<Self, NoPath> {
+    pub fn at_root(
+        eye: Vec3,
+        planes: &[Plane],
+        indices: &[Real],
+        point: Vec3,
+        tau: Real,
+    ) -> Result<Self, NoPath> {
         Self::of_setup(eye, planes, indices, point, Setup::new(eye, planes, point)?, tau)
     }
 
@@ -164,7 +170,11 @@ impl Linear {
         }
         let sin0 = tan[0] / sec[0];
         let s = n[0] * sin0;
-        let (mut inv, mut index_weight, mut inv_n) = ([0.0 as Real; MAX_EVENTS + 1], [0.0 as Real; MAX_EVENTS + 1], [1.0 as Real; MAX_EVENTS + 1]);
+        let (mut inv, mut index_weight, mut inv_n) = (
+            [0.0 as Real; MAX_EVENTS + 1],
+            [0.0 as Real; MAX_EVENTS + 1],
+            [1.0 as Real; MAX_EVENTS + 1],
+        );
         let mut cubes = 0.0 as Real;
         for j in 0..=k {
             inv_n[j] = 1.0 / n[j];
@@ -259,7 +269,16 @@ impl Linear {
     /// [`Linear::tangent`]), the eye's index `dn0`, and the explicit part of `dA`,
     /// `sum_j dh_j / (n_j cos theta_j) - h_j n_j dn_j / (n_j cos theta_j)^3`.
     #[allow(clippy::too_many_arguments)]
-    fn respond(&self, de: Vec3, dl: Vec3, du: Vec3, fh: Real, fn_: Real, dn0: Real, da_explicit: Real) -> Tangent {
+    fn respond(
+        &self,
+        de: Vec3,
+        dl: Vec3,
+        du: Vec3,
+        fh: Real,
+        fn_: Real,
+        dn0: Real,
+        da_explicit: Real,
+    ) -> Tangent {
         let (u, e) = (self.set.u, self.set.e);
         let n0 = self.n[0];
         let dx = e.dot(dl);
@@ -329,9 +348,19 @@ impl Path {
     ///
     /// Errors: why the point has no answer ([`Path::solve`]'s status), and [`NoPath::Unsupported`]
     /// for a path whose unfolded planes are not parallel (a Fermat chain) or that has no refraction.
-    pub fn jacobian(&self, eye: Vec3, point: Vec3, opts: &SolveOptions) -> Result<(Solution, Jacobian), NoPath> {
+    pub fn jacobian(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        opts: &SolveOptions,
+    ) -> Result<(Solution, Jacobian), NoPath> {
         let u = self.unfold(point);
-        if self.validate().is_err() || !eye.is_finite() || !point.is_finite() || u.refractions == 0 || !u.is_parallel() {
+        if self.validate().is_err()
+            || !eye.is_finite()
+            || !point.is_finite()
+            || u.refractions == 0
+            || !u.is_parallel()
+        {
             // The one-point solve says why there is no answer; a chain has no closed form here.
             self.solve(eye, point, opts).into_result()?;
             return Err(NoPath::Unsupported);
@@ -342,9 +371,18 @@ impl Path {
             .ok()
             .and_then(|r| Some((self.finish(&u, &r.route, opts).ok()?, r.tau, r.setup)));
         let Some((sol, tau, setup)) = solved else {
-            return Err(self.solve(eye, point, opts).into_result().err().unwrap_or(NoPath::NotConverged));
+            return Err(self
+                .solve(eye, point, opts)
+                .into_result()
+                .err()
+                .unwrap_or(NoPath::NotConverged));
         };
-        if !(sol.virtual_vertex.is_finite() && sol.direction.is_finite() && sol.theta.is_finite() && sol.phi.is_finite() && sol.weight.is_finite()) {
+        if !(sol.virtual_vertex.is_finite()
+            && sol.direction.is_finite()
+            && sol.theta.is_finite()
+            && sol.phi.is_finite()
+            && sol.weight.is_finite())
+        {
             return Err(NoPath::NotConverged);
         }
         let lin = Linear::of_setup(eye, planes, indices, u.point, setup, tau)?;
@@ -395,7 +433,13 @@ impl Slab {
     ) -> Result<(Solution, SlabJacobian), NoPath> {
         let sol = self.refraction(eye, point, opts).into_result()?;
         let (near, far) = self.faces_from(eye)?;
-        let lin = Linear::new(eye, &[near, far], &[self.n_medium, self.n_glass, self.n_medium], point, opts)?;
+        let lin = Linear::new(
+            eye,
+            &[near, far],
+            &[self.n_medium, self.n_glass, self.n_medium],
+            point,
+            opts,
+        )?;
         let n = self.front.normal;
         // `u` runs from the eye into the slab: against the near face's outward normal.
         let sign = if lin.set.u.dot(n) >= 0.0 { 1.0 } else { -1.0 };
@@ -405,7 +449,11 @@ impl Slab {
                 normal: sign * normal,
                 ..Change::default()
             };
-            let (p0, p1) = if front_is_near { (front, back) } else { (back, front) };
+            let (p0, p1) = if front_is_near {
+                (front, back)
+            } else {
+                (back, front)
+            };
             c.plane_points[0] = p0;
             c.plane_points[1] = p1;
             c

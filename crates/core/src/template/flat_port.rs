@@ -95,7 +95,9 @@ impl FlatPort {
         thickness: Real,
         [n_air, n_glass, n_water]: [Real; 3],
     ) -> Result<Self, InvalidInput> {
-        let scalars = [pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy, distance, thickness];
+        let scalars = [
+            pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy, distance, thickness,
+        ];
         if !normal.is_finite() || scalars.iter().any(|v| !v.is_finite()) {
             return Err(InvalidInput::NonFinite);
         }
@@ -158,9 +160,19 @@ impl FlatPort {
         }
         let solved = super::stack::solve_stack_from(Vec3::ZERO, &planes, &indices, point, opts, None)
             .ok()
-            .and_then(|r| Some((path.finish(&path.unfold(point), &r.route, opts).ok()?, r.tau, r.setup)));
+            .and_then(|r| {
+                Some((
+                    path.finish(&path.unfold(point), &r.route, opts).ok()?,
+                    r.tau,
+                    r.setup,
+                ))
+            });
         let Some((sol, tau, setup)) = solved else {
-            return Err(path.solve(Vec3::ZERO, point, opts).into_result().err().unwrap_or(NoPath::NotConverged));
+            return Err(path
+                .solve(Vec3::ZERO, point, opts)
+                .into_result()
+                .err()
+                .unwrap_or(NoPath::NotConverged));
         };
         if !(sol.virtual_vertex.is_finite() && sol.direction.is_finite() && sol.weight.is_finite()) {
             return Err(NoPath::NotConverged);

@@ -237,7 +237,13 @@ impl Path {
     /// that of the polished ray. A stationary point of the optical length need not be a path that
     /// light takes (a segment run backwards, where rounding flattens the length: the eye within a
     /// few ulps of the scene from a plane, in f32): [`Solution::validated`] refuses it.
-    pub(crate) fn polish(&self, eye: Vec3, point: Vec3, s: Solution, fresnel: crate::FresnelModel) -> Solution {
+    pub(crate) fn polish(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        s: Solution,
+        fresnel: crate::FresnelModel,
+    ) -> Solution {
         let miss_of = |d| {
             let t = super::trace::trace(self, eye, d, crate::FresnelModel::Off).ok()?;
             Some(t.miss_vector(point))
@@ -247,7 +253,12 @@ impl Path {
             .validated(eye, point, miss_of)
     }
 
-    pub(crate) fn finish(&self, u: &Unfolded, route: &Route, opts: &SolveOptions) -> Result<Solution, NoPath> {
+    pub(crate) fn finish(
+        &self,
+        u: &Unfolded,
+        route: &Route,
+        opts: &SolveOptions,
+    ) -> Result<Solution, NoPath> {
         // Reflections: the unfolded segment of their layer must cross the mirrored plane, in order.
         let scale = route.scale();
         let tol = 64.0 * Real::EPSILON * scale;

@@ -168,7 +168,11 @@ impl Solution {
             Real::MAX
         };
         Self {
-            condition: if condition.is_finite() { condition } else { Real::MAX },
+            condition: if condition.is_finite() {
+                condition
+            } else {
+                Real::MAX
+            },
             ..self
         }
     }

@@ -307,7 +307,14 @@ pub fn conditioning(tau: Real, h: &[Real], n: &[Real], n_min: Real, dist_pe: Rea
 }
 
 /// [`conditioning`] given each layer's `tan(theta_j)` (as the solve computed them).
-pub fn conditioning_of(tau: Real, tan: &[Real], h: &[Real], n: &[Real], n_min: Real, dist_pe: Real) -> (Real, bool) {
+pub fn conditioning_of(
+    tau: Real,
+    tan: &[Real],
+    h: &[Real],
+    n: &[Real],
+    n_min: Real,
+    dist_pe: Real,
+) -> (Real, bool) {
     let len = tan.len().min(h.len()).min(n.len());
     if len == 0 {
         return (1.0, false);
@@ -346,7 +353,11 @@ pub fn conditioning_of(tau: Real, tan: &[Real], h: &[Real], n: &[Real], n_min: R
     // `dA` term by term up to 45 degrees in the layers of the smallest index, beyond from
     // `d(s A) = dX` (as in [`super::derivative::Linear::tangent`]): no cancellation either way.
     let column = |ds: Real, da: Real, dx: Real| -> Real {
-        let da = if tau <= 1.0 { da + s * ds * b } else { (dx - a * ds) / s };
+        let da = if tau <= 1.0 {
+            da + s * ds * b
+        } else {
+            (dx - a * ds) / s
+        };
         let along = n0 * da;
         let across = dist * ds * sec0 / n0;
         math::sqrt(along * along + across * across)
@@ -358,7 +369,14 @@ pub fn conditioning_of(tau: Real, tan: &[Real], h: &[Real], n: &[Real], n_min: R
     }
     let largest = by_x.max(by_depth).max(1.0);
     let condition = largest * dist_pe / dist;
-    (if condition.is_finite() && condition > 0.0 { condition } else { Real::MAX }, fragile)
+    (
+        if condition.is_finite() && condition > 0.0 {
+            condition
+        } else {
+            Real::MAX
+        },
+        fragile,
+    )
 }
 
 /// Solves a chain of parallel refracting planes (after unfolding) from `eye` to `point`.
@@ -410,7 +428,11 @@ pub fn solve_vertex(
         d
     };
     let v = eye + depth * u + x * e;
-    if v.is_finite() { Ok(v) } else { Err(NoPath::NotConverged) }
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(NoPath::NotConverged)
+    }
 }
 
 /// A solved stack: its route, the root `tau = tan(theta_m)` (a start for a neighbouring point, the
