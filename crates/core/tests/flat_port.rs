@@ -185,3 +185,51 @@ fn the_f32_port_projects_where_the_f64_port_does() {
     }
     eprintln!("f32 against f64: worst {worst:e} px");
 }
+
+/// A port parameter's name, its analytic gradient, the step and how to move it.
+type Edit = (&'static str, Vec2, f64, Box<dyn Fn(&mut FlatPort, f64)>);
+
+#[test]
+fn the_port_gradients_match_central_differences() {
+    let opts = SolveOptions::default();
+    let mut rng = Rng(0xf1a7_904b);
+    let cam = port(0.05, [1.0, 1.49, 1.333]);
+    let mut worst: f64 = 0.0;
+    for p in cloud(&mut rng, 200) {
+        let proj = cam.project(p, &opts).unwrap();
+        let g = proj.by_port;
+        let n = cam.normal;
+        let edits: [Edit; 7] = [
+            ("distance", g.distance, 1e-6, Box::new(|c, h| c.distance += h)),
+            ("thickness", g.thickness, 1e-6, Box::new(|c, h| c.thickness += h)),
+            (
+                "tilt 1",
+                g.tilt[0],
+                1e-6,
+                Box::new(move |c, h| c.normal = (n + h * g.tilt_axes[0]).normalize()),
+            ),
+            (
+                "tilt 2",
+                g.tilt[1],
+                1e-6,
+                Box::new(move |c, h| c.normal = (n + h * g.tilt_axes[1]).normalize()),
+            ),
+            ("n_air", g.indices[0], 1e-6, Box::new(|c, h| c.n_air += h)),
+            ("n_glass", g.indices[1], 1e-6, Box::new(|c, h| c.n_glass += h)),
+            ("n_water", g.indices[2], 1e-6, Box::new(|c, h| c.n_water += h)),
+        ];
+        for (what, analytic, h, edit) in &edits {
+            let at = |sign: f64| {
+                let mut c = cam;
+                edit(&mut c, sign * h);
+                c.project(p, &opts).unwrap().pixel
+            };
+            let fd = (at(1.0) - at(-1.0)) / (2.0 * h);
+            // Relative to the larger of the gradient and a pixel per unit.
+            let err = (fd - *analytic).length() / analytic.length().max(1.0);
+            worst = worst.max(err);
+            assert!(err <= 3e-6, "{what}: {analytic} vs {fd} at {p}");
+        }
+    }
+    eprintln!("worst relative error of the port gradients {worst:e}");
+}

@@ -1,4 +1,4 @@
-use super::derivative::Linear;
+use super::derivative::{Change, Linear};
 use super::path::Path;
 use super::plane::Plane;
 use super::solution::Solution;
@@ -60,8 +60,25 @@ pub struct Projection {
     /// The pixel's gradients with respect to the point: `pixel.x` changes by
     /// `by_point[0].dot(dM)` for a change `dM` of the point (the rows of the 2 x 3 Jacobian).
     pub by_point: [Vec3; 2],
+    /// The pixel's derivatives with respect to the port, for calibrating it.
+    pub by_port: PortGradients,
     /// The solve: the camera ray (`direction`), the virtual vertex, the condition and the flags.
     pub solution: Solution,
+}
+
+/// A pixel's derivatives with respect to a flat port's parameters (pixels per unit of each).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PortGradients {
+    /// The port moved away from the pinhole along its normal.
+    pub distance: Vec2,
+    /// The glass thicker (the inner face staying).
+    pub thickness: Vec2,
+    /// The normal turned, about the pinhole, by a unit towards each of `tilt_axes`.
+    pub tilt: [Vec2; 2],
+    /// The axes of `tilt`: an orthonormal pair across the normal.
+    pub tilt_axes: [Vec3; 2],
+    /// The indices `[n_air, n_glass, n_water]` raised by a unit each.
+    pub indices: [Vec2; 3],
 }
 
 /// A ray in the water: where a pixel's camera ray leaves the port, and its unit direction.
@@ -188,9 +205,42 @@ impl FlatPort {
         let gx = Vec3::new(fx / d.z, 0.0, -fx * ix / d.z);
         let gy = Vec3::new(0.0, fy / d.z, -fy * iy / d.z);
         let jd = lin.direction_by_point().transpose();
+        // The port's parameters through the chain's linearisation: its plane points, its normal
+        // (the path's `u`: the points lie beyond the port) and its indices.
+        let pixel_of = |c: &Change| {
+            let dd = lin.tangent(c).direction;
+            Vec2::new(gx.dot(dd), gy.dot(dd))
+        };
+        let n = self.normal;
+        let moved = |inner: Vec3, outer: Vec3, normal: Vec3| {
+            let mut c = Change {
+                normal,
+                ..Change::default()
+            };
+            c.plane_points[0] = inner;
+            c.plane_points[1] = outer;
+            pixel_of(&c)
+        };
+        let (t1, t2) = n.any_orthonormal_pair();
+        let far = self.distance + self.thickness;
+        let index = |i: usize| {
+            let mut c = Change::default();
+            c.indices[i] = 1.0;
+            pixel_of(&c)
+        };
         Ok(Projection {
             pixel: Vec2::new(fx * ix + cx, fy * iy + cy),
             by_point: [jd * gx, jd * gy],
+            by_port: PortGradients {
+                distance: moved(n, n, Vec3::ZERO),
+                thickness: moved(Vec3::ZERO, n, Vec3::ZERO),
+                tilt: [
+                    moved(self.distance * t1, far * t1, t1),
+                    moved(self.distance * t2, far * t2, t2),
+                ],
+                tilt_axes: [t1, t2],
+                indices: [index(0), index(1), index(2)],
+            },
             solution: sol,
         })
     }

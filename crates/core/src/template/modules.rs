@@ -124,7 +124,7 @@ pub use chain::solve_chain;
 pub use cuboid::Cuboid;
 pub use cylinder::{Cylinder, Wall};
 pub use derivative::{Jacobian, SlabJacobian};
-pub use flat_port::{FlatPort, Pinhole, Projection, WaterRay};
+pub use flat_port::{FlatPort, Pinhole, PortGradients, Projection, WaterRay};
 pub use fresnel::{reflectance, reflectance_exact, reflectance_schlick};
 pub use glass::{Glass, classify, follow};
 pub use path::{Event, Path, Unfolded};
