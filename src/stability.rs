@@ -1008,14 +1008,6 @@ pub fn cases() -> Vec<Case> {
     ]
 }
 
-pub(crate) fn all_finite(s: &Solution) -> bool {
-    s.virtual_vertex.is_finite()
-        && s.direction.is_finite()
-        && s.theta.is_finite()
-        && s.phi.is_finite()
-        && s.weight.is_finite()
-}
-
 /// The instances of a case for a seed.
 pub fn instances(case: &Case, seed: u64) -> Vec<Instance> {
     let rng = Rng::new(seed ^ fxhash(case.name));
@@ -1065,7 +1057,7 @@ pub fn run_case(case: &Case, seed: u64) -> CaseReport {
             (inst.point - inst.eye).as_vec3(),
             &opts,
         );
-        let finite = all_finite(&s) && s32.virtual_vertex.is_finite() && s32.direction.is_finite();
+        let finite = s.is_finite() && s32.virtual_vertex.is_finite() && s32.direction.is_finite();
         if !finite {
             r.false_solutions += 1;
             r.worst = format!("non-finite answer at eye {:?} point {:?}", inst.eye, inst.point);

@@ -567,7 +567,7 @@ pub(super) fn check(
     let s = prim.solve(key, eye, point, opts);
     r.max_iterations = r.max_iterations.max(s.iterations);
     r.conditioning(&s);
-    if !super::all_finite(&s) {
+    if !s.is_finite() {
         r.false_solutions += 1;
         r.worst = format!("non-finite answer at eye {eye:?} point {point:?}");
         return;

@@ -50,7 +50,7 @@ impl Path {
             let solved =
                 rooted.and_then(|(route, tau)| Some((self.finish(&unfolded, &route, opts).ok()?, tau)));
             match solved {
-                Some((s, tau)) if finite(&s) && s.weight.is_finite() => {
+                Some((s, tau)) if s.is_finite() => {
                     start = Some(tau);
                     out.push(s);
                 }
@@ -64,7 +64,8 @@ impl Path {
 impl Path {
     /// A Fermat chain's points, each started from the last solved point's crossings
     /// ([`super::chain::solve_chain_from`]), finished and polished as [`Path::solve`] does; a
-    /// point whose warm solve does not stand is solved cold.
+    /// point whose warm solve does not stand is solved cold, and one with no answer answered by
+    /// [`Path::solve`] (its reason).
     fn chain_many(
         &self,
         unfolded: &super::path::Unfolded,
@@ -76,56 +77,40 @@ impl Path {
         let k = unfolded.refractions;
         let (planes, indices) = (&unfolded.planes[..k], &unfolded.indices[..=k]);
         let mut last: Option<[Vec3; MAX_EVENTS]> = None;
+        // One point from a start (`None`: cold), finished and polished as `Path::solve` does.
+        let solve_from = |point: Vec3, start: Option<&[Vec3]>| {
+            let route =
+                super::chain::solve_chain_from(eye, planes, indices, unfolded.mirror(point), opts, start)
+                    .ok()?;
+            let s = self.finish(unfolded, &route, opts).ok()?;
+            let s = self.polish(eye, point, s, opts.fresnel);
+            (s.is_solved() && s.is_finite()).then_some((s, route))
+        };
         for &point in points {
-            let warm = last.as_ref().and_then(|crossings| {
-                if !point.is_finite() {
-                    return None;
-                }
-                let route = super::chain::solve_chain_from(
-                    eye,
-                    planes,
-                    indices,
-                    unfolded.mirror(point),
-                    opts,
-                    Some(&crossings[..k]),
-                )
-                .ok()?;
-                let s = self.finish(unfolded, &route, opts).ok()?;
-                let s = self.polish(eye, point, s, opts.fresnel);
-                let stands = s.is_solved() && finite(&s) && s.weight.is_finite();
-                stands.then_some((s, route))
-            });
-            let s = match warm {
+            let solved = if point.is_finite() {
+                // Warm from the last point's crossings; where that does not stand, cold.
+                last.as_ref()
+                    .and_then(|crossings| solve_from(point, Some(&crossings[..k])))
+                    .or_else(|| solve_from(point, None))
+            } else {
+                None
+            };
+            let s = match solved {
                 Some((s, route)) => {
                     let mut crossings = [Vec3::ZERO; MAX_EVENTS];
                     crossings[..k].copy_from_slice(&route.points[1..=k]);
                     last = Some(crossings);
                     s
                 }
+                // The general solve says why, naming the event as it does.
                 None => {
-                    let s = self.solve(eye, point, opts);
-                    // The cold solve's crossings start the next point: the route of its answer.
-                    last = if s.is_solved() {
-                        super::chain::solve_chain(eye, planes, indices, unfolded.mirror(point), opts)
-                            .ok()
-                            .map(|r| {
-                                let mut crossings = [Vec3::ZERO; MAX_EVENTS];
-                                crossings[..k].copy_from_slice(&r.points[1..=k]);
-                                crossings
-                            })
-                    } else {
-                        None
-                    };
-                    s
+                    last = None;
+                    self.solve(eye, point, opts)
                 }
             };
             out.push(s);
         }
     }
-}
-
-fn finite(s: &Solution) -> bool {
-    s.virtual_vertex.is_finite() && s.direction.is_finite() && s.theta.is_finite() && s.phi.is_finite()
 }
 
 /// The slab's transmission for one eye, set up once: the stack equation of its three layers
@@ -277,7 +262,7 @@ impl SlabEye {
             condition,
             fragile,
         };
-        (finite(&s) && t0 > 0.0).then_some((s, tau))
+        (s.is_finite() && t0 > 0.0).then_some((s, tau))
     }
 }
 

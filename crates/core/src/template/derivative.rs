@@ -1,4 +1,4 @@
-use super::path::Path;
+use super::path::{Path, Unfolded};
 use super::plane::Plane;
 use super::slab::Slab;
 use super::solution::Solution;
@@ -354,6 +354,31 @@ impl Path {
         point: Vec3,
         opts: &SolveOptions,
     ) -> Result<(Solution, Jacobian), NoPath> {
+        let (sol, lin, u) = self.linearised(eye, point, opts)?;
+        let mut j = lin.jacobian();
+        // The unfolded point is the point mirrored in order: its Jacobian the mirrors' product.
+        let mut m = Mat3::IDENTITY;
+        for mirror in &u.mirrors[..u.reflections] {
+            let n = mirror.plane.normal;
+            let r = Mat3::IDENTITY - 2.0 * Mat3::from_cols(n.x * n, n.y * n, n.z * n);
+            m = r * m;
+        }
+        j.vertex_by_point *= m;
+        j.direction_by_point *= m;
+        Ok((sol, j))
+    }
+
+    /// The answer for `point` as [`Path::solve`] gives it, the linearisation of its unfolded
+    /// chain at the solve's own root and set-up, and the unfolding (whose `point` is the mirrored
+    /// point the linearisation is in).
+    ///
+    /// Errors: as [`Path::jacobian`].
+    pub fn linearised(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        opts: &SolveOptions,
+    ) -> Result<(Solution, Linear, Unfolded), NoPath> {
         let u = self.unfold(point);
         if self.validate().is_err()
             || !eye.is_finite()
@@ -377,26 +402,11 @@ impl Path {
                 .err()
                 .unwrap_or(NoPath::NotConverged));
         };
-        if !(sol.virtual_vertex.is_finite()
-            && sol.direction.is_finite()
-            && sol.theta.is_finite()
-            && sol.phi.is_finite()
-            && sol.weight.is_finite())
-        {
+        if !sol.is_finite() {
             return Err(NoPath::NotConverged);
         }
         let lin = Linear::of_setup(eye, planes, indices, u.point, setup, tau)?;
-        let mut j = lin.jacobian();
-        // The unfolded point is the point mirrored in order: its Jacobian the mirrors' product.
-        let mut m = Mat3::IDENTITY;
-        for mirror in &u.mirrors[..u.reflections] {
-            let n = mirror.plane.normal;
-            let r = Mat3::IDENTITY - 2.0 * Mat3::from_cols(n.x * n, n.y * n, n.z * n);
-            m = r * m;
-        }
-        j.vertex_by_point *= m;
-        j.direction_by_point *= m;
-        Ok((sol, j))
+        Ok((sol, lin, u))
     }
 }
 

@@ -1,4 +1,4 @@
-use super::derivative::{Change, Linear};
+use super::derivative::Change;
 use super::path::Path;
 use super::plane::Plane;
 use super::solution::Solution;
@@ -168,33 +168,8 @@ impl FlatPort {
     /// where the camera ray would leave the pinhole backwards (`d_z <= 0`, a port tilted past the
     /// ray); the solver's reasons otherwise.
     pub fn project(&self, point: Vec3, opts: &SolveOptions) -> Result<Projection, NoPath> {
-        let path = self.path();
-        let [inner, outer] = self.faces();
-        let planes = [inner, outer];
-        let indices = [self.n_air, self.n_glass, self.n_water];
-        if !point.is_finite() {
-            return Err(InvalidInput::NonFinite.into());
-        }
-        let solved = super::stack::solve_stack_from(Vec3::ZERO, &planes, &indices, point, opts, None)
-            .ok()
-            .and_then(|r| {
-                Some((
-                    path.finish(&path.unfold(point), &r.route, opts).ok()?,
-                    r.tau,
-                    r.setup,
-                ))
-            });
-        let Some((sol, tau, setup)) = solved else {
-            return Err(path
-                .solve(Vec3::ZERO, point, opts)
-                .into_result()
-                .err()
-                .unwrap_or(NoPath::NotConverged));
-        };
-        if !(sol.virtual_vertex.is_finite() && sol.direction.is_finite() && sol.weight.is_finite()) {
-            return Err(NoPath::NotConverged);
-        }
-        let lin = Linear::of_setup(Vec3::ZERO, &planes, &indices, point, setup, tau)?;
+        // Two refractions, no mirrors: the linearisation is in the point's own coordinates.
+        let (sol, lin, _) = self.path().linearised(Vec3::ZERO, point, opts)?;
         let d = sol.direction;
         if !(d.z > 0.0) {
             return Err(NoPath::Unreachable);

@@ -218,15 +218,7 @@ impl Path {
             }
         }) {
             // The last guard of "never NaN": a non-finite answer is no answer.
-            Ok(s)
-                if !(s.virtual_vertex.is_finite()
-                    && s.direction.is_finite()
-                    && s.theta.is_finite()
-                    && s.phi.is_finite()
-                    && s.weight.is_finite()) =>
-            {
-                Solution::failed(NoPath::NotConverged, eye, point, s.iterations)
-            }
+            Ok(s) if !s.is_finite() => Solution::failed(NoPath::NotConverged, eye, point, s.iterations),
             Ok(s) => s,
             Err(e) => Solution::failed(e, eye, point, route.iterations),
         }

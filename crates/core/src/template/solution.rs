@@ -68,6 +68,16 @@ impl Solution {
         self.status.is_solved()
     }
 
+    /// `true` when the answer's vertex, direction, angles and weight are all finite (a solver's
+    /// last guard of "never NaN": a non-finite answer is no answer).
+    pub fn is_finite(&self) -> bool {
+        self.virtual_vertex.is_finite()
+            && self.direction.is_finite()
+            && self.theta.is_finite()
+            && self.phi.is_finite()
+            && self.weight.is_finite()
+    }
+
     /// Polishes a solved answer by shooting: Gauss-Newton on the eye direction, with the miss
     /// vector `miss_of(d)` of the ray traced forward (the part of `M - origin` perpendicular to the
     /// last segment, and the path's length). The miss is first-order in the direction, so two or
