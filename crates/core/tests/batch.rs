@@ -2,7 +2,7 @@
 //! `Slab::refraction_many`, `Path::solve_many` and the primitives' `solve_many` is the one-point
 //! solve's, to a few ulps where the root's rounding differs (a different start, one square root
 //! instead of three), bit for bit where the batch falls back to the one-point solve.
-use vitreous_core::f64::{Cuboid, Cylinder, Path, Plane, Slab, Solution, Sphere, Vec3, Wall};
+use vitreous_core::f64::{Cuboid, Path, Plane, Slab, Solution, Sphere, Vec3};
 use vitreous_core::{ClassKey, FresnelModel, Interaction::*, SolveOptions, Status};
 
 const OPTS: SolveOptions = SolveOptions {
@@ -228,19 +228,7 @@ fn primitive_batches_give_the_one_point_answers() {
     // image (several: the batch may follow another sheet).
     let ball = Sphere::new(Vec3::ZERO, 1.0, 1.5, 1.0).unwrap();
     let through = ClassKey::from_events(&[(0, Refract), (0, Refract)]).unwrap();
-    let cup = Cylinder::new(
-        Vec3::ZERO,
-        Vec3::Z,
-        3.0,
-        1.0,
-        Some(Wall {
-            thickness: 0.1,
-            bottom: 0.3,
-        }),
-        1.5,
-        1.0,
-    )
-    .unwrap();
+    let cup = common::drinking_glass();
     let four = ClassKey::from_events(&[(0, Refract), (1, Refract), (1, Refract), (0, Refract)]).unwrap();
     let curved: [Curved; 2] = [
         (

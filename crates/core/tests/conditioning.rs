@@ -107,26 +107,14 @@ type Case<'a> = (&'a dyn Fn(Vec3) -> vitreous_core::f64::Solution, Vec3, Vec3);
 /// (the relative change of `V` across the eye ray) lies between half the estimate and the estimate.
 #[test]
 fn the_traced_estimate_is_the_rays_sensitivity() {
-    use vitreous_core::f64::{Cuboid, Cylinder, Sphere, Wall, trace};
+    use vitreous_core::f64::{Cuboid, Sphere, trace};
     use vitreous_core::{ClassKey, FresnelModel, Interaction::*};
     let opts = SolveOptions::default();
     let water = Cuboid::axis_aligned(Vec3::ZERO, [1.0, 1.0, 1.0], 1.33, 1.0).unwrap();
     let adjacent = ClassKey::from_events(&[(2, Refract), (1, Refract)]).unwrap();
     let ball = Sphere::new(Vec3::ZERO, 1.0, 1.5, 1.0).unwrap();
     let through = ClassKey::from_events(&[(0, Refract), (0, Refract)]).unwrap();
-    let cup = Cylinder::new(
-        Vec3::ZERO,
-        Vec3::Z,
-        3.0,
-        1.0,
-        Some(Wall {
-            thickness: 0.1,
-            bottom: 0.3,
-        }),
-        1.5,
-        1.0,
-    )
-    .unwrap();
+    let cup = common::drinking_glass();
     let four = ClassKey::from_events(&[(0, Refract), (1, Refract), (1, Refract), (0, Refract)]).unwrap();
     let mut rng = Rng(0x5eed_2019);
     let water_eye = Vec3::new(6.0, 1.6, 0.2);

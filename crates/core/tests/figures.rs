@@ -2,6 +2,7 @@
 //! rays, the boundary-line search of Section 4.1 measured against the exact boundary, and the
 //! cylinder construction of Section 5.1. Every ray here is traced by the independent oracle
 //! (`vitreous-oracle`), not by the core's `glass` module.
+mod common;
 use oracle::{Branch, classify, follow};
 use vitreous_core::f64::glass::{ClassifyLimits, Glass};
 use vitreous_core::f64::snell::refract;
@@ -490,19 +491,7 @@ fn section_4_1_boundary_bisection_against_the_exact_boundary() {
 #[test]
 fn section_5_1_line_construction_lands_on_the_solved_eye_ray() {
     // A drinking glass, the eye at the point's height: the chapter's 2-D set-up, four refractions.
-    let glass = Cylinder::new(
-        Vec3::ZERO,
-        Vec3::Z,
-        3.0,
-        1.0,
-        Some(Wall {
-            thickness: 0.1,
-            bottom: 0.3,
-        }),
-        1.5,
-        1.0,
-    )
-    .unwrap();
+    let glass = common::drinking_glass();
     let eye = Vec3::new(5.0, 0.4, 1.5);
     let point = Vec3::new(-2.5, -0.6, 1.5);
     let key = ClassKey::from_events(&[

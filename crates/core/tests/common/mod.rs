@@ -119,3 +119,22 @@ impl Rng {
         vitreous_core::f64::Vec3::new(self.unit() - 0.5, self.unit() - 0.5, self.unit() - 0.5) * 2.0 * scale
     }
 }
+
+/// The chapter's drinking glass (Fig. 19): 3 high, radius 1, walls 0.1 thick, a bottom 0.3
+/// thick, n = 1.5 in air.
+pub fn drinking_glass() -> vitreous_core::f64::Cylinder {
+    use vitreous_core::f64::{Cylinder, Vec3, Wall};
+    Cylinder::new(
+        Vec3::ZERO,
+        Vec3::Z,
+        3.0,
+        1.0,
+        Some(Wall {
+            thickness: 0.1,
+            bottom: 0.3,
+        }),
+        1.5,
+        1.0,
+    )
+    .expect("a valid drinking glass")
+}
