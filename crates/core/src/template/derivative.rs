@@ -441,15 +441,9 @@ impl Slab {
         point: Vec3,
         opts: &SolveOptions,
     ) -> Result<(Solution, SlabJacobian), NoPath> {
-        let sol = self.refraction(eye, point, opts).into_result()?;
-        let (near, far) = self.faces_from(eye)?;
-        let lin = Linear::new(
-            eye,
-            &[near, far],
-            &[self.n_medium, self.n_glass, self.n_medium],
-            point,
-            opts,
-        )?;
+        // The transmission's path is what `refraction` solves: its answer and its linearisation at
+        // the solve's own root.
+        let (sol, lin, _) = self.transmission_path(eye)?.linearised(eye, point, opts)?;
         let n = self.front.normal;
         // `u` runs from the eye into the slab: against the near face's outward normal.
         let sign = if lin.set.u.dot(n) >= 0.0 { 1.0 } else { -1.0 };
