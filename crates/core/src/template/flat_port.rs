@@ -33,7 +33,7 @@ pub struct Pinhole {
 /// Taguchi and Chari (CVPR 2012), whose closed forms are a quartic for one refraction or a slab in
 /// one medium (the core's [`crate::quartic`] oracle) and of degree 12 for air, glass and water;
 /// here it is the stack equation ([`super::stack`]), solved by safeguarded Newton to rounding, with
-/// its derivatives by implicit differentiation ([`Linear`]).
+/// its derivatives by implicit differentiation ([`super::derivative::Linear`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FlatPort {
     /// The camera's intrinsics.
