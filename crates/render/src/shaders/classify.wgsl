@@ -365,6 +365,95 @@ fn chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
     }
 }
 
+// The chain of box `k` in the box's own frame (its centre the origin, its axes the coordinate
+// axes): a face's normal is an axis, so the exit is three divisions, a reflection flips one
+// component, and no dot product with the axes is taken per event. `h0` is the eye ray's entry
+// (world). Only boxes (`HAS_BOX` alone): the same classes as `chain_of`, to f32 rounding.
+fn box_chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
+    let pr = prims[k];
+    let a0 = pr.axis0.xyz;
+    let a1 = pr.axis1.xyz;
+    let a2 = pr.axis2.xyz;
+    let half = pr.size.xyz;
+    let ow = h0.t * d0 - pr.center.xyz;
+    var o = vec3<f32>(dot(ow, a0), dot(ow, a1), dot(ow, a2));
+    var d = vec3<f32>(dot(d0, a0), dot(d0, a1), dot(d0, a2));
+    var face = h0.face;
+    var w = 1.0;
+    var code = 0u;
+    var p13 = 1u;
+    var in_glass = false;
+    var len = 0u;
+    for (; len < params.max_events; len++) {
+        let ax = face / 2u;
+        let da = comp(d, ax);
+        // The normal facing the ray: minus the axis along the ray's component.
+        var m = vec3<f32>(0.0);
+        let s = select(1.0, -1.0, da > 0.0);
+        if ax == 0u { m.x = s; } else if ax == 1u { m.y = s; } else { m.z = s; }
+        let n = sides(pr, in_glass);
+        let eta = n.x / n.y;
+        let ci = abs(da);
+        let c = Crossing(m, ci, eta, (1.0 - eta) * (1.0 + eta) + eta * eta * ci * ci);
+        let tir = c.cos2_t < 0.0;
+        let ws = split(w, c, n.x, n.y);
+        let refl_code = code + (2u * face + 2u) * p13;
+        let refr_code = code + (2u * face + 1u) * p13;
+        var r_dir = d;
+        if ax == 0u { r_dir.x = -d.x; } else if ax == 1u { r_dir.y = -d.y; } else { r_dir.z = -d.z; }
+        var t_dir = d;
+        if !tir {
+            t_dir = refracted(d, c);
+        }
+        let t_w = select(0.0, ws.y, !tir);
+        let out_dir = select(r_dir, t_dir, in_glass);
+        var ow2 = vec3<f32>(0.0);
+        var dw2 = vec3<f32>(0.0);
+        if SEVERAL {
+            // Back to the world for the other primitives.
+            ow2 = pr.center.xyz + o.x * a0 + o.y * a1 + o.z * a2;
+            dw2 = out_dir.x * a0 + out_dir.y * a1 + out_dir.z * a2;
+        }
+        leave(k, select(refl_code, refr_code, in_glass), len + 1u, ow2, dw2, select(ws.x, t_w, in_glass));
+        w = select(t_w, ws.x, in_glass);
+        if w < params.min_weight {
+            break;
+        }
+        d = select(t_dir, r_dir, in_glass);
+        code = select(refr_code, refl_code, in_glass);
+        p13 *= 13u;
+        in_glass = true;
+        // The exit from inside: the nearest of the three slabs' far planes.
+        let pos = d > vec3<f32>(0.0);
+        let par = d == vec3<f32>(0.0);
+        let t3 = select((select(-half, half, pos) - o) / select(d, vec3<f32>(1.0), par), vec3<f32>(3.4e38), par);
+        let f3 = select(vec3<u32>(1u, 3u, 5u), vec3<u32>(0u, 2u, 4u), pos);
+        var t = t3.x;
+        var f = f3.x;
+        if t3.y < t { t = t3.y; f = f3.y; }
+        if t3.z < t { t = t3.z; f = f3.z; }
+        if !(t > 0.0) || t >= 3.4e38 {
+            // Rounding: inside the glass and nothing met.
+            len += 1u;
+            break;
+        }
+        o = o + t * d;
+        face = f;
+    }
+    if w > 0.0 {
+        add(select(params.background, slot_of(k, code, len), w >= params.min_weight), w);
+    }
+}
+
+// The chain of primitive k: a box's in its own frame where every primitive is a box.
+fn chain_k(k: u32, d0: vec3<f32>, h0: Hit) {
+    if HAS_BOX && !HAS_CYLINDER && !HAS_BALL {
+        box_chain_of(k, d0, h0);
+    } else {
+        chain_of(k, d0, h0);
+    }
+}
+
 fn chain(d0: vec3<f32>) {
     // The eye ray's first surface.
     if !SEVERAL {
@@ -373,7 +462,7 @@ fn chain(d0: vec3<f32>) {
         if h.face == NO_SURFACE {
             add(0u, 1.0);
         } else {
-            chain_of(0u, d0, h);
+            chain_k(0u, d0, h);
         }
         return;
     }
@@ -392,7 +481,7 @@ fn chain(d0: vec3<f32>) {
     }
     for (var k = 0u; k < params.prims; k++) {
         if k == hp {
-            chain_of(k, d0, h);
+            chain_k(k, d0, h);
         }
     }
 }

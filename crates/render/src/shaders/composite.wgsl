@@ -53,15 +53,6 @@ struct Targets {
 // The page of a slot whose layer draws nothing (the background everywhere).
 const NO_TILE: u32 = 0xffffffffu;
 
-// What slot `s`'s layer shows at pixel `p`.
-fn layer_at(s: u32, p: vec2<u32>) -> vec4<f32> {
-    let t = tiles[s];
-    if s == frame.background || t.page == NO_TILE {
-        return vec4<f32>(frame.color.rgb, 0.0);
-    }
-    return textureLoad(atlas, vec2<i32>(p) + t.offset, i32(t.page), 0);
-}
-
 @fragment
 fn fs_main(in: Out) -> Targets {
     let p = vec2<u32>(in.pos.xy);
@@ -69,6 +60,11 @@ fn fs_main(in: Out) -> Targets {
     var color = vec3<f32>(0.0);
     var best_w = 0u;
     var best = 0xffffffffu;
+    // What the heaviest's layer shows (its alpha), and whether it is shown.
+    var best_a = 0.0;
+    var best_shown = false;
+    // Each entry's tile is read once and its layer's texel at most once (the pass costs about
+    // a third less on llvmpipe than reading them again for the heaviest).
     for (var k = 0u; k < frame.parts; k++) {
         let e = parts[base + k];
         // The entries in the order the pixel's branches ended, then none.
@@ -77,28 +73,35 @@ fn fs_main(in: Out) -> Targets {
         }
         let s = min(e >> 16u, frame.slots - 1u);
         let q = e & 0xffffu;
+        let t = tiles[s];
+        // What slot s's layer shows here: the background's colour for the background slot
+        // and a slot that draws nothing (or is hidden).
+        var c = vec4<f32>(frame.color.rgb, 0.0);
+        if s != frame.background && t.page != NO_TILE && t.shown != 0u {
+            c = textureLoad(atlas, vec2<i32>(p) + t.offset, i32(t.page), 0);
+        }
         // The heaviest names the pixel (of equal weights, the lower slot: whatever the order).
         if q > 0u && (q > best_w || (q == best_w && s < best)) {
             best_w = q;
             best = s;
+            best_a = c.a;
+            best_shown = t.shown != 0u;
         }
-        if tiles[s].shown == 0u {
+        if t.shown == 0u {
             continue;
         }
-        let c = layer_at(s, p);
         var w = f32(q) / 65535.0;
         if VERTEX_FRESNEL && c.a == f32(s) + 1.0 && w > 0.0 {
             w = 1.0;
         }
         color += w * c.rgb;
     }
-    var t: Targets;
-    t.color = vec4<f32>(color, 0.0);
-    t.id = vec4<f32>(0.0);
-    if best != 0xffffffffu && tiles[best].shown != 0u {
-        let c = layer_at(best, p);
-        t.id.x = select(f32(best) + 1.0, c.a, c.a > 0.0);
-        t.id.y = f32(best_w) / 65535.0;
+    var o: Targets;
+    o.color = vec4<f32>(color, 0.0);
+    o.id = vec4<f32>(0.0);
+    if best != 0xffffffffu && best_shown {
+        o.id.x = select(f32(best) + 1.0, best_a, best_a > 0.0);
+        o.id.y = f32(best_w) / 65535.0;
     }
-    return t;
+    return o;
 }
