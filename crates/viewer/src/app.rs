@@ -57,6 +57,9 @@ struct Reference {
 
 /// The viewer.
 pub struct App {
+    /// The adapter is a CPU (lavapipe, llvmpipe): no animation while work is pending (see
+    /// [`App::busy`]).
+    software: bool,
     settings: Settings,
     settings_path: Option<PathBuf>,
     saved: Settings,
@@ -129,6 +132,7 @@ impl App {
         let rs = cc.wgpu_render_state.clone().ok_or(ViewerError::NoRenderer)?;
         let info = rs.adapter.get_info();
         let adapter = format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type);
+        let software = info.device_type == wgpu::DeviceType::Cpu;
         let gpu = vitreous_render::gpu::Gpu::from_parts(rs.device.clone(), rs.queue.clone(), info);
         let ctx = cc.egui_ctx.clone();
         let (tx, rx) = worker::spawn(gpu, move || ctx.request_repaint());
@@ -167,6 +171,7 @@ impl App {
             settings,
             settings_path,
             adapter,
+            software,
             render_state: rs,
             tx,
             rx,
@@ -780,11 +785,23 @@ impl App {
             }
             if self.pending {
                 ui.separator();
-                ui.spinner();
+                self.busy(ui, "preparing the view");
             }
             ui.separator();
             ui.label(&self.adapter);
         });
+    }
+
+    /// Work in progress: a spinner on a hardware adapter; on a CPU adapter the words, still. A
+    /// spinner repaints the window every frame, and there a window frame costs about 90 ms of
+    /// the same two cores the preparation runs on (1280 x 800 under Xvfb on lavapipe): with it, a
+    /// view's preparation in the viewer took 3 to 8 times its time in `vitreous render`.
+    fn busy(&self, ui: &mut egui::Ui, what: &str) {
+        if self.software {
+            ui.label(format!("{what}..."));
+        } else {
+            ui.spinner();
+        }
     }
 
     fn central(&mut self, ui: &mut egui::Ui) {
@@ -981,7 +998,7 @@ impl App {
                 .default_size([720.0, 480.0])
                 .show(ctx, |ui| match &self.gallery {
                     None => {
-                        ui.spinner();
+                        self.busy(ui, "drawing the layers");
                     }
                     Some(layers) => {
                         egui::ScrollArea::vertical().show(ui, |ui| {

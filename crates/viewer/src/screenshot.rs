@@ -48,6 +48,8 @@ struct ScriptedOrbit {
     /// Per stage of the preparation, its milliseconds in each view.
     stages: std::collections::BTreeMap<&'static str, Vec<f64>>,
     frame_ms: Vec<f64>,
+    /// Window frames (the UI's updates) from the first turn to the last turned view shown.
+    ui_frames: u32,
 }
 
 /// A median for the JSON and the log: 0 where nothing was measured.
@@ -113,11 +115,12 @@ impl Screenshot {
             o.seconds = Some(s);
             eprintln!(
                 "scripted orbit: {} views in {s:.2} s, {:.2} views a second (preparation {:.0} ms, \
-                 first frame {:.0} ms: medians)",
+                 first frame {:.0} ms: medians; {} window frames)",
                 o.turns,
                 o.turns as f64 / s.max(1e-9),
                 median(&o.prepare_ms),
-                median(&o.frame_ms)
+                median(&o.frame_ms),
+                o.ui_frames
             );
             return None;
         }
@@ -142,6 +145,9 @@ impl Screenshot {
     /// in pixels: x, y, width, height.
     pub fn step(&mut self, ctx: &egui::Context, ready: bool, image: Option<[u32; 4]>) {
         let state = self.outcome.lock().map(|g| g.clone()).unwrap_or_default();
+        if self.orbit.made > 0 && self.orbit.seconds.is_none() {
+            self.orbit.ui_frames += 1;
+        }
         if state != Outcome::Running {
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             return;
@@ -217,6 +223,7 @@ fn save(
             "views_per_second": orbit.turns as f64 / seconds.max(1e-9),
             "prepare_ms_median": median(&orbit.prepare_ms),
             "frame_ms_median": median(&orbit.frame_ms),
+            "window_frames": orbit.ui_frames,
             "stages_ms_median": orbit
                 .stages
                 .iter()

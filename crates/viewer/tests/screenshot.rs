@@ -224,6 +224,8 @@ fn the_screenshot_shows_the_scene_as_vitreous_render_does() {
     assert_eq!(orbit["views"], 4, "{info}");
     assert!(orbit["seconds"].as_f64().unwrap() > 0.0, "{orbit}");
     assert!(orbit["prepare_ms_median"].as_f64().unwrap() > 0.0, "{orbit}");
+    // Every turned view was shown in a window frame of its own, and the frames were counted.
+    assert!(orbit["window_frames"].as_u64().unwrap() >= 4, "{orbit}");
     let rect: Vec<u32> = info["image"]
         .as_array()
         .unwrap()
