@@ -691,48 +691,53 @@ impl App {
             return;
         };
         let mut toggled = false;
-        egui::Grid::new("classes").striped(true).show(ui, |ui| {
-            ui.label("");
-            ui.label("class");
-            ui.label("pixels");
-            ui.label("weight");
-            ui.end_row();
-            for s in &p.slots {
-                if !s.active {
-                    continue;
-                }
-                let mut on = !self.hidden.contains(&s.label);
-                if ui.checkbox(&mut on, "").changed() {
-                    toggled = true;
-                    if on {
-                        self.hidden.remove(&s.label);
-                    } else {
-                        self.hidden.insert(s.label.clone());
-                    }
-                }
-                let c = classmap::color(s.id);
-                ui.horizontal(|ui| {
-                    let (r, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
-                    ui.painter()
-                        .rect_filled(r, 2.0, Color32::from_rgb(c[0], c[1], c[2]));
-                    // A fixed width: the longest labels would widen the panel past the window.
-                    ui.add_sized([200.0, 14.0], egui::Label::new(&s.label).truncate())
-                        .on_hover_text(&s.label);
-                });
-                // A preview (the view moving) has no shares: a dash, not a zero.
-                match p.shares.get(s.slot as usize) {
-                    Some((share, weight)) => {
-                        ui.label(format!("{:.1} %", 100.0 * share));
-                        ui.label(format!("{weight:.3}"));
-                    }
-                    None => {
-                        ui.label("-");
-                        ui.label("-");
-                    }
-                }
+        // Columns at least as wide as their usual text, so that new shares do not resize them
+        // (a resized grid asks egui for another window frame).
+        egui::Grid::new("classes")
+            .striped(true)
+            .min_col_width(52.0)
+            .show(ui, |ui| {
+                ui.label("");
+                ui.label("class");
+                ui.label("pixels");
+                ui.label("weight");
                 ui.end_row();
-            }
-        });
+                for s in &p.slots {
+                    if !s.active {
+                        continue;
+                    }
+                    let mut on = !self.hidden.contains(&s.label);
+                    if ui.checkbox(&mut on, "").changed() {
+                        toggled = true;
+                        if on {
+                            self.hidden.remove(&s.label);
+                        } else {
+                            self.hidden.insert(s.label.clone());
+                        }
+                    }
+                    let c = classmap::color(s.id);
+                    ui.horizontal(|ui| {
+                        let (r, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
+                        ui.painter()
+                            .rect_filled(r, 2.0, Color32::from_rgb(c[0], c[1], c[2]));
+                        // A fixed width: the longest labels would widen the panel past the window.
+                        ui.add_sized([200.0, 14.0], egui::Label::new(&s.label).truncate())
+                            .on_hover_text(&s.label);
+                    });
+                    // A preview (the view moving) has no shares: a dash, not a zero.
+                    match p.shares.get(s.slot as usize) {
+                        Some((share, weight)) => {
+                            ui.label(format!("{:.1} %", 100.0 * share));
+                            ui.label(format!("{weight:.3}"));
+                        }
+                        None => {
+                            ui.label("-");
+                            ui.label("-");
+                        }
+                    }
+                    ui.end_row();
+                }
+            });
         if toggled {
             let mask = self.visible_mask(p);
             let _ = self.tx.send(Command::Visible(mask));
@@ -743,9 +748,10 @@ impl App {
             .filter(|c| !c.drawn)
             .map(|c| c.label.as_str())
             .collect();
-        egui::CollapsingHeader::new(format!("pruned and unseen ({})", p.pruned.len() + unseen.len())).show(
-            ui,
-            |ui| {
+        // Its id is its own, not its text's: the count changes from view to view.
+        egui::CollapsingHeader::new(format!("pruned and unseen ({})", p.pruned.len() + unseen.len()))
+            .id_salt("pruned and unseen")
+            .show(ui, |ui| {
                 for (label, why) in &p.pruned {
                     ui.label(RichText::new(label).monospace());
                     ui.weak(format!("  {why}"));
@@ -754,8 +760,7 @@ impl App {
                     ui.label(RichText::new(label).monospace());
                     ui.weak("  no eye ray of this view takes it");
                 }
-            },
-        );
+            });
         egui::CollapsingHeader::new("left out and shaders").show(ui, |ui| {
             for l in &p.left_out {
                 ui.weak(l);
@@ -767,6 +772,9 @@ impl App {
     }
 
     fn status_bar(&self, ui: &mut egui::Ui) {
+        // The same widgets in every frame, whatever is shown or pending: a widget that appears
+        // (or moves in the order, which numbers the widgets) makes egui draw another window
+        // frame to style it, and on a CPU adapter each costs the preparation about 90 ms.
         ui.horizontal(|ui| {
             let t = &self.timing;
             ui.label(format!(
@@ -776,17 +784,16 @@ impl App {
                 t.wall_ms,
                 self.ui_ms
             ));
-            if let Some(p) = &self.shown {
-                ui.separator();
-                ui.label(format!(
+            ui.separator();
+            ui.label(match &self.shown {
+                Some(p) => format!(
                     "prepare {:.0} ms, {} triangles, {} x {}",
                     p.prepare_ms, p.triangles, p.size.0, p.size.1
-                ));
-            }
-            if self.pending {
-                ui.separator();
-                self.busy(ui, "preparing the view");
-            }
+                ),
+                None => "no view yet".into(),
+            });
+            ui.separator();
+            self.busy(ui, self.pending, "preparing the view");
             ui.separator();
             ui.label(&self.adapter);
         });
@@ -796,9 +803,14 @@ impl App {
     /// spinner repaints the window every frame, and there a window frame costs about 90 ms of
     /// the same two cores the preparation runs on (1280 x 800 under Xvfb on lavapipe): with it, a
     /// view's preparation in the viewer took 3 to 8 times its time in `vitreous render`.
-    fn busy(&self, ui: &mut egui::Ui, what: &str) {
-        if self.software {
-            ui.label(format!("{what}..."));
+    /// `pending` false: the same place, empty (see [`App::status_bar`]).
+    fn busy(&self, ui: &mut egui::Ui, pending: bool, what: &str) {
+        if self.software || !pending {
+            ui.label(if pending {
+                format!("{what}...")
+            } else {
+                String::new()
+            });
         } else {
             ui.spinner();
         }
@@ -998,7 +1010,7 @@ impl App {
                 .default_size([720.0, 480.0])
                 .show(ctx, |ui| match &self.gallery {
                     None => {
-                        self.busy(ui, "drawing the layers");
+                        self.busy(ui, true, "drawing the layers");
                     }
                     Some(layers) => {
                         egui::ScrollArea::vertical().show(ui, |ui| {
