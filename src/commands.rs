@@ -31,6 +31,10 @@ pub struct TraceArgs {
     /// A built-in scene (`vitreous scenes`) or a .gltf/.glb file.
     #[arg(default_value = assets::DEFAULT_SCENE)]
     pub scene: String,
+    /// The camera instead of the scene's: `EX,EY,EZ,TX,TY,TZ[,FOV]`, the eye, the point looked at
+    /// and the vertical field of view in degrees (the scene's where left out); up is +Y.
+    #[arg(long, value_parser = parse_camera, allow_hyphen_values = true)]
+    pub camera: Option<CameraArg>,
     /// The image.
     #[arg(short, long, default_value = "trace.png")]
     pub output: PathBuf,
@@ -58,13 +62,85 @@ pub struct TraceArgs {
     pub json: bool,
 }
 
-/// A built-in scene by name, or a file; what it draws by rounding is said on stderr.
+/// A built-in scene by name, or a file; what it draws by rounding is said on stderr, and so is a
+/// camera framed for a file without one.
 pub fn scene(name: &str) -> Result<Scene, Failure> {
-    let scene = assets::open(name)?;
+    scene_seen_by(name, None)
+}
+
+/// [`scene`], seen by `camera` where one is given (`--camera`).
+pub fn scene_seen_by(name: &str, camera: Option<&CameraArg>) -> Result<Scene, Failure> {
+    let vitreous::render::Loaded { mut scene, notes } = assets::open_noted(name)?;
+    match camera {
+        Some(c) => scene.camera = c.camera(scene.camera.yfov),
+        None => {
+            for n in notes {
+                eprintln!("vitreous: {}: {n} (--camera sets one)", scene.name);
+            }
+        }
+    }
     for w in scene.coplanar_faces() {
         eprintln!("vitreous: warning: {}: {w}", scene.name);
     }
     Ok(scene)
+}
+
+/// `--camera EX,EY,EZ,TX,TY,TZ[,FOV]`: the eye, the point looked at, and the vertical field of
+/// view in degrees (the scene's where left out); up is +Y (+Z looking straight up or down).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraArg {
+    /// The eye.
+    pub eye: glam::DVec3,
+    /// The point looked at.
+    pub target: glam::DVec3,
+    /// The vertical field of view, radians.
+    pub yfov: Option<f64>,
+}
+
+impl CameraArg {
+    /// The camera, with `yfov` where the argument gives none.
+    pub fn camera(&self, yfov: f64) -> vitreous::render::Camera {
+        let forward = (self.target - self.eye).normalize();
+        let up = if forward.cross(glam::DVec3::Y).length() < 1e-9 {
+            glam::DVec3::Z
+        } else {
+            glam::DVec3::Y
+        };
+        vitreous::render::Camera::look_at(self.eye, self.target, up, self.yfov.unwrap_or(yfov))
+    }
+}
+
+/// Parses `--camera` (clap's value parser): six or seven finite numbers, an eye apart from the
+/// target, a field of view in (0, 180) degrees.
+pub fn parse_camera(s: &str) -> Result<CameraArg, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("{x:?} is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    if !(v.len() == 6 || v.len() == 7) {
+        return Err(format!(
+            "{} numbers: expected EX,EY,EZ,TX,TY,TZ[,FOV] (the eye, the point looked at, the vertical field of view in degrees)",
+            v.len()
+        ));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err("every number must be finite".into());
+    }
+    let eye = glam::DVec3::new(v[0], v[1], v[2]);
+    let target = glam::DVec3::new(v[3], v[4], v[5]);
+    if (target - eye).length() < 1e-12 * (1.0 + eye.length()) {
+        return Err("the eye and the point looked at are the same point".into());
+    }
+    let yfov = match v.get(6) {
+        Some(&f) if f > 0.0 && f < 180.0 => Some(f.to_radians()),
+        Some(f) => return Err(format!("field of view {f}: must be over 0 and under 180 degrees")),
+        None => None,
+    };
+    Ok(CameraArg { eye, target, yfov })
 }
 
 fn check_size(w: u32, h: u32) -> Result<(), Failure> {
@@ -132,7 +208,7 @@ pub fn trace(a: &TraceArgs) -> Result<(), Failure> {
     // Refused before the scene is read; the tracer checks them again.
     opts.validate()
         .map_err(|e| Failure(format!("trace options: {e}")))?;
-    let scene = scene(&a.scene)?;
+    let scene = scene_seen_by(&a.scene, a.camera.as_ref())?;
     let tracer = Tracer::new(&scene, opts).map_err(|e| Failure(format!("scene {}: {e}", scene.name)))?;
     let img = tracer.render();
     save_png(&a.output, &img.rgba8(), a.width, a.height)?;
@@ -329,6 +405,10 @@ pub struct RenderArgs {
     /// A built-in scene (`vitreous scenes`) or a .gltf/.glb file.
     #[arg(default_value = assets::DEFAULT_SCENE)]
     pub scene: String,
+    /// The camera instead of the scene's: `EX,EY,EZ,TX,TY,TZ[,FOV]`, the eye, the point looked at
+    /// and the vertical field of view in degrees (the scene's where left out); up is +Y.
+    #[arg(long, value_parser = parse_camera, allow_hyphen_values = true)]
+    pub camera: Option<CameraArg>,
     /// The image.
     #[arg(short, long, default_value = "vitreous.png")]
     pub output: PathBuf,
@@ -416,7 +496,7 @@ pub fn render(a: &RenderArgs) -> Result<(), Failure> {
     if a.repeat == 0 || a.repeat > 10_000 {
         return Err(Failure(format!("--repeat {}: must be in 1..=10000", a.repeat)));
     }
-    let scene = scene(&a.scene)?;
+    let scene = scene_seen_by(&a.scene, a.camera.as_ref())?;
     let mut gpu = a.device.open()?;
     let prepare = std::time::Instant::now();
     use vitreous::render::gpu::{GpuError, render::Renderer};

@@ -64,3 +64,86 @@ fn a_glass_resting_in_a_floors_plane_is_warned_about() {
         "{stderr}"
     );
 }
+
+/// A glTF with no camera is framed as glTF viewers frame it (all of its bounds in view, a note
+/// on stderr saying so); `--camera` gives one instead, and a malformed one is refused in a line.
+#[test]
+fn a_file_without_a_camera_is_framed_and_a_camera_can_be_given() {
+    use vitreous::render::{assets, load_noted, save};
+    let dir = std::env::temp_dir().join(format!("vitreous-nocamera-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let saved = save(&assets::builtin("cube-graphics").unwrap(), &dir).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
+    doc.as_object_mut().unwrap().remove("cameras");
+    for n in doc["nodes"].as_array_mut().unwrap() {
+        n.as_object_mut().unwrap().remove("camera");
+    }
+    let file = dir.join("no-camera.gltf");
+    std::fs::write(&file, serde_json::to_string(&doc).unwrap()).unwrap();
+
+    // The library: a note, and every corner of the scene's bounds inside a square image.
+    let loaded = load_noted(&file).unwrap();
+    assert_eq!(loaded.notes.len(), 1, "{:?}", loaded.notes);
+    assert!(
+        loaded.notes[0].contains("no perspective camera: framed"),
+        "{:?}",
+        loaded.notes
+    );
+    let (scene, cam) = (&loaded.scene, loaded.scene.camera);
+    let b = scene.bounds().unwrap();
+    let right = cam.forward.cross(cam.up);
+    let t = (0.5 * cam.yfov).tan();
+    for k in 0..8 {
+        let p = glam::DVec3::new(
+            if k & 1 == 0 { b.min.x } else { b.max.x },
+            if k & 2 == 0 { b.min.y } else { b.max.y },
+            if k & 4 == 0 { b.min.z } else { b.max.z },
+        );
+        let v = p - cam.eye;
+        let z = v.dot(cam.forward);
+        assert!(z > 0.0, "corner {p} behind the eye");
+        let (x, y) = (v.dot(right) / (z * t), v.dot(cam.up) / (z * t));
+        assert!(
+            x.abs() < 1.0 && y.abs() < 1.0,
+            "corner {p} outside the view: {x}, {y}"
+        );
+    }
+    let centre = 0.5 * (b.min + b.max);
+    assert!((centre - cam.eye).normalize().dot(cam.forward) > 1.0 - 1e-12);
+    // A file with a camera keeps it, without a note.
+    assert!(load_noted(&saved).unwrap().notes.is_empty());
+
+    // The tool: the note, then the trace.
+    let trace = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_vitreous"))
+            .arg("trace")
+            .arg(&file)
+            .args(["--width", "16", "--height", "12", "-o"])
+            .arg(dir.join("trace.png"))
+            .args(extra)
+            .output()
+            .expect("the tool runs")
+    };
+    let framed = trace(&[]);
+    let stderr = String::from_utf8_lossy(&framed.stderr);
+    assert!(framed.status.success(), "trace failed: {stderr}");
+    assert!(stderr.contains("no perspective camera: framed"), "{stderr}");
+    let given = trace(&["--camera", "2.4,6.8,3.6,0,0.5,0,40"]);
+    let stderr = String::from_utf8_lossy(&given.stderr);
+    assert!(given.status.success(), "trace with --camera failed: {stderr}");
+    assert!(!stderr.contains("framed"), "{stderr}");
+    for bad in ["1,2,3", "0,1,0,0,1,0", "1,2,3,0,0,0,180", "1,2,x,0,0,0"] {
+        let run = trace(&["--camera", bad]);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success(), "--camera {bad} was taken");
+        assert!(
+            stderr.lines().next().unwrap_or("").contains("--camera"),
+            "{bad}: {stderr}"
+        );
+    }
+    // A camera inside the glass is refused by the scene's own check.
+    let inside = trace(&["--camera", "0,1,0,0,0,0"]);
+    assert!(!inside.status.success());
+    assert!(String::from_utf8_lossy(&inside.stderr).contains("inside the glass"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -49,14 +49,22 @@ pub const DEFAULT_SCENE: &str = "cube-graphics";
 
 /// A built-in scene by name, else (with the `gltf` feature) a `.gltf` / `.glb` file by path.
 pub fn open(name_or_path: &str) -> Result<Scene, SceneError> {
+    open_noted(name_or_path).map(|l| l.scene)
+}
+
+/// [`open`], with what opening decided (a file's camera framed: [`crate::load_noted`]).
+pub fn open_noted(name_or_path: &str) -> Result<crate::Loaded, SceneError> {
     if SCENES.iter().any(|(n, _)| *n == name_or_path) {
-        return builtin(name_or_path);
+        return builtin(name_or_path).map(|scene| crate::Loaded {
+            scene,
+            notes: Vec::new(),
+        });
     }
     #[cfg(feature = "gltf")]
     let path = std::path::Path::new(name_or_path);
     #[cfg(feature = "gltf")]
     if path.extension().is_some_and(|e| e == "gltf" || e == "glb") || path.exists() {
-        return crate::load(path);
+        return crate::load_noted(path);
     }
     Err(SceneError::UnknownScene(name_or_path.to_string()))
 }

@@ -8,15 +8,22 @@ use vitreous_core::f64::{Cuboid, Cylinder, Sphere, Wall};
 
 use crate::SceneError;
 use crate::gltf_check::{Wanted, check};
-use crate::scene::{Camera, Glass, Mesh, Primitive, Scene, Texture};
+use crate::scene::{Camera, Glass, Loaded, Mesh, Primitive, Scene, Texture};
+
+/// Loads a glTF 2.0 scene (`.gltf` with its buffers and textures, or `.glb`), as [`load_noted`]
+/// does, without its notes.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    load_noted(path).map(|l| l.scene)
+}
 
 /// Loads a glTF 2.0 scene (`.gltf` with its buffers and textures, or `.glb`).
 ///
-/// The camera is the first perspective camera of the default scene. Meshes are opaque and unlit:
+/// The camera is the first perspective camera of the default scene; a scene with none is framed
+/// as glTF viewers do ([`Camera::framing`] of its bounds), and a note says so. Meshes are opaque and unlit:
 /// what the eye sees is the base-colour texture times its factor. A node whose `extras` hold
 /// `{"vitreous": {"glass": ...}}` is a glass primitive (its own mesh is only for other viewers).
 /// Errors name the node and the field.
-pub fn load(path: &Path) -> Result<Scene, SceneError> {
+pub fn load_noted(path: &Path) -> Result<Loaded, SceneError> {
     let gltf_err = |e: gltf::Error| SceneError::Gltf {
         path: path.display().to_string(),
         message: e.to_string(),
@@ -132,7 +139,7 @@ pub fn load_slice(bytes: &[u8], name: &str) -> Result<Scene, SceneError> {
             path: "<memory>".into(),
             message: e.to_string(),
         })?;
-    build(name, &doc, &buffers, &images)
+    build(name, &doc, &buffers, &images).map(|l| l.scene)
 }
 
 /// Runs the glTF library on a file, turning a panic of its own into an error: its validation
@@ -252,7 +259,7 @@ fn build(
     doc: &gltf::Document,
     buffers: &[gltf::buffer::Data],
     images: &[gltf::image::Data],
-) -> Result<Scene, SceneError> {
+) -> Result<Loaded, SceneError> {
     let gscene = doc
         .default_scene()
         .or_else(|| doc.scenes().next())
@@ -339,11 +346,32 @@ fn build(
             }
         }
     }
-    out.camera = camera.ok_or_else(|| SceneError::Camera("the scene has no perspective camera".into()))?;
+    let mut notes = Vec::new();
+    out.camera = match camera {
+        Some(c) => c,
+        // No bounds to frame (no triangles, or positions that are not finite): the placeholder,
+        // and `validate` names what is wrong with the meshes.
+        None => match out.bounds().filter(|b| b.min.is_finite() && b.max.is_finite()) {
+            None => out.camera,
+            Some(bounds) => {
+                let c = Camera::framing(bounds);
+                let v = |p: DVec3| format!("({:.3}, {:.3}, {:.3})", p.x, p.y, p.z);
+                notes.push(format!(
+                    "no perspective camera: framed from the front, {:.0} degrees above, a {:.0} degree \
+                 field of view: eye {}, looking at {}",
+                    crate::scene::FRAMING_ELEVATION.to_degrees(),
+                    crate::scene::FRAMING_YFOV.to_degrees(),
+                    v(c.eye),
+                    v(0.5 * (bounds.min + bounds.max))
+                ));
+                c
+            }
+        },
+    };
     // What the renderer and the tracer check of any scene (the camera outside the glass, one
     // medium, ...), the same for a loaded one.
     out.validate()?;
-    Ok(out)
+    Ok(Loaded { scene: out, notes })
 }
 
 fn parse_settings(v: Option<&Value>) -> Result<([f64; 3], f64, FresnelModel), SceneError> {

@@ -112,11 +112,12 @@ pub mod stats;
 pub use coplanar::{COPLANAR, Coplanar};
 pub use error::{OptionError, SceneError};
 #[cfg(feature = "gltf")]
-pub use gltf_load::{MAX_FILE_BYTES, MAX_TEXTURE_PIXELS, MAX_TRIANGLES, load, load_slice};
+pub use gltf_load::{MAX_FILE_BYTES, MAX_TEXTURE_PIXELS, MAX_TRIANGLES, load, load_noted, load_slice};
 #[cfg(feature = "gltf")]
 pub use gltf_save::save;
 pub use scene::{
-    Camera, Glass, MAX_COORDINATE, Mesh, Primitive, Scene, Texture, linear_to_srgb, srgb_to_linear,
+    Bounds, Camera, FRAMING_ELEVATION, FRAMING_YFOV, Glass, Loaded, MAX_COORDINATE, Mesh, Primitive, Scene,
+    Texture, linear_to_srgb, srgb_to_linear,
 };
 pub use scene_builder::{SceneBuilder, TextureId};
 /// The wgpu this crate is built on (its types are in the renderer's API): use it rather than a

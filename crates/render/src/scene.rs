@@ -2,6 +2,52 @@ use glam::DVec3;
 use vitreous_core::FresnelModel;
 use vitreous_core::f64::{Cuboid, Cylinder, Sphere};
 
+/// An opened scene and what opening it decided, in words (for the user to be told).
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    /// The scene.
+    pub scene: Scene,
+    /// What was decided: the camera framed for a file that has none.
+    pub notes: Vec<String>,
+}
+
+/// The vertical field of view of [`Camera::framing`]: 45 degrees.
+pub const FRAMING_YFOV: f64 = std::f64::consts::FRAC_PI_4;
+/// How far above the horizontal [`Camera::framing`] looks down at the scene: 20 degrees.
+pub const FRAMING_ELEVATION: f64 = 20.0 * std::f64::consts::PI / 180.0;
+
+/// An axis-aligned box: `min <= max` in every coordinate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    /// The smallest corner.
+    pub min: DVec3,
+    /// The largest corner.
+    pub max: DVec3,
+}
+
+impl Bounds {
+    /// The bounds of `points` (`None` for none).
+    pub fn of(points: impl IntoIterator<Item = DVec3>) -> Option<Self> {
+        points.into_iter().fold(None, |b, p| {
+            Some(match b {
+                None => Self { min: p, max: p },
+                Some(b) => Self {
+                    min: b.min.min(p),
+                    max: b.max.max(p),
+                },
+            })
+        })
+    }
+
+    /// The bounds holding both.
+    pub fn union(self, o: Self) -> Self {
+        Self {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+}
+
 /// A look-at pinhole camera with a vertical field of view.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
@@ -26,6 +72,21 @@ impl Camera {
             up: right.cross(forward),
             yfov,
         }
+    }
+
+    /// The view a glTF viewer opens a file without a camera with: the centre of `bounds` seen
+    /// from the front (+Z) and [`FRAMING_ELEVATION`] above, up +Y, a vertical field of view of
+    /// [`FRAMING_YFOV`], at the distance `d = 1.1 r / sin(yfov / 2)` where the bounds' enclosing
+    /// sphere (radius `r`, half the diagonal) fits the vertical field with a tenth to spare, so
+    /// that an image at least as wide as it is high shows all of it. Bounds of no extent are
+    /// framed as a sphere of radius 1.
+    pub fn framing(bounds: Bounds) -> Self {
+        let target = 0.5 * (bounds.min + bounds.max);
+        let r = 0.5 * (bounds.max - bounds.min).length();
+        let r = if r > 0.0 && r.is_finite() { r } else { 1.0 };
+        let d = 1.1 * r / (0.5 * FRAMING_YFOV).sin();
+        let (s, c) = FRAMING_ELEVATION.sin_cos();
+        Self::look_at(target + d * DVec3::new(0.0, s, c), target, DVec3::Y, FRAMING_YFOV)
     }
 
     /// The unit direction of the ray through the image point `(x, y)` in pixels from the top-left
@@ -138,6 +199,34 @@ pub enum Primitive {
 }
 
 impl Primitive {
+    /// Bounds that hold the primitive (exact for a box and a ball; a cylinder's hold both end
+    /// discs' bounds).
+    pub fn bounds(&self) -> Bounds {
+        match self {
+            Primitive::Cuboid(c) => {
+                let e = (0..3).fold(DVec3::ZERO, |e, j| e + c.axes[j].abs() * c.half[j]);
+                Bounds {
+                    min: c.center - e,
+                    max: c.center + e,
+                }
+            }
+            Primitive::Cylinder(c) => {
+                // A disc of radius r about axis a reaches r sqrt(1 - a_i^2) along axis i.
+                let across = (DVec3::ONE - c.axis * c.axis).max(DVec3::ZERO);
+                let e = c.radius * DVec3::new(across.x.sqrt(), across.y.sqrt(), across.z.sqrt());
+                let top = c.base + c.height * c.axis;
+                Bounds {
+                    min: c.base.min(top) - e,
+                    max: c.base.max(top) + e,
+                }
+            }
+            Primitive::Sphere(b) => Bounds {
+                min: b.center - DVec3::splat(b.radius),
+                max: b.center + DVec3::splat(b.radius),
+            },
+        }
+    }
+
     /// The primitive as the exact tracer sees it.
     pub fn glass(&self) -> &dyn vitreous_core::f64::glass::Glass {
         match self {
@@ -205,6 +294,20 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The bounds of the opaque meshes and the glass (`None` for a scene of neither).
+    pub fn bounds(&self) -> Option<Bounds> {
+        let meshes = Bounds::of(self.meshes.iter().flat_map(|m| m.positions.iter().copied()));
+        let glass = self
+            .glass
+            .iter()
+            .map(|g| g.primitive.bounds())
+            .reduce(Bounds::union);
+        match (meshes, glass) {
+            (Some(a), Some(b)) => Some(a.union(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
     /// Checks what the renderer relies on, however the scene was made (the glTF loader checks the
     /// same as it reads): some opaque triangles; a finite camera with a field of view in `(0, pi)`, outside the glass;
     /// meshes whose positions are finite and within [`MAX_COORDINATE`] of the origin, with one texture coordinate per position, triangles
@@ -353,6 +456,61 @@ impl Scene {
 mod tests {
     use super::*;
     use crate::assets;
+
+    /// Each primitive's bounds hold points all over its surface (a tilted box's corners, a
+    /// tilted cylinder's rims, a ball's extremes), and touch them: no side is more than 1 % of
+    /// the size loose.
+    #[test]
+    fn a_primitive_s_bounds_hold_its_surface_and_touch_it() {
+        let tilt = glam::DQuat::from_euler(glam::EulerRot::XYZ, 0.4, -0.7, 0.2);
+        let axes = [tilt * DVec3::X, tilt * DVec3::Y, tilt * DVec3::Z];
+        let cube = Cuboid::new(DVec3::new(1.0, -2.0, 0.5), axes, [0.3, 1.0, 2.0], 1.5, 1.0).unwrap();
+        let cyl = Cylinder::new(DVec3::new(-1.0, 0.0, 2.0), axes[1], 2.0, 0.7, None, 1.5, 1.0).unwrap();
+        let ball = Sphere::new(DVec3::new(0.0, 3.0, -1.0), 0.8, 1.5, 1.0).unwrap();
+        let mut surface: Vec<(Primitive, Vec<DVec3>)> = Vec::new();
+        surface.push((
+            Primitive::Cuboid(cube),
+            (0..8)
+                .map(|k| {
+                    let s = |b: usize| if k >> b & 1 == 0 { -1.0 } else { 1.0 };
+                    cube.center + s(0) * 0.3 * axes[0] + s(1) * 1.0 * axes[1] + s(2) * 2.0 * axes[2]
+                })
+                .collect(),
+        ));
+        surface.push((
+            Primitive::Cylinder(cyl),
+            (0..720)
+                .map(|k| {
+                    let a = k as f64 * std::f64::consts::TAU / 360.0;
+                    let rim = 0.7 * (a.cos() * axes[0] + a.sin() * axes[2]);
+                    cyl.base + rim + if k < 360 { DVec3::ZERO } else { 2.0 * axes[1] }
+                })
+                .collect(),
+        ));
+        surface.push((
+            Primitive::Sphere(ball),
+            [DVec3::X, DVec3::Y, DVec3::Z]
+                .into_iter()
+                .flat_map(|e| [ball.center + 0.8 * e, ball.center - 0.8 * e])
+                .collect(),
+        ));
+        for (p, points) in surface {
+            let b = p.bounds();
+            let tight = Bounds::of(points.iter().copied()).unwrap();
+            let size = (b.max - b.min).max_element();
+            for q in &points {
+                assert!(
+                    q.cmpge(b.min - 1e-12).all() && q.cmple(b.max + 1e-12).all(),
+                    "{q} outside {b:?}"
+                );
+            }
+            assert!(
+                (tight.min - b.min).max_element() < 0.01 * size
+                    && (b.max - tight.max).max_element() < 0.01 * size,
+                "{b:?} is loose about {tight:?}"
+            );
+        }
+    }
 
     /// Every built-in scene is valid, and each way of breaking one made in code (the ways a new
     /// user broke them: a texture index past the textures, no texture coordinates, a second

@@ -224,9 +224,10 @@ impl App {
     }
 
     fn open(&mut self, what: &str) {
-        match assets::open(what) {
-            Ok(s) => {
-                self.message = None;
+        match assets::open_noted(what) {
+            Ok(vitreous_render::Loaded { scene: s, notes }) => {
+                // A file without a camera is framed: said, as a note.
+                self.message = (!notes.is_empty()).then(|| (notes.join("; "), false));
                 self.base = s;
                 self.source = what.to_string();
                 self.settings.scene = what.to_string();
