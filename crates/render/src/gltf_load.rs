@@ -19,7 +19,9 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// Loads a glTF 2.0 scene (`.gltf` with its buffers and textures, or `.glb`).
 ///
 /// The camera is the first perspective camera of the default scene; a scene with none is framed
-/// as glTF viewers do ([`Camera::framing`] of its bounds), and a note says so. Meshes are opaque and unlit:
+/// as glTF viewers do ([`Camera::framing`] of its bounds), and a note says so. A mesh whose
+/// material is transmissive (`KHR_materials_transmission` with a factor over 0) is glass where it
+/// is a box (its index `KHR_materials_ior`'s, else 1.5), and drawn opaque with a note otherwise. Meshes are opaque and unlit:
 /// what the eye sees is the base-colour texture times its factor. A node whose `extras` hold
 /// `{"vitreous": {"glass": ...}}` is a glass primitive (its own mesh is only for other viewers).
 /// Errors name the node and the field.
@@ -281,6 +283,8 @@ fn build(
         fresnel,
     };
     let mut camera = None;
+    // What the loader decided, for the user: glass from materials, a framed camera.
+    let mut notes: Vec<String> = Vec::new();
     let mut texture_of_image: Vec<Option<usize>> = vec![None; images.len()];
     // Depth first in the document's order (popped from the end: pushed in reverse), so that the
     // glass keeps its order (class ids of several primitives depend on it), and so do the meshes.
@@ -342,11 +346,46 @@ fn build(
                         &mut texture_of_image,
                     )
                 })??;
+                // A transmissive material (KHR_materials_transmission, a factor over 0) makes
+                // glass of a box, its index the material's (KHR_materials_ior, else the
+                // extension's 1.5); any other shape is drawn opaque, with a note.
+                let material = prim.material();
+                let transmissive = material
+                    .transmission()
+                    .is_some_and(|t| t.transmission_factor() > 0.0);
+                if transmissive {
+                    let what = if mesh.primitives().len() > 1 {
+                        format!("node {nname:?}, mesh primitive {k}")
+                    } else {
+                        format!("node {nname:?}")
+                    };
+                    match crate::box_fit::fit_box(&m.positions, &m.indices) {
+                        Ok(b) => {
+                            let ior = f64::from(material.ior().unwrap_or(1.5));
+                            let cube =
+                                Cuboid::new(b.center, b.axes, b.half, ior, medium_ior).map_err(|e| {
+                                    SceneError::node(&nname, "material", format!("its box as glass: {e}"))
+                                })?;
+                            notes.push(format!(
+                                "{what}: a transmissive material on a box: glass, n = {ior}"
+                            ));
+                            out.glass.push(Glass {
+                                name: nname.clone(),
+                                primitive: Primitive::Cuboid(cube),
+                            });
+                            continue;
+                        }
+                        Err(why) => notes.push(format!(
+                            "{what}: a transmissive material, drawn opaque: the mesh is not a box ({why}); \
+                             glass from a material is a box for now, and `extras.vitreous` makes a \
+                             cuboid, cylinder or sphere"
+                        )),
+                    }
+                }
                 out.meshes.push(m);
             }
         }
     }
-    let mut notes = Vec::new();
     out.camera = match camera {
         Some(c) => c,
         // No bounds to frame (no triangles, or positions that are not finite): the placeholder,

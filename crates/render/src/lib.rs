@@ -87,6 +87,8 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod assets;
+#[cfg(feature = "gltf")]
+mod box_fit;
 pub mod classmap;
 #[cfg(feature = "compare")]
 pub mod compare;

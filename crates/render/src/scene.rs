@@ -7,7 +7,8 @@ use vitreous_core::f64::{Cuboid, Cylinder, Sphere};
 pub struct Loaded {
     /// The scene.
     pub scene: Scene,
-    /// What was decided: the camera framed for a file that has none.
+    /// What was decided: glass made from a transmissive material (or a transmissive mesh drawn
+    /// opaque), the camera framed for a file that has none.
     pub notes: Vec<String>,
 }
 

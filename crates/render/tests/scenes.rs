@@ -146,13 +146,15 @@ fn bad_files_name_the_node_and_the_field() {
     let e = load_doc(&dir, &v).unwrap_err().to_string();
     assert!(e.contains("inside the glass"), "{e}");
 
-    // No camera at all.
+    // No camera at all: not an error, the scene is framed (`tests/cli.rs` checks the view).
     let mut v = base.clone();
     for n in v["nodes"].as_array_mut().unwrap() {
         n.as_object_mut().unwrap().remove("camera");
     }
-    let e = load_doc(&dir, &v).unwrap_err().to_string();
-    assert!(e.contains("camera"), "{e}");
+    let framed = load_doc(&dir, &v)
+        .map(|s| s.camera.yfov)
+        .map_err(|e| e.to_string());
+    assert_eq!(framed, Ok(vitreous_render::FRAMING_YFOV));
 
     // A zero field of view.
     let mut v = base.clone();
@@ -278,4 +280,69 @@ fn the_fuzz_seeds_are_scenes() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
     assert!(n >= 4, "{n} seeds");
+}
+
+/// A glass box we wrote loads as the same glass without its `extras.vitreous`: its display mesh's
+/// transmissive material (KHR_materials_transmission, KHR_materials_ior) makes the glass, and a
+/// note says so. A transmissive mesh that is not a box is drawn opaque, with a note naming it.
+#[test]
+fn a_transmissive_box_is_glass_without_extras() {
+    use vitreous_render::load_noted;
+    let dir = tmp("transmissive");
+    let a = assets::builtin("cube-graphics").unwrap();
+    let mut v = doc(&dir);
+    glass_node(&mut v).as_object_mut().unwrap().remove("extras");
+    let path = dir.join("no-extras.gltf");
+    std::fs::write(&path, serde_json::to_string(&v).unwrap()).unwrap();
+    let loaded = load_noted(&path).unwrap();
+    assert!(
+        loaded
+            .notes
+            .iter()
+            .any(|n| n.contains("transmissive material on a box: glass")),
+        "{:?}",
+        loaded.notes
+    );
+    let b = &loaded.scene;
+    assert_eq!(b.glass.len(), 1);
+    assert_eq!(
+        b.meshes.len(),
+        a.meshes.len(),
+        "the glass's display mesh is not drawn"
+    );
+    let (Primitive::Cuboid(x), Primitive::Cuboid(y)) = (a.glass[0].primitive, b.glass[0].primitive) else {
+        panic!("a box both times");
+    };
+    assert!((x.center - y.center).length() < 1e-6, "{x:?} {y:?}");
+    assert_eq!(x.n_glass, y.n_glass);
+    // The same box: each axis of one is an axis of the other, with its half extent.
+    for i in 0..3 {
+        let j = (0..3)
+            .find(|&j| x.axes[i].dot(y.axes[j]).abs() > 1.0 - 1e-9)
+            .unwrap_or_else(|| panic!("axis {i} of {x:?} is none of {y:?}"));
+        assert!((x.half[i] - y.half[j]).abs() < 1e-6, "{x:?} {y:?}");
+    }
+
+    // A transmissive mesh that is not a box (the card, made transmissive): drawn, with a note.
+    let mut v = doc(&dir);
+    let card_material = v["meshes"][0]["primitives"][0]["material"].as_u64().unwrap() as usize;
+    v["materials"][card_material]["extensions"]["KHR_materials_transmission"] =
+        serde_json::json!({ "transmissionFactor": 1.0 });
+    std::fs::write(&path, serde_json::to_string(&v).unwrap()).unwrap();
+    let loaded = load_noted(&path).unwrap();
+    assert_eq!(
+        loaded.scene.meshes.len(),
+        a.meshes.len(),
+        "the card is still drawn"
+    );
+    assert_eq!(loaded.scene.glass.len(), 1);
+    assert!(
+        loaded
+            .notes
+            .iter()
+            .any(|n| n.contains("transmissive material, drawn opaque: the mesh is not a box")),
+        "{:?}",
+        loaded.notes
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
