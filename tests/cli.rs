@@ -65,8 +65,10 @@ fn a_glass_resting_in_a_floors_plane_is_warned_about() {
     );
 }
 
-/// A glTF with no camera is framed as glTF viewers frame it (all of its bounds in view, a note
-/// on stderr saying so); `--camera` gives one instead, and a malformed one is refused in a line.
+/// A glTF with no camera and no `extras.vitreous` (its glass only a transmissive material, as a
+/// file from another tool has it) renders with one command: the box is glass, the scene is
+/// framed as glTF viewers frame it (all of its bounds in view), and notes on stderr say both;
+/// `--camera` gives a camera instead, and a malformed one is refused in a line.
 #[test]
 fn a_file_without_a_camera_is_framed_and_a_camera_can_be_given() {
     use vitreous::render::{assets, load_noted, save};
@@ -77,18 +79,22 @@ fn a_file_without_a_camera_is_framed_and_a_camera_can_be_given() {
     doc.as_object_mut().unwrap().remove("cameras");
     for n in doc["nodes"].as_array_mut().unwrap() {
         n.as_object_mut().unwrap().remove("camera");
+        n.as_object_mut().unwrap().remove("extras");
     }
     let file = dir.join("no-camera.gltf");
     std::fs::write(&file, serde_json::to_string(&doc).unwrap()).unwrap();
 
-    // The library: a note, and every corner of the scene's bounds inside a square image.
+    // The library: the glass and a note, the framing and a note, and every corner of the
+    // scene's bounds inside a square image.
     let loaded = load_noted(&file).unwrap();
-    assert_eq!(loaded.notes.len(), 1, "{:?}", loaded.notes);
+    let notes = &loaded.notes;
+    assert_eq!(notes.len(), 2, "{notes:?}");
     assert!(
-        loaded.notes[0].contains("no perspective camera: framed"),
-        "{:?}",
-        loaded.notes
+        notes[0].contains("transmissive material on a box: glass"),
+        "{notes:?}"
     );
+    assert!(notes[1].contains("no perspective camera: framed"), "{notes:?}");
+    assert_eq!(loaded.scene.glass.len(), 1);
     let (scene, cam) = (&loaded.scene, loaded.scene.camera);
     let b = scene.bounds().unwrap();
     let right = cam.forward.cross(cam.up);
@@ -128,6 +134,7 @@ fn a_file_without_a_camera_is_framed_and_a_camera_can_be_given() {
     let stderr = String::from_utf8_lossy(&framed.stderr);
     assert!(framed.status.success(), "trace failed: {stderr}");
     assert!(stderr.contains("no perspective camera: framed"), "{stderr}");
+    assert!(stderr.contains("glass, n = 1.5"), "{stderr}");
     let given = trace(&["--camera", "2.4,6.8,3.6,0,0.5,0,40"]);
     let stderr = String::from_utf8_lossy(&given.stderr);
     assert!(given.status.success(), "trace with --camera failed: {stderr}");

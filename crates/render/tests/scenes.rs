@@ -322,6 +322,23 @@ fn a_transmissive_box_is_glass_without_extras() {
             .unwrap_or_else(|| panic!("axis {i} of {x:?} is none of {y:?}"));
         assert!((x.half[i] - y.half[j]).abs() < 1e-6, "{x:?} {y:?}");
     }
+    // And the same image, traced (the box's frame named differently: faces, not light, differ).
+    use vitreous_render::compare::{Rgba8, compare};
+    use vitreous_render::reference::{TraceOptions, Tracer};
+    let opts = TraceOptions {
+        width: 64,
+        height: 48,
+        progress: false,
+        ..TraceOptions::default()
+    };
+    let image = |s: &vitreous_render::Scene| Tracer::new(s, opts).unwrap().render().rgba8();
+    let (ia, ib) = (image(&a), image(b));
+    let c = compare(Rgba8::new(&ia, 64, 48), Rgba8::new(&ib, 64, 48)).unwrap();
+    assert!(
+        c.flip_mean < 1e-3,
+        "FLIP {} between the glass from extras and from the material",
+        c.flip_mean
+    );
 
     // A transmissive mesh that is not a box (the card, made transmissive): drawn, with a note.
     let mut v = doc(&dir);
