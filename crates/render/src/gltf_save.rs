@@ -5,12 +5,15 @@ use serde_json::{Value, json};
 use vitreous_core::FresnelModel;
 
 use crate::SceneError;
+use crate::display_mesh::DisplayMesh;
 use crate::scene::{Primitive, Scene};
 
 /// Writes a scene as glTF 2.0: `DIR/NAME.gltf`, its buffer `NAME.bin` and textures `NAME-K.png`.
 /// Meshes are written in world coordinates; each glass primitive is a node placed by its transform,
-/// with `extras.vitreous` holding the primitive in the node's frame, and a mesh with a transmissive
-/// material (KHR_materials_transmission, KHR_materials_ior) so that other viewers show glass there.
+/// with `extras.vitreous` holding the primitive in the node's frame, and a closed, outward-wound
+/// mesh with normals (`display_mesh.rs`) and a transmissive material (KHR_materials_transmission,
+/// KHR_materials_ior, KHR_materials_volume with the glass's thickness) so that other viewers show
+/// glass there.
 /// Returns the path of the `.gltf` file.
 pub fn save(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
     let io = |path: &Path| {
@@ -62,9 +65,12 @@ pub fn save(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
         nodes.push(json!({ "name": m.name, "mesh": meshes.len() - 1 }));
     }
     for g in &scene.glass {
-        let (translation, rotation, extras, shape) = glass_node(&g.primitive);
-        let (pos, idx) = shape;
-        let (pa, ia) = (w.vec3(&pos), w.indices(&idx));
+        let (translation, rotation, extras, mesh, thickness) = glass_node(&g.primitive);
+        let (pa, na, ia) = (
+            w.vec3(&mesh.positions),
+            w.vec3(&mesh.normals),
+            w.indices(&mesh.indices),
+        );
         let n = match g.primitive {
             Primitive::Cuboid(c) => c.n_glass,
             Primitive::Cylinder(c) => c.n_glass,
@@ -76,11 +82,16 @@ pub fn save(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
             "extensions": {
                 "KHR_materials_transmission": { "transmissionFactor": 1.0 },
                 "KHR_materials_ior": { "ior": n },
+                "KHR_materials_volume": { "thicknessFactor": thickness },
             },
         }));
         meshes.push(json!({
             "name": g.name,
-            "primitives": [{ "attributes": { "POSITION": pa }, "indices": ia, "material": materials.len() - 1 }],
+            "primitives": [{
+                "attributes": { "POSITION": pa, "NORMAL": na },
+                "indices": ia,
+                "material": materials.len() - 1,
+            }],
         }));
         nodes.push(json!({
             "name": g.name,
@@ -102,7 +113,12 @@ pub fn save(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
     let bin = format!("{}.bin", scene.name);
     let doc = json!({
         "asset": { "version": "2.0", "generator": "vitreous assets" },
-        "extensionsUsed": ["KHR_materials_unlit", "KHR_materials_transmission", "KHR_materials_ior"],
+        "extensionsUsed": [
+            "KHR_materials_unlit",
+            "KHR_materials_transmission",
+            "KHR_materials_ior",
+            "KHR_materials_volume",
+        ],
         "scene": 0,
         "scenes": [{
             "name": scene.name,
@@ -136,10 +152,9 @@ pub fn save(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
     Ok(path)
 }
 
-type Shape = (Vec<[f32; 3]>, Vec<u32>);
-
-/// The node transform, the `extras.vitreous` object and a display mesh (in the node's frame).
-fn glass_node(p: &Primitive) -> ([f64; 3], [f64; 4], Value, Shape) {
+/// The node transform, the `extras.vitreous` object, the display mesh (in the node's frame) and
+/// the glass's thickness for `KHR_materials_volume` (a solid's smallest width, a wall's thickness).
+fn glass_node(p: &Primitive) -> ([f64; 3], [f64; 4], Value, DisplayMesh, f64) {
     match p {
         Primitive::Cuboid(c) => {
             let mut a = c.axes;
@@ -151,16 +166,14 @@ fn glass_node(p: &Primitive) -> ([f64; 3], [f64; 4], Value, Shape) {
             let q = DQuat::from_mat3(&DMat3::from_cols(a[0], a[1], a[2]));
             let h = c.half;
             let extras = json!({ "glass": "cuboid", "half_extents": h, "ior": c.n_glass });
-            let mut pos = Vec::new();
-            for k in 0..8 {
-                let s = |b: usize| if k & (1 << b) != 0 { 1.0 } else { -1.0 };
-                pos.push([(s(0) * h[0]) as f32, (s(1) * h[1]) as f32, (s(2) * h[2]) as f32]);
-            }
-            let idx = vec![
-                0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1,
-                3, 5, 3, 7, 5,
-            ];
-            (c.center.to_array(), [q.x, q.y, q.z, q.w], extras, (pos, idx))
+            let thickness = 2.0 * h[0].min(h[1]).min(h[2]);
+            (
+                c.center.to_array(),
+                [q.x, q.y, q.z, q.w],
+                extras,
+                DisplayMesh::cuboid(h),
+                thickness,
+            )
         }
         Primitive::Cylinder(c) => {
             let q = DQuat::from_rotation_arc(DVec3::Y, c.axis);
@@ -170,44 +183,20 @@ fn glass_node(p: &Primitive) -> ([f64; 3], [f64; 4], Value, Shape) {
                 extras["wall"] = json!(w.thickness);
                 extras["bottom"] = json!(w.bottom);
             }
-            let seg = 48;
-            let mut pos = Vec::new();
-            let mut idx = Vec::new();
-            for k in 0..seg {
-                let a = k as f64 / seg as f64 * std::f64::consts::TAU;
-                let (x, z) = ((c.radius * a.cos()) as f32, (c.radius * a.sin()) as f32);
-                pos.push([x, 0.0, z]);
-                pos.push([x, c.height as f32, z]);
-                let (i, j) = (2 * k as u32, 2 * ((k + 1) % seg) as u32);
-                idx.extend([i, j, i + 1, i + 1, j, j + 1]);
-            }
-            (c.base.to_array(), [q.x, q.y, q.z, q.w], extras, (pos, idx))
+            let thickness = c.wall.map_or(2.0 * c.radius, |w| w.thickness);
+            let mesh = DisplayMesh::cylinder(c.radius, c.height, c.wall);
+            (c.base.to_array(), [q.x, q.y, q.z, q.w], extras, mesh, thickness)
         }
         Primitive::Sphere(s) => {
             let extras = json!({ "glass": "sphere", "radius": s.radius, "ior": s.n_glass });
-            let (rings, seg) = (12u32, 24u32);
-            let mut pos = Vec::new();
-            let mut idx = Vec::new();
-            for i in 0..=rings {
-                let t = i as f64 / rings as f64 * std::f64::consts::PI;
-                for j in 0..seg {
-                    let p = j as f64 / seg as f64 * std::f64::consts::TAU;
-                    let r = s.radius;
-                    pos.push([
-                        (r * t.sin() * p.cos()) as f32,
-                        (r * t.cos()) as f32,
-                        (r * t.sin() * p.sin()) as f32,
-                    ]);
-                }
-            }
-            for i in 0..rings {
-                for j in 0..seg {
-                    let a = i * seg + j;
-                    let b = i * seg + (j + 1) % seg;
-                    idx.extend([a, a + seg, b, b, a + seg, b + seg]);
-                }
-            }
-            (s.center.to_array(), [0.0, 0.0, 0.0, 1.0], extras, (pos, idx))
+            let mesh = DisplayMesh::sphere(s.radius);
+            (
+                s.center.to_array(),
+                [0.0, 0.0, 0.0, 1.0],
+                extras,
+                mesh,
+                2.0 * s.radius,
+            )
         }
     }
 }

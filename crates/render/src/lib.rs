@@ -93,6 +93,8 @@ pub mod classmap;
 #[cfg(feature = "compare")]
 pub mod compare;
 mod coplanar;
+#[cfg(feature = "gltf")]
+mod display_mesh;
 mod error;
 pub mod font;
 #[cfg(feature = "gltf")]

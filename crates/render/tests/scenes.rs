@@ -291,6 +291,15 @@ fn a_transmissive_box_is_glass_without_extras() {
     let dir = tmp("transmissive");
     let a = assets::builtin("cube-graphics").unwrap();
     let mut v = doc(&dir);
+    // What other viewers read: the glass's mesh has normals, its material the glass's thickness.
+    let mesh = glass_node(&mut v)["mesh"].as_u64().unwrap() as usize;
+    let prim = v["meshes"][mesh]["primitives"][0].clone();
+    assert!(prim["attributes"]["NORMAL"].is_u64(), "{prim}");
+    let material = &v["materials"][prim["material"].as_u64().unwrap() as usize];
+    assert_eq!(
+        material["extensions"]["KHR_materials_volume"]["thicknessFactor"], 2.0,
+        "{material}"
+    );
     glass_node(&mut v).as_object_mut().unwrap().remove("extras");
     let path = dir.join("no-extras.gltf");
     std::fs::write(&path, serde_json::to_string(&v).unwrap()).unwrap();
