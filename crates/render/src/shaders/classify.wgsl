@@ -392,9 +392,7 @@ fn box_chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
         let s = select(1.0, -1.0, da > 0.0);
         if ax == 0u { m.x = s; } else if ax == 1u { m.y = s; } else { m.z = s; }
         let n = sides(pr, in_glass);
-        let eta = n.x / n.y;
-        let ci = abs(da);
-        let c = Crossing(m, ci, eta, (1.0 - eta) * (1.0 + eta) + eta * eta * ci * ci);
+        let c = crossing(d, m, n.x, n.y);
         let tir = c.cos2_t < 0.0;
         let ws = split(w, c, n.x, n.y);
         let refl_code = code + (2u * face + 2u) * p13;
