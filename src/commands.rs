@@ -70,14 +70,18 @@ pub fn scene(name: &str) -> Result<Scene, Failure> {
 
 /// [`scene`], seen by `camera` where one is given (`--camera`).
 pub fn scene_seen_by(name: &str, camera: Option<&CameraArg>) -> Result<Scene, Failure> {
-    let vitreous::render::Loaded { mut scene, notes } = assets::open_noted(name)?;
-    match camera {
-        Some(c) => scene.camera = c.camera(scene.camera.yfov),
-        None => {
-            for n in notes {
-                eprintln!("vitreous: {}: {n} (--camera sets one)", scene.name);
-            }
-        }
+    let vitreous::render::Loaded {
+        mut scene,
+        notes,
+        framed,
+    } = assets::open_noted(name)?;
+    for n in notes {
+        eprintln!("vitreous: {}: {n}", scene.name);
+    }
+    match (camera, framed) {
+        (Some(c), _) => scene.camera = c.camera(scene.camera.yfov),
+        (None, Some(f)) => eprintln!("vitreous: {}: {f} (--camera sets one)", scene.name),
+        (None, None) => {}
     }
     for w in scene.coplanar_faces() {
         eprintln!("vitreous: warning: {}: {w}", scene.name);

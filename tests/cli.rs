@@ -88,12 +88,13 @@ fn a_file_without_a_camera_is_framed_and_a_camera_can_be_given() {
     // scene's bounds inside a square image.
     let loaded = load_noted(&file).unwrap();
     let notes = &loaded.notes;
-    assert_eq!(notes.len(), 2, "{notes:?}");
+    assert_eq!(notes.len(), 1, "{notes:?}");
     assert!(
         notes[0].contains("transmissive material on a box: glass"),
         "{notes:?}"
     );
-    assert!(notes[1].contains("no perspective camera: framed"), "{notes:?}");
+    let framed = loaded.framed.as_deref().unwrap_or_default();
+    assert!(framed.contains("no perspective camera: framed"), "{framed:?}");
     assert_eq!(loaded.scene.glass.len(), 1);
     let (scene, cam) = (&loaded.scene, loaded.scene.camera);
     let b = scene.bounds().unwrap();
@@ -117,7 +118,13 @@ fn a_file_without_a_camera_is_framed_and_a_camera_can_be_given() {
     let centre = 0.5 * (b.min + b.max);
     assert!((centre - cam.eye).normalize().dot(cam.forward) > 1.0 - 1e-12);
     // A file with a camera keeps it, without a note.
-    assert!(load_noted(&saved).unwrap().notes.is_empty());
+    let kept = load_noted(&saved).unwrap();
+    assert!(
+        kept.notes.is_empty() && kept.framed.is_none(),
+        "{:?} {:?}",
+        kept.notes,
+        kept.framed
+    );
 
     // The tool: the note, then the trace.
     let trace = |extra: &[&str]| {
@@ -139,6 +146,8 @@ fn a_file_without_a_camera_is_framed_and_a_camera_can_be_given() {
     let stderr = String::from_utf8_lossy(&given.stderr);
     assert!(given.status.success(), "trace with --camera failed: {stderr}");
     assert!(!stderr.contains("framed"), "{stderr}");
+    // The glass's note is said whatever the camera.
+    assert!(stderr.contains("glass, n = 1.5"), "{stderr}");
     for bad in ["1,2,3", "0,1,0,0,1,0", "1,2,3,0,0,0,180", "1,2,x,0,0,0"] {
         let run = trace(&["--camera", bad]);
         let stderr = String::from_utf8_lossy(&run.stderr);

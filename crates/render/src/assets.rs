@@ -52,12 +52,14 @@ pub fn open(name_or_path: &str) -> Result<Scene, SceneError> {
     open_noted(name_or_path).map(|l| l.scene)
 }
 
-/// [`open`], with what opening decided (a file's camera framed: [`crate::load_noted`]).
+/// [`open`], with what opening decided (glass from materials, a file's camera framed:
+/// [`crate::load_noted`]).
 pub fn open_noted(name_or_path: &str) -> Result<crate::Loaded, SceneError> {
     if SCENES.iter().any(|(n, _)| *n == name_or_path) {
         return builtin(name_or_path).map(|scene| crate::Loaded {
             scene,
             notes: Vec::new(),
+            framed: None,
         });
     }
     #[cfg(feature = "gltf")]

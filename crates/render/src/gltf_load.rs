@@ -19,10 +19,11 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// Loads a glTF 2.0 scene (`.gltf` with its buffers and textures, or `.glb`).
 ///
 /// The camera is the first perspective camera of the default scene; a scene with none is framed
-/// as glTF viewers do ([`Camera::framing`] of its bounds), and a note says so. A mesh whose
-/// material is transmissive (`KHR_materials_transmission` with a factor over 0) is glass where it
-/// is a box (its index `KHR_materials_ior`'s, else 1.5), and drawn opaque with a note otherwise. Meshes are opaque and unlit:
-/// what the eye sees is the base-colour texture times its factor. A node whose `extras` hold
+/// as glTF viewers do ([`Camera::framing`] of its bounds), and [`Loaded::framed`] says so. A mesh
+/// whose material is transmissive (`KHR_materials_transmission` with a factor over 0) is glass
+/// where it is a box (its index `KHR_materials_ior`'s, else 1.5), and drawn opaque with a note
+/// otherwise. Other meshes are opaque and unlit: what the eye sees is the base-colour texture
+/// times its factor. A node whose `extras` hold
 /// `{"vitreous": {"glass": ...}}` is a glass primitive (its own mesh is only for other viewers).
 /// Errors name the node and the field.
 pub fn load_noted(path: &Path) -> Result<Loaded, SceneError> {
@@ -283,7 +284,7 @@ fn build(
         fresnel,
     };
     let mut camera = None;
-    // What the loader decided, for the user: glass from materials, a framed camera.
+    // What the loader decided, for the user: glass from materials (the framed camera apart).
     let mut notes: Vec<String> = Vec::new();
     let mut texture_of_image: Vec<Option<usize>> = vec![None; images.len()];
     // Depth first in the document's order (popped from the end: pushed in reverse), so that the
@@ -334,6 +335,7 @@ fn build(
             for (k, prim) in mesh.primitives().enumerate() {
                 // The checks in `gltf_check` refuse what the glTF library's reader is known to
                 // panic on; the guard turns any other panic of the library into an error.
+                let textures_before = out.textures.len();
                 let m = guarded(name.into(), || {
                     read_primitive(
                         &nname,
@@ -373,6 +375,13 @@ fn build(
                                 name: nname.clone(),
                                 primitive: Primitive::Cuboid(cube),
                             });
+                            // Its mesh is not drawn: nor is the texture read for it alone.
+                            out.textures.truncate(textures_before);
+                            for t in texture_of_image.iter_mut() {
+                                if t.is_some_and(|t| t >= textures_before) {
+                                    *t = None;
+                                }
+                            }
                             continue;
                         }
                         Err(why) => notes.push(format!(
@@ -386,6 +395,7 @@ fn build(
             }
         }
     }
+    let mut framed = None;
     out.camera = match camera {
         Some(c) => c,
         // No bounds to frame (no triangles, or positions that are not finite): the placeholder,
@@ -395,7 +405,7 @@ fn build(
             Some(bounds) => {
                 let c = Camera::framing(bounds);
                 let v = |p: DVec3| format!("({:.3}, {:.3}, {:.3})", p.x, p.y, p.z);
-                notes.push(format!(
+                framed = Some(format!(
                     "no perspective camera: framed from the front, {:.0} degrees above, a {:.0} degree \
                  field of view: eye {}, looking at {}",
                     crate::scene::FRAMING_ELEVATION.to_degrees(),
@@ -410,7 +420,11 @@ fn build(
     // What the renderer and the tracer check of any scene (the camera outside the glass, one
     // medium, ...), the same for a loaded one.
     out.validate()?;
-    Ok(Loaded { scene: out, notes })
+    Ok(Loaded {
+        scene: out,
+        notes,
+        framed,
+    })
 }
 
 fn parse_settings(v: Option<&Value>) -> Result<([f64; 3], f64, FresnelModel), SceneError> {

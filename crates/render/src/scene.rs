@@ -7,9 +7,11 @@ use vitreous_core::f64::{Cuboid, Cylinder, Sphere};
 pub struct Loaded {
     /// The scene.
     pub scene: Scene,
-    /// What was decided: glass made from a transmissive material (or a transmissive mesh drawn
-    /// opaque), the camera framed for a file that has none.
+    /// What was decided of the glass: glass made from a transmissive material, or a transmissive
+    /// mesh drawn opaque.
     pub notes: Vec<String>,
+    /// The camera framed for a file that has none, in words (`None`: the file's camera).
+    pub framed: Option<String>,
 }
 
 /// The vertical field of view of [`Camera::framing`]: 45 degrees.

@@ -319,6 +319,7 @@ fn a_transmissive_box_is_glass_without_extras() {
         a.meshes.len(),
         "the glass's display mesh is not drawn"
     );
+    assert_eq!(b.textures.len(), a.textures.len(), "nor is a texture read for it");
     let (Primitive::Cuboid(x), Primitive::Cuboid(y)) = (a.glass[0].primitive, b.glass[0].primitive) else {
         panic!("a box both times");
     };

@@ -225,8 +225,13 @@ impl App {
 
     fn open(&mut self, what: &str) {
         match assets::open_noted(what) {
-            Ok(vitreous_render::Loaded { scene: s, notes }) => {
-                // A file without a camera is framed: said, as a note.
+            Ok(vitreous_render::Loaded {
+                scene: s,
+                mut notes,
+                framed,
+            }) => {
+                // Glass from a material, a camera framed for a file without one: said, as notes.
+                notes.extend(framed);
                 self.message = (!notes.is_empty()).then(|| (notes.join("; "), false));
                 self.base = s;
                 self.source = what.to_string();
