@@ -65,17 +65,19 @@ pub fn save(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
         nodes.push(json!({ "name": m.name, "mesh": meshes.len() - 1 }));
     }
     for g in &scene.glass {
-        let (translation, rotation, extras, mesh, thickness) = glass_node(&g.primitive);
+        let GlassNode {
+            translation,
+            rotation,
+            extras,
+            mesh,
+            thickness,
+            n,
+        } = glass_node(&g.primitive);
         let (pa, na, ia) = (
             w.vec3(&mesh.positions),
             w.vec3(&mesh.normals),
             w.indices(&mesh.indices),
         );
-        let n = match g.primitive {
-            Primitive::Cuboid(c) => c.n_glass,
-            Primitive::Cylinder(c) => c.n_glass,
-            Primitive::Sphere(s) => s.n_glass,
-        };
         materials.push(json!({
             "name": format!("{} glass", g.name),
             "pbrMetallicRoughness": { "baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.0 },
@@ -152,9 +154,23 @@ pub fn save(scene: &Scene, dir: &Path) -> Result<PathBuf, SceneError> {
     Ok(path)
 }
 
-/// The node transform, the `extras.vitreous` object, the display mesh (in the node's frame) and
-/// the glass's thickness for `KHR_materials_volume` (a solid's smallest width, a wall's thickness).
-fn glass_node(p: &Primitive) -> ([f64; 3], [f64; 4], Value, DisplayMesh, f64) {
+/// A glass primitive as a glTF node: its transform, `extras.vitreous`, what other viewers show.
+struct GlassNode {
+    translation: [f64; 3],
+    /// A quaternion, x y z w.
+    rotation: [f64; 4],
+    /// The primitive in the node's frame.
+    extras: Value,
+    /// The display mesh, in the node's frame.
+    mesh: DisplayMesh,
+    /// The glass's thickness for `KHR_materials_volume`: a solid's smallest width, a wall's
+    /// thickness.
+    thickness: f64,
+    /// The glass's index.
+    n: f64,
+}
+
+fn glass_node(p: &Primitive) -> GlassNode {
     match p {
         Primitive::Cuboid(c) => {
             let mut a = c.axes;
@@ -165,15 +181,14 @@ fn glass_node(p: &Primitive) -> ([f64; 3], [f64; 4], Value, DisplayMesh, f64) {
             }
             let q = DQuat::from_mat3(&DMat3::from_cols(a[0], a[1], a[2]));
             let h = c.half;
-            let extras = json!({ "glass": "cuboid", "half_extents": h, "ior": c.n_glass });
-            let thickness = 2.0 * h[0].min(h[1]).min(h[2]);
-            (
-                c.center.to_array(),
-                [q.x, q.y, q.z, q.w],
-                extras,
-                DisplayMesh::cuboid(h),
-                thickness,
-            )
+            GlassNode {
+                translation: c.center.to_array(),
+                rotation: [q.x, q.y, q.z, q.w],
+                extras: json!({ "glass": "cuboid", "half_extents": h, "ior": c.n_glass }),
+                mesh: DisplayMesh::cuboid(h),
+                thickness: 2.0 * h[0].min(h[1]).min(h[2]),
+                n: c.n_glass,
+            }
         }
         Primitive::Cylinder(c) => {
             let q = DQuat::from_rotation_arc(DVec3::Y, c.axis);
@@ -183,21 +198,23 @@ fn glass_node(p: &Primitive) -> ([f64; 3], [f64; 4], Value, DisplayMesh, f64) {
                 extras["wall"] = json!(w.thickness);
                 extras["bottom"] = json!(w.bottom);
             }
-            let thickness = c.wall.map_or(2.0 * c.radius, |w| w.thickness);
-            let mesh = DisplayMesh::cylinder(c.radius, c.height, c.wall);
-            (c.base.to_array(), [q.x, q.y, q.z, q.w], extras, mesh, thickness)
-        }
-        Primitive::Sphere(s) => {
-            let extras = json!({ "glass": "sphere", "radius": s.radius, "ior": s.n_glass });
-            let mesh = DisplayMesh::sphere(s.radius);
-            (
-                s.center.to_array(),
-                [0.0, 0.0, 0.0, 1.0],
+            GlassNode {
+                translation: c.base.to_array(),
+                rotation: [q.x, q.y, q.z, q.w],
                 extras,
-                mesh,
-                2.0 * s.radius,
-            )
+                mesh: DisplayMesh::cylinder(c.radius, c.height, c.wall),
+                thickness: c.wall.map_or(2.0 * c.radius, |w| w.thickness),
+                n: c.n_glass,
+            }
         }
+        Primitive::Sphere(s) => GlassNode {
+            translation: s.center.to_array(),
+            rotation: [0.0, 0.0, 0.0, 1.0],
+            extras: json!({ "glass": "sphere", "radius": s.radius, "ior": s.n_glass }),
+            mesh: DisplayMesh::sphere(s.radius),
+            thickness: 2.0 * s.radius,
+            n: s.n_glass,
+        },
     }
 }
 
