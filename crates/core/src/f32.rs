@@ -38,6 +38,9 @@ pub(crate) mod math {
         pub fn cos(x: f32) -> f32 {
             x.cos()
         }
+        pub fn round(x: f32) -> f32 {
+            x.round()
+        }
     }
     #[cfg(not(feature = "std"))]
     #[allow(dead_code)]
@@ -65,6 +68,9 @@ pub(crate) mod math {
         }
         pub fn cos(x: f32) -> f32 {
             libm::cosf(x)
+        }
+        pub fn round(x: f32) -> f32 {
+            libm::roundf(x)
         }
     }
     #[allow(unused_imports)]

@@ -38,6 +38,9 @@ pub(crate) mod math {
         pub fn cos(x: f64) -> f64 {
             x.cos()
         }
+        pub fn round(x: f64) -> f64 {
+            x.round()
+        }
     }
     #[cfg(not(feature = "std"))]
     #[allow(dead_code)]
@@ -65,6 +68,9 @@ pub(crate) mod math {
         }
         pub fn cos(x: f64) -> f64 {
             libm::cos(x)
+        }
+        pub fn round(x: f64) -> f64 {
+            libm::round(x)
         }
     }
     #[allow(unused_imports)]

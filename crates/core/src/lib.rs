@@ -78,7 +78,7 @@ extern crate alloc;
 pub mod classes;
 mod status;
 pub use classes::{ClassInfo, ClassKey, ClassOptions, ClassSet, Pruned};
-pub use status::{FresnelModel, Interaction, InvalidInput, NoPath, SolveOptions, Status};
+pub use status::{FresnelModel, Interaction, InvalidInput, MeshError, NoPath, SolveOptions, Status};
 
 pub mod f32;
 pub mod f64;

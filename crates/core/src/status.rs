@@ -73,6 +73,54 @@ pub enum InvalidInput {
     ZeroRoundTrips,
 }
 
+/// Why a triangle mesh is not a convex polyhedron ([`crate::f64::Polyhedron::from_mesh`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, thiserror::Error)]
+pub enum MeshError {
+    /// The mesh has no triangles.
+    #[error("the mesh has no triangles")]
+    Empty,
+    /// A vertex index is out of range, a position is not finite, or the tolerance is not positive.
+    #[error("a vertex index is out of range, a position is not finite, or the tolerance is not positive")]
+    BadInput,
+    /// The mesh encloses no volume.
+    #[error("the mesh encloses no volume")]
+    Flat,
+    /// An edge (welded vertices `a`, `b`) is not shared by exactly two triangles.
+    #[error("the mesh is open: the edge between vertices {a} and {b} belongs to {count} triangle(s), not 2")]
+    Open {
+        /// One end.
+        a: u32,
+        /// The other.
+        b: u32,
+        /// The triangles on it.
+        count: u32,
+    },
+    /// Two triangles run along an edge the same way (their winding disagrees).
+    #[error(
+        "the triangles on the edge between vertices {a} and {b} wind the same way (inconsistent winding)"
+    )]
+    Inconsistent {
+        /// One end.
+        a: u32,
+        /// The other.
+        b: u32,
+    },
+    /// A vertex lies beyond the plane of a face.
+    #[error("the mesh is not convex: vertex {vertex} lies beyond the plane of face {face}")]
+    NotConvex {
+        /// The welded vertex.
+        vertex: u32,
+        /// The merged face.
+        face: u32,
+    },
+    /// More flat faces than a polyhedron holds.
+    #[error("the mesh has {0} flat faces; a glass polyhedron has at most 64")]
+    TooManyFaces(usize),
+    /// The faces' planes do not make a valid polyhedron.
+    #[error("its faces make no valid polyhedron: {0}")]
+    Invalid(InvalidInput),
+}
+
 /// Why no light path of the requested class joins the eye and the point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, thiserror::Error)]
 pub enum NoPath {

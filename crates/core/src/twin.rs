@@ -77,3 +77,26 @@ pub fn sphere(s: &f64::Sphere, origin: f64::Vec3) -> Result<f32::Sphere, Invalid
         s.n_medium as f32,
     )
 }
+
+/// The twin of a polyhedron (not checked again: rounding would make tiny faces fail the checks):
+/// each plane anchored at the foot of the origin on it before rounding
+/// (as [`path`] does).
+pub fn polyhedron(p: &f64::Polyhedron, origin: f64::Vec3) -> Result<f32::Polyhedron, InvalidInput> {
+    let planes: alloc::vec::Vec<f32::Plane> = p
+        .planes()
+        .iter()
+        .map(|pl| f32::Plane {
+            point: (-pl.signed_distance(origin) * pl.normal).as_vec3(),
+            normal: pl.normal.as_vec3(),
+        })
+        .collect();
+    f32::check::indices(p.n_glass as f32, p.n_medium as f32)?;
+    let (lo, hi) = p.bounds();
+    Ok(f32::Polyhedron::trusted(
+        &planes,
+        p.n_glass as f32,
+        p.n_medium as f32,
+        ((lo - origin).as_vec3(), (hi - origin).as_vec3()),
+        (p.center() - origin).as_vec3(),
+    ))
+}

@@ -15,7 +15,7 @@
 //! counted by its reason, and the shares are asserted.
 use proptest::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use vitreous_core::f64::{Cuboid, Cylinder, Solution, Sphere, Vec3, Wall};
+use vitreous_core::f64::{Cuboid, Cylinder, Plane, Polyhedron, Solution, Sphere, Vec3, Wall};
 use vitreous_core::{ClassKey, ClassOptions, ClassSet, FresnelModel, Pruned, SolveOptions, Status};
 use vitreous_oracle::convert::{key as key_of, steps};
 use vitreous_oracle::{Extended, Fresnel, Glass as OracleGlass, Model, Oracle, Step, branches, follow};
@@ -74,6 +74,10 @@ struct Subject<'a> {
     solve32: &'a dyn Fn(Vec3, Vec3, &ClassKey, Vec3) -> Option<F32Answer>,
     /// The distance of a point outside the glass from it.
     clearance: &'a dyn Fn(Vec3) -> f64,
+    /// Whether the f32 twin may lose a well-conditioned path of this class (counted, not failed):
+    /// a polyhedron's chain of non-parallel planes through reflections, which the f32 Fermat
+    /// chain refuses beyond its 1e-3 bound ([`vitreous_core::f32::Solution::validated`]).
+    f32_may_lose: &'a dyn Fn(&ClassKey) -> bool,
 }
 
 /// The eye ray `eye + t dir`, split by the oracle: every branch that leaves the glass gives an
@@ -315,6 +319,10 @@ fn check_f32(
         t.count("f32 not held: the point within 1e-5 of the glass");
         return Ok(());
     }
+    if a32.is_none() && (sub.f32_may_lose)(key) {
+        t.count("f32 not held: a non-parallel chain the f32 Fermat chain refuses");
+        return Ok(());
+    }
     let Some(a32) = a32 else {
         return Err(TestCaseError::fail(format!(
             "the f32 twin finds no path (kappa {kappa:.1}), eye {eye:?} point {point:?}"
@@ -487,6 +495,7 @@ fn cuboid_solves_follow_their_class() {
                 let c = vitreous_core::twin::cuboid(&cube, e).unwrap();
                 solved32(&c, c.solve(e32, p32, k, &OPTS), e, k, p, d64)
             },
+            f32_may_lose: &|_| false,
             clearance: &|p| {
                 (0..6)
                     .map(|f| cube.face(f).signed_distance(p))
@@ -517,6 +526,178 @@ fn cuboid_solves_follow_their_class() {
         0.12,
     );
     t.at_most("cuboid", "f32 not held: at the f32 floor", "solved", 0.005);
+}
+
+/// A random convex polyhedron: a tetrahedron's four planes (turned and moved at random), then up
+/// to eight more planes, each cutting the solid so far at a random depth below its extent in a
+/// random direction (so that it holds a face; a cut that would leave an earlier plane without
+/// one is not made).
+fn random_polyhedron(
+    tetra: (f64, f64, [f64; 4]),
+    cuts: &[(f64, f64, f64)],
+    n: f64,
+    nm: f64,
+) -> Option<Polyhedron> {
+    let (ra, rb, offsets) = tetra;
+    let a0 = unit(ra, rb);
+    let (a1, a2) = a0.any_orthonormal_pair();
+    let s = 1.0 / 3f64.sqrt();
+    let normals = [
+        Vec3::new(s, s, s),
+        Vec3::new(s, -s, -s),
+        Vec3::new(-s, s, -s),
+        Vec3::new(-s, -s, s),
+    ];
+    let center = Vec3::new(0.1, -0.2, 0.3);
+    let mut planes: Vec<Plane> = normals
+        .iter()
+        .zip(offsets)
+        .map(|(n, d)| {
+            let n = n.x * a0 + n.y * a1 + n.z * a2;
+            Plane::new(center + d * n, n).unwrap()
+        })
+        .collect();
+    let mut solid = Polyhedron::new(&planes, n, nm).ok()?;
+    for &(ca, cb, depth) in cuts {
+        let dir = unit(ca, cb);
+        let corners = solid.corners();
+        let reach = corners
+            .iter()
+            .map(|c| (c.point - solid.center()).dot(dir))
+            .fold(f64::MIN, f64::max);
+        let mut next = planes.clone();
+        next.push(Plane::new(solid.center() + depth * reach * dir, dir).unwrap());
+        // A cut that leaves an earlier plane without a face is not made.
+        if let Ok(p) = Polyhedron::new(&next, n, nm) {
+            planes = next;
+            solid = p;
+        }
+    }
+    Some(solid)
+}
+
+#[test]
+fn polyhedron_solves_follow_their_class() {
+    let shape = (
+        (
+            0.0f64..3.1,
+            0.0f64..6.2,
+            [0.3f64..1.5, 0.3f64..1.5, 0.3f64..1.5, 0.3f64..1.5],
+        ),
+        prop::collection::vec((0.0f64..3.1, 0.0f64..6.2, 0.3f64..0.95), 0..8),
+        n_glass(),
+        n_medium(),
+    );
+    // The eye: in any direction, 1e-3 to 20 sizes out; or 1e-6 to 1e-2 sizes over a face.
+    let eye = (
+        0u8..4,
+        0.0f64..3.1,
+        0.0f64..6.2,
+        log10(-3.0, 1.3),
+        (0u8..64, 0.0f64..1.0, log10(-6.0, -2.0)),
+    );
+    let aim = (
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+        prop_oneof![1 => log10(-6.0, -3.0), 3 => log10(-3.0, 1.0)],
+    );
+    let cases = common::cases(1500);
+    let t = common::run("polyhedron", cases, (shape, eye, aim), |v, t| {
+        let ((tetra, cuts, n, nm), (mode, ea, eb, er, (f, fu, fd)), ((tx, ty, tz), dist)) = v;
+        let Some(solid) = random_polyhedron(tetra, &cuts, n, nm) else {
+            t.count("no polyhedron");
+            return Ok(());
+        };
+        let (lo, hi) = solid.bounds();
+        let size = (hi - lo).length();
+        let c = solid.center();
+        let eye = if mode == 0 {
+            // Over a face: at a point between its centroid and a corner.
+            let polys = solid.face_polygons();
+            let k = f as usize % polys.len();
+            let poly = &polys[k];
+            let mid = poly.iter().sum::<Vec3>() / poly.len() as f64;
+            let p = mid + fu * 0.9 * (poly[0] - mid);
+            p + fd * size * solid.face(k as u8).normal
+        } else {
+            c + (1.0 + er) * size * unit(ea, eb)
+        };
+        if vitreous_core::f64::Glass::contains(&solid, eye) {
+            t.count("eye inside");
+            return Ok(());
+        }
+        let set = solid.classes(eye, &LISTING).unwrap();
+        let target = c + 0.5 * Vec3::new(tx * (hi.x - lo.x), ty * (hi.y - lo.y), tz * (hi.z - lo.z));
+        let scaled = |k: f64| {
+            let planes: Vec<Plane> = solid
+                .planes()
+                .iter()
+                .map(|p| Plane::new(c + k * (p.point - c), p.normal).unwrap())
+                .collect();
+            Polyhedron::new(&planes, n, nm).unwrap()
+        };
+        let big = scaled(1.0 + 1e-9);
+        let moved = {
+            let shift = 1e-9 * (c - eye).length() * unit(ea + 1.0, eb);
+            let planes: Vec<Plane> = solid
+                .planes()
+                .iter()
+                .map(|p| Plane::new(p.point + shift, p.normal).unwrap())
+                .collect();
+            Polyhedron::new(&planes, n, nm).unwrap()
+        };
+        let planes = |p: &Polyhedron, k: &ClassKey| p.extended(k).unwrap();
+        let sub = Subject {
+            set,
+            oracle: solid.oracle(),
+            model: &|k| planes(&solid, k),
+            perturbed: &|k| vec![planes(&big, k), planes(&moved, k)],
+            size,
+            tol: BOX_TOL,
+            f32_miss: F32_MISS_BOX,
+            solve: &|e, p, k| solid.solve(e, p, k, &OPTS),
+            solve32: &|e, p, k, d64| {
+                let (e32, p32) = rel32(e, p);
+                let s32 = vitreous_core::twin::polyhedron(&solid, e).ok()?;
+                solved32(&s32, s32.solve(e32, p32, k, &OPTS), e, k, p, d64)
+            },
+            f32_may_lose: &|k| {
+                solid.path(k).is_ok_and(|p| {
+                    !p.unfold(eye).is_parallel()
+                        && k.events().any(|e| e.1 == vitreous_core::Interaction::Reflect)
+                })
+            },
+            clearance: &|p| {
+                solid
+                    .planes()
+                    .iter()
+                    .map(|f| f.signed_distance(p))
+                    .fold(f64::MIN, f64::max)
+                    .abs()
+            },
+        };
+        t.count("polyhedra");
+        check_ray(&sub, eye, (target - eye).normalize(), dist, t)
+    });
+    assert!(
+        t.get("solved") >= cases as usize / 2,
+        "{} solved",
+        t.get("solved")
+    );
+    // Every face sequence to 4 events is listed: nothing a ray takes is missing.
+    assert_eq!(t.get("branches of unlisted classes"), 0);
+    assert_eq!(t.get("branches of unsupported classes"), 0);
+    assert!(
+        t.get("no polyhedron") * 100 <= cases as usize,
+        "{} without a polyhedron",
+        t.get("no polyhedron")
+    );
+    // Measured 2026-12-17 over 30,000 cases: 1 of 42,408 solves lost by the f32 chain.
+    t.at_most(
+        "polyhedron",
+        "f32 not held: a non-parallel chain the f32 Fermat chain refuses",
+        "solved",
+        0.03,
+    );
 }
 
 #[test]
@@ -596,6 +777,7 @@ fn cylinder_solves_follow_their_class() {
                 }
             },
             // Conservative: the least distance from any of the surfaces' extensions.
+            f32_may_lose: &|_| false,
             clearance: &|p| {
                 let q = p - cyl.base;
                 let z = q.dot(axis);
@@ -687,6 +869,7 @@ fn sphere_instances(name: &str, cases: u32, solve: BallSolve) -> Tally {
                 let (e32, p32) = rel32(e, p);
                 solved32(&b32, b32.solve(e32, p32, k, &OPTS), e, k, p, d64)
             },
+            f32_may_lose: &|_| false,
             clearance: &|p| ((p - ball.center).length() - r).abs(),
         };
         check_ray(&sub, eye, (target - eye).normalize(), dist, t)

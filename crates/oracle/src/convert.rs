@@ -1,7 +1,7 @@
 //! vitreous-core's primitives, classes and planar paths as the oracle's: their fields read, none of
 //! the core's geometry or optics called.
 
-use vitreous_core::f64::{Cuboid, Cylinder, Path, Sphere};
+use vitreous_core::f64::{Cuboid, Cylinder, Path, Polyhedron, Sphere};
 use vitreous_core::{ClassKey, FresnelModel};
 
 use crate::follow::{PlaneEvent, Step};
@@ -55,6 +55,25 @@ impl Oracle for Cuboid {
                 center: self.center,
                 axes: self.axes,
                 half: self.half,
+            },
+            self.n_glass,
+            self.n_medium,
+        )
+    }
+}
+
+impl Extended for Polyhedron {
+    fn extended(&self, key: &ClassKey) -> Option<Model> {
+        let (p, n) = planes(&self.path(key).ok()?);
+        Some(Model::Planes(p, n))
+    }
+}
+
+impl Oracle for Polyhedron {
+    fn oracle(&self) -> Glass {
+        Glass::new(
+            Shape::Convex {
+                planes: self.planes().iter().map(|p| (p.point, p.normal)).collect(),
             },
             self.n_glass,
             self.n_medium,
@@ -165,7 +184,23 @@ pub fn planes(path: &Path) -> (Vec<PlaneEvent>, f64) {
 /// actually answers, for measuring that answer in f64.
 mod widened {
     use super::{Glass, Oracle, Shape};
-    use vitreous_core::f32::{Cuboid, Cylinder, Sphere};
+    use vitreous_core::f32::{Cuboid, Cylinder, Polyhedron, Sphere};
+
+    impl Oracle for Polyhedron {
+        fn oracle(&self) -> Glass {
+            Glass::new(
+                Shape::Convex {
+                    planes: self
+                        .planes()
+                        .iter()
+                        .map(|p| (p.point.as_dvec3(), p.normal.as_dvec3()))
+                        .collect(),
+                },
+                self.n_glass as f64,
+                self.n_medium as f64,
+            )
+        }
+    }
 
     impl Oracle for Cuboid {
         fn oracle(&self) -> Glass {

@@ -15,7 +15,7 @@
 use glam::DVec3;
 use parry3d_f64::math::{Point, Vector};
 use parry3d_f64::query::{PointQuery, Ray, RayCast};
-use parry3d_f64::shape::{Ball, Cuboid, Cylinder};
+use parry3d_f64::shape::{Ball, ConvexPolyhedron, Cuboid, Cylinder};
 
 /// A box's faces: `2 k` is `+axis k`, `2 k + 1` is `-axis k`.
 pub fn box_face(axis: usize, positive: bool) -> u8 {
@@ -35,8 +35,14 @@ pub const FLOOR: u8 = 4;
 const BEYOND: u8 = u8::MAX;
 
 /// The shape of a glass.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
+    /// A convex polyhedron: the half-spaces behind its planes, each `(point, outward unit normal)`;
+    /// face `k` is plane `k`.
+    Convex {
+        /// The face planes.
+        planes: Vec<(DVec3, DVec3)>,
+    },
     /// A box: its centre, three orthonormal axes and the half extents along them.
     Box {
         /// The centre.
@@ -104,6 +110,9 @@ enum Face {
     Wall { r: f64, lo: f64, hi: f64 },
     /// `|p|^2 = r^2`.
     Sphere { r: f64 },
+    /// `p . normal = offset`, outward along `normal`; its patch is where the other faces'
+    /// half-spaces hold.
+    Halfspace { normal: DVec3, offset: f64 },
 }
 
 /// A convex part of a solid: a parry shape in a local frame, with the faces that bound it.
@@ -125,6 +134,7 @@ struct Part {
 
 #[derive(Clone, Debug)]
 enum PartShape {
+    Convex(ConvexPolyhedron),
     Cuboid(Cuboid),
     Cylinder(Cylinder),
     Ball(Ball),
@@ -167,6 +177,7 @@ impl Part {
 
     fn cast(&self, ray: &Ray, max: f64) -> Option<(f64, DVec3)> {
         let hit = match &self.shape {
+            PartShape::Convex(s) => s.cast_local_ray_and_get_normal(ray, max, true),
             PartShape::Cuboid(s) => s.cast_local_ray_and_get_normal(ray, max, true),
             PartShape::Cylinder(s) => s.cast_local_ray_and_get_normal(ray, max, true),
             PartShape::Ball(s) => s.cast_local_ray_and_get_normal(ray, max, true),
@@ -177,6 +188,7 @@ impl Part {
     fn contains(&self, p: DVec3) -> bool {
         let q = point(self.local(p));
         match &self.shape {
+            PartShape::Convex(s) => s.contains_local_point(&q),
             PartShape::Cuboid(s) => s.contains_local_point(&q),
             PartShape::Cylinder(s) => s.contains_local_point(&q),
             PartShape::Ball(s) => s.contains_local_point(&q),
@@ -277,6 +289,7 @@ impl Part {
             }
             Face::Wall { .. } => DVec3::new(p.x, 0.0, p.z).normalize_or_zero(),
             Face::Sphere { .. } => p.normalize_or_zero(),
+            Face::Halfspace { normal, .. } => normal,
         }
     }
 
@@ -298,6 +311,10 @@ impl Part {
                 |t| 2.0 * (lo + t * ld).dot(ld),
                 t0,
             )),
+            Face::Halfspace { normal, offset } => {
+                let den = normal.dot(ld);
+                (den != 0.0).then(|| (offset - normal.dot(lo)) / den)
+            }
         }
     }
 
@@ -309,8 +326,35 @@ impl Part {
             },
             Face::Wall { lo, hi, .. } => p.y >= lo - tol && p.y <= hi + tol,
             Face::Sphere { .. } => true,
+            Face::Halfspace { .. } => self.faces.iter().all(|(g, _)| match *g {
+                Face::Halfspace { normal, offset } => normal.dot(p) <= offset + tol,
+                _ => true,
+            }),
         }
     }
+}
+
+/// The corners of the convex polyhedron behind `planes` (local `(normal, offset)`): every point
+/// on three planes that the others do not exclude.
+fn convex_corners(planes: &[(DVec3, f64)]) -> Vec<DVec3> {
+    let scale = planes.iter().map(|p| p.1.abs()).fold(1.0f64, f64::max);
+    let mut out = Vec::new();
+    for i in 0..planes.len() {
+        for j in i + 1..planes.len() {
+            for k in j + 1..planes.len() {
+                let (a, b, c) = (planes[i], planes[j], planes[k]);
+                let det = a.0.dot(b.0.cross(c.0));
+                if det.abs() < 1e-9 {
+                    continue;
+                }
+                let x = (a.1 * b.0.cross(c.0) + b.1 * c.0.cross(a.0) + c.1 * a.0.cross(b.0)) / det;
+                if planes.iter().all(|p| p.0.dot(x) <= p.1 + 1e-9 * scale) {
+                    out.push(x);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Newton's method on `f` from `t0`, to the rounding floor: stops when a step no longer shrinks
@@ -413,7 +457,40 @@ pub struct Glass {
 impl Glass {
     /// A glass of `shape` and index `n_glass` in a medium of index `n_medium`.
     pub fn new(shape: Shape, n_glass: f64, n_medium: f64) -> Self {
-        let (outer, hole, scale) = match shape {
+        let (outer, hole, scale) = match shape.clone() {
+            Shape::Convex { planes } => {
+                // About the corners' centroid, in the world's axes.
+                let world: Vec<(DVec3, f64)> = planes.iter().map(|(p, n)| (*n, n.dot(*p))).collect();
+                let corners = convex_corners(&world);
+                let origin = corners.iter().sum::<DVec3>() / corners.len().max(1) as f64;
+                let local: Vec<(DVec3, f64)> = world.iter().map(|(n, d)| (*n, d - n.dot(origin))).collect();
+                let points: Vec<_> = corners.iter().map(|c| point(*c - origin)).collect();
+                let hull = ConvexPolyhedron::from_convex_hull(&points)
+                    .expect("a polyhedron's corners span a volume");
+                let bound = corners.iter().map(|c| (*c - origin).length()).fold(0.0, f64::max);
+                let part = Part {
+                    shape: PartShape::Convex(hull),
+                    origin,
+                    frame: [DVec3::X, DVec3::Y, DVec3::Z],
+                    faces: local
+                        .iter()
+                        .enumerate()
+                        .map(|(k, (normal, offset))| {
+                            (
+                                Face::Halfspace {
+                                    normal: *normal,
+                                    offset: *offset,
+                                },
+                                k as u8,
+                            )
+                        })
+                        .collect(),
+                    extent: [bound; 3],
+                    bound,
+                    endless: false,
+                };
+                (part, None, 2.0 * bound)
+            }
             Shape::Box { center, axes, half } => {
                 let faces = (0..6)
                     .map(|f| {

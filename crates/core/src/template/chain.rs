@@ -103,10 +103,11 @@ fn shooting_start(eye: Vec3, planes: &[Plane], n: &[Real], point: Vec3, x: &mut 
     true
 }
 
-/// The next smoothing parameter: a thousand times smaller, then exactly zero.
-fn next_mu(mu: Real, scale: Real) -> Real {
+/// The next smoothing parameter: a thousand times smaller, then exactly zero (below the rounding
+/// grain of the crossings).
+fn next_mu(mu: Real, grain: Real) -> Real {
     let next = mu * 1e-3;
-    if next < 16.0 * Real::EPSILON * scale {
+    if next < 16.0 * Real::EPSILON * grain {
         0.0
     } else {
         next
@@ -193,6 +194,14 @@ pub fn solve_chain_from(
             x[i] = eye + t * (point - eye);
         }
     }
+    // The rounding grain of the crossings: an ulp of their coordinates, which lie up to `reach`
+    // from the origin (a path of length 0.02 at 0.5 from the origin moves by ulps of 0.5, not of
+    // 0.02): a step or a smoothing below it is at the rounding floor.
+    let reach = x[..k]
+        .iter()
+        .chain([&eye, &point])
+        .fold(0.0 as Real, |r, p| r.max(p.abs().max_element()));
+    let grain = scale.max(reach);
     let mut mu: Real = if uniform || warm { 0.0 } else { 1e-2 * scale };
     let mut f_val = optical_length(eye, &x[..k], point, n, mu);
     let mut iterations = 0;
@@ -249,7 +258,7 @@ pub fn solve_chain_from(
                 converged = true;
                 break;
             }
-            mu = next_mu(mu, scale);
+            mu = next_mu(mu, grain);
             f_val = optical_length(eye, &x[..k], point, n, mu);
             continue;
         }
@@ -289,15 +298,15 @@ pub fn solve_chain_from(
             slope += g[i][0] * delta[i][0] + g[i][1] * delta[i][1];
             step = step.max(math::abs(delta[i][0])).max(math::abs(delta[i][1]));
         }
-        let stage_done = |step: Real| step <= (16.0 * Real::EPSILON * scale).max(1e-3 * mu);
+        let stage_done = |step: Real| step <= (16.0 * Real::EPSILON * grain).max(1e-3 * mu);
         if !(slope < 0.0) || !slope.is_finite() {
             // Not a descent direction: rounding level reached for this stage.
             if mu > 0.0 && stage_done(step) {
-                mu = next_mu(mu, scale);
+                mu = next_mu(mu, grain);
                 f_val = optical_length(eye, &x[..k], point, n, mu);
                 continue;
             }
-            converged = mu == 0.0 && step <= 64.0 * Real::EPSILON * scale;
+            converged = mu == 0.0 && step <= 64.0 * Real::EPSILON * grain;
             break;
         }
         // Armijo backtracking.
@@ -331,16 +340,16 @@ pub fn solve_chain_from(
             stalled = if decreased { 0 } else { stalled + 1 };
             if !accepted || stalled >= 8 || stage_done(moved) {
                 stalled = 0;
-                mu = next_mu(mu, scale);
+                mu = next_mu(mu, grain);
                 f_val = optical_length(eye, &x[..k], point, n, mu);
             }
             continue;
         }
         if !accepted {
-            converged = step <= 64.0 * Real::EPSILON * scale;
+            converged = step <= 64.0 * Real::EPSILON * grain;
             break;
         }
-        if moved <= 64.0 * Real::EPSILON * scale {
+        if moved <= 64.0 * Real::EPSILON * grain {
             converged = true;
             break;
         }

@@ -120,6 +120,13 @@ pub mod sphere {
     include!("sphere.rs");
 }
 
+pub mod polyhedron {
+    //! A convex glass polyhedron given by its face planes (prisms, gems), or built from a closed
+    //! convex triangle mesh: its face-sequence classes, solved through the planar path machinery.
+    use super::*;
+    include!("polyhedron.rs");
+}
+
 pub use chain::solve_chain;
 pub use cuboid::Cuboid;
 pub use cylinder::{Cylinder, Wall};
@@ -129,6 +136,7 @@ pub use fresnel::{reflectance, reflectance_exact, reflectance_schlick};
 pub use glass::{Glass, classify, follow};
 pub use path::{Event, Path, Unfolded};
 pub use plane::Plane;
+pub use polyhedron::Polyhedron;
 pub use slab::Slab;
 pub use solution::Solution;
 pub use sphere::Sphere;
