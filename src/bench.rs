@@ -130,6 +130,7 @@ pub fn target(scene: &Scene) -> DVec3 {
             Primitive::Cuboid(c) => c.center,
             Primitive::Cylinder(c) => c.base + c.axis * (0.5 * c.height),
             Primitive::Sphere(b) => b.center,
+            Primitive::Polyhedron(p) => p.center(),
         })
         .collect();
     let centres = if centres.is_empty() {

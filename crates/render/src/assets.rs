@@ -3,7 +3,7 @@
 //! [`crate::font`], checkerboards).
 use glam::DVec3;
 use vitreous_core::FresnelModel;
-use vitreous_core::f64::{Cuboid, Cylinder, Sphere, Wall};
+use vitreous_core::f64::{Cuboid, Cylinder, Plane, Polyhedron, Sphere, Wall};
 
 use crate::scene::{Camera, Glass, Mesh, Primitive, Scene, Texture};
 use crate::{SceneError, font};
@@ -41,6 +41,10 @@ pub const SCENES: &[(&str, &str)] = &[
     (
         "display-case",
         "two pieces of glass at once: a cube (n = 1.5) and a ball (n = 1.77) before the eraser, on a floor",
+    ),
+    (
+        "prism",
+        "an equilateral glass prism (n = 1.5) before a lettered card: deviation, and the floor mirrored by total reflection on its base",
     ),
 ];
 
@@ -82,6 +86,7 @@ pub fn builtin(name: &str) -> Result<Scene, SceneError> {
         "water-tank" => water_tank(),
         "paperweight" => paperweight(),
         "display-case" => display_case(),
+        "prism" => prism(),
         _ => return Err(SceneError::UnknownScene(name.to_string())),
     })
 }
@@ -420,6 +425,51 @@ fn display_case() -> Scene {
         45f64.to_radians(),
     );
     scene("display-case", cam, vec![e, floor], vec![tex, ftex], glass)
+}
+
+/// An equilateral prism of edge `edge` along the x axis (from `-length / 2` to `length / 2`), its
+/// base face down at height `base`, its apex up: five planes (base, front, back, right, left).
+pub fn equilateral_prism(edge: f64, length: f64, base: f64, n: f64, medium: f64) -> Primitive {
+    let s = 3f64.sqrt() / 2.0;
+    let y = base;
+    let planes = [
+        Plane::new(DVec3::new(0.0, y, 0.0), -DVec3::Y),
+        Plane::new(DVec3::new(0.0, y, 0.5 * edge), DVec3::new(0.0, 0.5, s)),
+        Plane::new(DVec3::new(0.0, y, -0.5 * edge), DVec3::new(0.0, 0.5, -s)),
+        Plane::new(DVec3::new(0.5 * length, y, 0.0), DVec3::X),
+        Plane::new(DVec3::new(-0.5 * length, y, 0.0), -DVec3::X),
+    ]
+    .map(|p| p.expect("valid plane"));
+    Primitive::Polyhedron(Polyhedron::new(&planes, n, medium).expect("valid prism"))
+}
+
+fn prism() -> Scene {
+    // The card stands on the floor behind the prism; the prism's base 0.25 above the floor.
+    let card = quad(
+        "card",
+        [
+            DVec3::new(-2.4, 0.0, -1.6),
+            DVec3::new(2.4, 0.0, -1.6),
+            DVec3::new(2.4, 2.4, -1.6),
+            DVec3::new(-2.4, 2.4, -1.6),
+        ],
+        [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
+        0,
+    );
+    let tex = lettering("PRISM", 500, 250, INK, WHITE, Some([40, 90, 180, 255]));
+    let floor = floor("floor", 0.0, 5.0, 1, 5.0);
+    let ftex = checker(8, 16, [235, 235, 235, 255], [150, 60, 40, 255]);
+    let glass = Glass {
+        name: "prism".into(),
+        primitive: equilateral_prism(1.2, 2.4, 0.25, 1.5, 1.0),
+    };
+    let cam = Camera::look_at(
+        DVec3::new(0.7, 1.5, 4.6),
+        DVec3::new(0.0, 0.9, 0.0),
+        DVec3::Y,
+        45f64.to_radians(),
+    );
+    scene("prism", cam, vec![card, floor], vec![tex, ftex], vec![glass])
 }
 
 #[cfg(test)]

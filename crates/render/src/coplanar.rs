@@ -38,7 +38,7 @@ impl std::fmt::Display for Coplanar {
 
 /// A planar face: its plane (point, unit normal), two unit axes in it, and its outline in them.
 struct Face {
-    name: &'static str,
+    name: String,
     center: DVec3,
     normal: DVec3,
     axes: [DVec3; 2],
@@ -49,24 +49,39 @@ struct Face {
 enum Outline {
     /// A rectangle of these half extents along the axes.
     Rectangle([f64; 2]),
+    /// A convex polygon: its corners in order.
+    Polygon(Vec<[f64; 2]>),
     /// A disc of this radius.
     Disc(f64),
 }
 
 /// Whether a triangle in a face's plane (its vertices in the face's coordinates) overlaps the
-/// outline by more than `tol`: separating axes for a rectangle (its two axes and the triangle's
-/// edge normals), the distance from the centre to the triangle for a disc.
+/// outline by more than `tol`: separating axes for a rectangle or a convex polygon (its edges'
+/// normals and the triangle's), the distance from the centre to the triangle for a disc.
 fn overlaps(outline: &Outline, t: [[f64; 2]; 3], tol: f64) -> bool {
     let sub = |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]];
     let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
-    match *outline {
+    let edge_normals = |pts: &[[f64; 2]]| -> Vec<[f64; 2]> {
+        (0..pts.len())
+            .map(|k| {
+                let e = sub(pts[(k + 1) % pts.len()], pts[k]);
+                [-e[1], e[0]]
+            })
+            .collect()
+    };
+    let rectangle;
+    let corners: &[[f64; 2]] = match outline {
         Outline::Rectangle(h) => {
-            let corners = [[h[0], h[1]], [-h[0], h[1]], [-h[0], -h[1]], [h[0], -h[1]]];
-            let mut axes = vec![[1.0, 0.0], [0.0, 1.0]];
-            for k in 0..3 {
-                let e = sub(t[(k + 1) % 3], t[k]);
-                axes.push([-e[1], e[0]]);
-            }
+            rectangle = [[h[0], h[1]], [-h[0], h[1]], [-h[0], -h[1]], [h[0], -h[1]]];
+            &rectangle
+        }
+        Outline::Polygon(p) => p,
+        Outline::Disc(_) => &[],
+    };
+    match *outline {
+        Outline::Rectangle(_) | Outline::Polygon(_) => {
+            let mut axes = edge_normals(corners);
+            axes.extend(edge_normals(&t));
             axes.iter().all(|&a| {
                 let len = dot(a, a).sqrt();
                 if !(len > 0.0) {
@@ -77,7 +92,7 @@ fn overlaps(outline: &Outline, t: [[f64; 2]; 3], tol: f64) -> bool {
                         .map(|p| dot(*p, a) / len)
                         .fold((f64::MAX, f64::MIN), |(lo, hi), x| (lo.min(x), hi.max(x)))
                 };
-                let (a0, a1) = span(&corners);
+                let (a0, a1) = span(corners);
                 let (b0, b1) = span(&t);
                 a1.min(b1) - a0.max(b0) > tol
             })
@@ -122,7 +137,7 @@ fn faces(p: &Primitive) -> (Vec<Face>, f64) {
                     let plane = c.face(f);
                     let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
                     Face {
-                        name: vitreous_core::f64::cuboid::FACE_NAMES[f as usize],
+                        name: vitreous_core::f64::cuboid::FACE_NAMES[f as usize].to_string(),
                         center: plane.point,
                         normal: plane.normal,
                         axes: [c.axes[a], c.axes[b]],
@@ -135,8 +150,8 @@ fn faces(p: &Primitive) -> (Vec<Face>, f64) {
         Primitive::Cylinder(c) => {
             let u = c.axis.any_orthonormal_vector();
             let v = c.axis.cross(u);
-            let cap = |name, center, radius| Face {
-                name,
+            let cap = |name: &str, center, radius| Face {
+                name: name.to_string(),
                 center,
                 normal: c.axis,
                 axes: [u, v],
@@ -154,6 +169,32 @@ fn faces(p: &Primitive) -> (Vec<Face>, f64) {
             (faces, (2.0 * c.radius).max(c.height))
         }
         Primitive::Sphere(_) => (Vec::new(), 0.0),
+        Primitive::Polyhedron(p) => {
+            let faces = p
+                .face_polygons()
+                .into_iter()
+                .enumerate()
+                .map(|(f, corners)| {
+                    let plane = p.face(f as u8);
+                    let center = corners.iter().sum::<DVec3>() / corners.len().max(1) as f64;
+                    let (u, v) = plane.normal.any_orthonormal_pair();
+                    Face {
+                        name: vitreous_core::f64::polyhedron::FACE_NAMES[f].to_string(),
+                        center,
+                        normal: plane.normal,
+                        axes: [u, v],
+                        outline: Outline::Polygon(
+                            corners
+                                .iter()
+                                .map(|c| [(*c - center).dot(u), (*c - center).dot(v)])
+                                .collect(),
+                        ),
+                    }
+                })
+                .collect();
+            let (lo, hi) = p.bounds();
+            (faces, (hi - lo).max_element())
+        }
     }
 }
 

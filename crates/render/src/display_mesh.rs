@@ -28,6 +28,20 @@ impl DisplayMesh {
         self.positions.len() as u32 - 1
     }
 
+    /// A convex polyhedron from its faces' corners (each face's in order counter-clockwise seen
+    /// from outside, [`vitreous_core::f64::Polyhedron::face_polygons`]): a fan per face, its
+    /// vertices its own with the face's normal.
+    pub fn polygons(faces: &[Vec<DVec3>], normals: &[DVec3]) -> Self {
+        let mut m = Self::default();
+        for (corners, n) in faces.iter().zip(normals) {
+            let k: Vec<u32> = corners.iter().map(|c| m.vertex(*c, *n)).collect();
+            for i in 1..k.len().saturating_sub(1) {
+                m.indices.extend([k[0], k[i], k[i + 1]]);
+            }
+        }
+        m
+    }
+
     /// A box of half extents `h` about the origin: four vertices a face, its normal flat.
     pub fn cuboid(h: [f64; 3]) -> Self {
         let mut m = Self::default();

@@ -530,7 +530,7 @@ fn parse_glass(node: &str, v: &Value, world: &DMat4, medium: f64) -> Result<Prim
         SceneError::node(
             node,
             &field("glass"),
-            "missing (cuboid, cylinder, sphere or slab)",
+            "missing (cuboid, cylinder, sphere, slab or polyhedron)",
         )
     })?;
     Ok(match kind {
@@ -569,11 +569,49 @@ fn parse_glass(node: &str, v: &Value, world: &DMat4, medium: f64) -> Result<Prim
             )
         }
         "sphere" => Primitive::Sphere(Sphere::new(t, num("radius")? * s, ior, medium).map_err(invalid)?),
+        "polyhedron" => {
+            let list = v.get("planes").and_then(Value::as_array).ok_or_else(|| {
+                SceneError::node(
+                    node,
+                    &field("planes"),
+                    "missing (an array of [px, py, pz, nx, ny, nz])",
+                )
+            })?;
+            let mut planes = Vec::with_capacity(list.len());
+            for (k, item) in list.iter().enumerate() {
+                let x: Vec<f64> = item
+                    .as_array()
+                    .filter(|a| a.len() == 6)
+                    .and_then(|a| a.iter().map(|x| x.as_f64().filter(|x| x.is_finite())).collect())
+                    .ok_or_else(|| {
+                        SceneError::node(
+                            node,
+                            &field(&format!("planes[{k}]")),
+                            "must be 6 finite numbers: a point, a normal",
+                        )
+                    })?;
+                let point = t + s * (axes[0] * x[0] + axes[1] * x[1] + axes[2] * x[2]);
+                let normal = axes[0] * x[3] + axes[1] * x[4] + axes[2] * x[5];
+                planes.push(vitreous_core::f64::Plane::new(point, normal).map_err(invalid)?);
+            }
+            Primitive::Polyhedron(
+                vitreous_core::f64::Polyhedron::new(&planes, ior, medium).map_err(|e| {
+                    SceneError::node(
+                        node,
+                        &field("planes"),
+                        format!(
+                            "{e} (4 to {} planes that bound a convex solid, each touching it in a face)",
+                            vitreous_core::f64::polyhedron::MAX_FACES
+                        ),
+                    )
+                })?,
+            )
+        }
         other => {
             return Err(SceneError::node(
                 node,
                 &field("glass"),
-                format!("{other:?} is not one of cuboid, cylinder, sphere, slab"),
+                format!("{other:?} is not one of cuboid, cylinder, sphere, slab, polyhedron"),
             ));
         }
     })

@@ -215,6 +215,44 @@ fn glass_node(p: &Primitive) -> GlassNode {
             thickness: 2.0 * s.radius,
             n: s.n_glass,
         },
+        Primitive::Polyhedron(p) => {
+            // About its inner point: each plane as its point nearest that point and its normal.
+            let c = p.center();
+            let planes: Vec<[f64; 6]> = p
+                .planes()
+                .iter()
+                .map(|pl| {
+                    let q = -pl.signed_distance(c) * pl.normal;
+                    [q.x, q.y, q.z, pl.normal.x, pl.normal.y, pl.normal.z]
+                })
+                .collect();
+            let faces: Vec<Vec<DVec3>> = p
+                .face_polygons()
+                .into_iter()
+                .map(|f| f.into_iter().map(|x| x - c).collect())
+                .collect();
+            let normals: Vec<DVec3> = p.planes().iter().map(|pl| pl.normal).collect();
+            // The smallest width: across each face, to the farthest corner behind it.
+            let corners = p.corners();
+            let thickness = p
+                .planes()
+                .iter()
+                .map(|pl| {
+                    corners
+                        .iter()
+                        .map(|k| -pl.signed_distance(k.point))
+                        .fold(0.0, f64::max)
+                })
+                .fold(f64::INFINITY, f64::min);
+            GlassNode {
+                translation: c.to_array(),
+                rotation: [0.0, 0.0, 0.0, 1.0],
+                extras: json!({ "glass": "polyhedron", "planes": planes, "ior": p.n_glass }),
+                mesh: DisplayMesh::polygons(&faces, &normals),
+                thickness,
+                n: p.n_glass,
+            }
+        }
     }
 }
 

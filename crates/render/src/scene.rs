@@ -1,6 +1,6 @@
 use glam::DVec3;
 use vitreous_core::FresnelModel;
-use vitreous_core::f64::{Cuboid, Cylinder, Sphere};
+use vitreous_core::f64::{Cuboid, Cylinder, Polyhedron, Sphere};
 
 /// An opened scene and what opening it decided, in words (for the user to be told).
 #[derive(Clone, Debug)]
@@ -191,6 +191,9 @@ pub struct Mesh {
 }
 
 /// The shape of a glass primitive, in world coordinates.
+///
+/// `Copy`: a polyhedron holds its planes in place (3 KB), so hot paths match on a reference.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Primitive {
     /// A box (also a parallel plate: a slab is a flat box).
@@ -199,6 +202,8 @@ pub enum Primitive {
     Cylinder(Cylinder),
     /// A ball.
     Sphere(Sphere),
+    /// A convex polyhedron (a prism, a gem).
+    Polyhedron(Polyhedron),
 }
 
 impl Primitive {
@@ -227,6 +232,10 @@ impl Primitive {
                 min: b.center - DVec3::splat(b.radius),
                 max: b.center + DVec3::splat(b.radius),
             },
+            Primitive::Polyhedron(p) => {
+                let (min, max) = p.bounds();
+                Bounds { min, max }
+            }
         }
     }
 
@@ -236,6 +245,7 @@ impl Primitive {
             Primitive::Cuboid(c) => c,
             Primitive::Cylinder(c) => c,
             Primitive::Sphere(s) => s,
+            Primitive::Polyhedron(p) => p,
         }
     }
 
@@ -245,6 +255,7 @@ impl Primitive {
             Primitive::Cuboid(c) => c.label(key),
             Primitive::Cylinder(c) => c.label(key),
             Primitive::Sphere(s) => s.label(key),
+            Primitive::Polyhedron(p) => p.label(key),
         }
     }
 
@@ -258,6 +269,7 @@ impl Primitive {
             Primitive::Cuboid(c) => c.classes(eye, opts),
             Primitive::Cylinder(c) => c.classes(eye, opts),
             Primitive::Sphere(s) => s.classes(eye, opts),
+            Primitive::Polyhedron(p) => p.classes(eye, opts),
         }
     }
 }
@@ -416,6 +428,7 @@ impl Scene {
                         .map(|_| ())
                 }
                 Primitive::Sphere(b) => Sphere::new(b.center, b.radius, b.n_glass, b.n_medium).map(|_| ()),
+                Primitive::Polyhedron(p) => Polyhedron::new(p.planes(), p.n_glass, p.n_medium).map(|_| ()),
             };
             if let Err(e) = checked {
                 return Err(SceneError::node(&g.name, "glass", e.to_string()));
@@ -425,6 +438,10 @@ impl Scene {
                 Primitive::Cuboid(c) => (c.center, 3f64.sqrt() * c.half.iter().copied().fold(0.0, f64::max)),
                 Primitive::Cylinder(c) => (c.base, c.height + c.radius),
                 Primitive::Sphere(b) => (b.center, b.radius),
+                Primitive::Polyhedron(p) => {
+                    let (lo, hi) = p.bounds();
+                    (p.center(), (hi - lo).length())
+                }
             };
             if !(at.abs().max_element() + reach <= MAX_COORDINATE) {
                 return Err(SceneError::node(

@@ -152,6 +152,7 @@ impl SceneBuilder {
                 Primitive::Cuboid(c) => c.n_medium = n,
                 Primitive::Cylinder(c) => c.n_medium = n,
                 Primitive::Sphere(s) => s.n_medium = n,
+                Primitive::Polyhedron(p) => p.n_medium = n,
             }
         }
         scene.validate()?;

@@ -312,6 +312,7 @@ fn oracle_of(p: &Primitive) -> vitreous_oracle::Glass {
         Primitive::Cuboid(c) => c.oracle(),
         Primitive::Cylinder(c) => c.oracle(),
         Primitive::Sphere(s) => s.oracle(),
+        Primitive::Polyhedron(q) => q.oracle(),
     }
 }
 
@@ -754,6 +755,7 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
                     Primitive::Cuboid(b) => b.solve(eye, *p, &c.key, &opts),
                     Primitive::Cylinder(b) => b.solve(eye, *p, &c.key, &opts),
                     Primitive::Sphere(b) => b.solve(eye, *p, &c.key, &opts),
+                    Primitive::Polyhedron(b) => b.solve(eye, *p, &c.key, &opts),
                 };
                 let ok = s.is_solved() && s.images <= 1 && prepare::on_side(&scene, c, *p);
                 answers.push(ok.then_some(s.virtual_vertex));
@@ -837,6 +839,7 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
                     Primitive::Cuboid(b) => b.extended(&c.key),
                     Primitive::Cylinder(b) => b.extended(&c.key),
                     Primitive::Sphere(b) => b.extended(&c.key),
+                    Primitive::Polyhedron(b) => b.extended(&c.key),
                 }
                 .unwrap();
                 let steps = vitreous_oracle::convert::steps(&c.key);

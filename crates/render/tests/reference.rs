@@ -27,6 +27,7 @@ fn glass_of_index_one_vanishes() {
                 Primitive::Cuboid(c) => c.n_glass = 1.0,
                 Primitive::Cylinder(c) => c.n_glass = 1.0,
                 Primitive::Sphere(s) => s.n_glass = 1.0,
+                Primitive::Polyhedron(q) => q.n_glass = 1.0,
             }
         }
         let mut without = with.clone();
@@ -84,6 +85,7 @@ fn oracle_of(p: &Primitive) -> vitreous_oracle::Glass {
         Primitive::Cuboid(c) => c.oracle(),
         Primitive::Cylinder(c) => c.oracle(),
         Primitive::Sphere(s) => s.oracle(),
+        Primitive::Polyhedron(q) => q.oracle(),
     }
 }
 

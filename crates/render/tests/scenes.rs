@@ -70,6 +70,15 @@ fn builtin_scenes_round_trip_through_gltf() {
                     assert_eq!(x.n_glass, y.n_glass, "{name}");
                     assert_eq!(x.n_medium, y.n_medium, "{name}");
                 }
+                (Primitive::Polyhedron(x), Primitive::Polyhedron(y)) => {
+                    assert_eq!(x.faces(), y.faces(), "{name}");
+                    for (p, q) in x.planes().iter().zip(y.planes()) {
+                        assert!(p.normal.cross(q.normal).length() < 4.8e-7, "{name} normal");
+                        assert!(p.signed_distance(q.point).abs() < 4.8e-7, "{name} plane");
+                    }
+                    assert_eq!(x.n_glass, y.n_glass, "{name}");
+                    assert_eq!(x.n_medium, y.n_medium, "{name}");
+                }
                 _ => panic!("{name}: the primitive changed kind"),
             }
         }

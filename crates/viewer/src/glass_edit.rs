@@ -1,7 +1,7 @@
 //! The side panel's edits of a glass primitive: its index and its dimensions, applied through the
 //! core's constructors (which refuse what is not glass: an index of 0, a wall thicker than the
 //! radius).
-use vitreous_core::f64::{Cuboid, Cylinder, Sphere, Wall};
+use vitreous_core::f64::{Cuboid, Cylinder, Plane, Polyhedron, Sphere, Wall};
 use vitreous_render::Primitive;
 
 /// The index presets: name and value.
@@ -41,6 +41,10 @@ impl Edit {
                 ior: s.n_glass,
                 dims: [s.radius, 0.0, 0.0, 0.0],
             },
+            Primitive::Polyhedron(q) => Self {
+                ior: q.n_glass,
+                dims: [size_of(q), 0.0, 0.0, 0.0],
+            },
         }
     }
 
@@ -51,6 +55,7 @@ impl Edit {
             Primitive::Cylinder(c) if c.wall.is_some() => &["height", "radius", "wall", "bottom"],
             Primitive::Cylinder(_) => &["height", "radius"],
             Primitive::Sphere(_) => &["radius"],
+            Primitive::Polyhedron(_) => &["size (bounds' diagonal)"],
         }
     }
 
@@ -70,8 +75,27 @@ impl Edit {
                 Cylinder::new(c.base, c.axis, d[0], d[1], wall, self.ior, c.n_medium).map(Primitive::Cylinder)
             }
             Primitive::Sphere(s) => Sphere::new(s.center, d[0], self.ior, s.n_medium).map(Primitive::Sphere),
+            Primitive::Polyhedron(q) => {
+                // Scaled about its inner point to the size asked for.
+                let (c, k) = (q.center(), d[0] / size_of(q));
+                let planes: Vec<Plane> = q
+                    .planes()
+                    .iter()
+                    .map(|pl| Plane {
+                        point: c + k * (pl.point - c),
+                        normal: pl.normal,
+                    })
+                    .collect();
+                Polyhedron::new(&planes, self.ior, q.n_medium).map(Primitive::Polyhedron)
+            }
         }
     }
+}
+
+/// A polyhedron's size: its bounds' diagonal.
+fn size_of(q: &Polyhedron) -> f64 {
+    let (lo, hi) = q.bounds();
+    (hi - lo).length()
 }
 
 #[cfg(test)]

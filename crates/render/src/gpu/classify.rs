@@ -26,6 +26,9 @@ pub fn code(key: &ClassKey) -> Option<usize> {
     let mut c = 0usize;
     let mut p = 1usize;
     for (face, i) in key.events() {
+        if face as usize >= GPU_FACES {
+            return None;
+        }
         c += (2 * face as usize + usize::from(i == Interaction::Reflect) + 1) * p;
         p *= 13;
     }
@@ -48,6 +51,10 @@ struct Params {
     _pad1: u32,
 }
 
+/// The most faces of a polyhedron the GPU classifies: a class's code has a base-13 digit per
+/// event, `2 face + reflect + 1`, for faces 0 to 5 (a box's six, a prism's five).
+pub const GPU_FACES: usize = 6;
+
 /// One primitive as `glass_lib.wgsl` reads it (relative to the eye).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -59,6 +66,8 @@ pub struct PrimU {
     axis2: [f32; 4],
     shape: [u32; 4],
     index: [f32; 4],
+    /// A polyhedron's face planes: the outward normal and `n . x` on the plane, relative to the eye.
+    planes: [[f32; 4]; GPU_FACES],
 }
 
 /// A primitive for the shaders, relative to the eye.
@@ -73,6 +82,7 @@ pub fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
             axis2: v4(c.axes[2]),
             shape: [0, 0, 0, 0],
             index: [c.n_glass as f32, c.n_medium as f32, 0.0, 0.0],
+            planes: [[0.0; 4]; GPU_FACES],
         },
         Primitive::Cylinder(c) => PrimU {
             center: v4(c.base - eye),
@@ -87,6 +97,7 @@ pub fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
             axis2: [0.0; 4],
             shape: [1, u32::from(c.wall.is_some()), 0, 0],
             index: [c.n_glass as f32, c.n_medium as f32, 0.0, 0.0],
+            planes: [[0.0; 4]; GPU_FACES],
         },
         Primitive::Sphere(b) => PrimU {
             center: v4(b.center - eye),
@@ -96,27 +107,56 @@ pub fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
             axis2: [0.0; 4],
             shape: [2, 0, 0, 0],
             index: [b.n_glass as f32, b.n_medium as f32, 0.0, 0.0],
+            planes: [[0.0; 4]; GPU_FACES],
         },
+        Primitive::Polyhedron(q) => {
+            let mut planes = [[0.0; 4]; GPU_FACES];
+            for (out, pl) in planes.iter_mut().zip(q.planes()) {
+                let n = pl.normal;
+                *out = [
+                    n.x as f32,
+                    n.y as f32,
+                    n.z as f32,
+                    (-pl.signed_distance(eye)) as f32,
+                ];
+            }
+            PrimU {
+                center: v4(q.center() - eye),
+                size: [0.0; 4],
+                axis0: [0.0; 4],
+                axis1: [0.0; 4],
+                axis2: [0.0; 4],
+                shape: [3, q.faces().min(GPU_FACES) as u32, 0, 0],
+                index: [q.n_glass as f32, q.n_medium as f32, 0.0, 0.0],
+                planes,
+            }
+        }
     }
 }
 
-/// Which kinds of primitive there are: box, cylinder, ball.
-pub fn kinds(prims: &[Primitive]) -> [bool; 3] {
-    let mut k = [false; 3];
+/// Which kinds of primitive there are: box, cylinder, ball, polyhedron.
+pub fn kinds(prims: &[Primitive]) -> [bool; 4] {
+    let mut k = [false; 4];
     for p in prims {
         k[match p {
             Primitive::Cuboid(_) => 0,
             Primitive::Cylinder(_) => 1,
             Primitive::Sphere(_) => 2,
+            Primitive::Polyhedron(_) => 3,
         }] = true;
     }
     k
 }
 
 /// The override constants of `glass_lib.wgsl` for these primitives.
-pub fn kind_constants(prims: &[Primitive]) -> [(&'static str, f64); 3] {
-    let [b, c, s] = kinds(prims).map(|x| if x { 1.0 } else { 0.0 });
-    [("HAS_BOX", b), ("HAS_CYLINDER", c), ("HAS_BALL", s)]
+pub fn kind_constants(prims: &[Primitive]) -> [(&'static str, f64); 4] {
+    let [b, c, s, p] = kinds(prims).map(|x| if x { 1.0 } else { 0.0 });
+    [
+        ("HAS_BOX", b),
+        ("HAS_CYLINDER", c),
+        ("HAS_BALL", s),
+        ("HAS_POLYHEDRON", p),
+    ]
 }
 
 /// The classifier's pipeline, a variant for the kinds of primitive and the Fresnel model.
@@ -135,19 +175,20 @@ impl GlassClassifier {
             FresnelModel::Schlick => 1,
             FresnelModel::Off => 2,
         };
-        let [b, c, s] = kind_constants(prims);
+        let [b, c, s, q] = kind_constants(prims);
         // Convex glass only (no hollow cylinder): the tree is a chain, followed without a stack.
         let chain = prims.iter().all(super::prepare::is_solid);
         let constants = [
             b,
             c,
             s,
+            q,
             ("FRESNEL", model as f64),
             ("CHAIN", if chain { 1.0 } else { 0.0 }),
             ("SEVERAL", if prims.len() > 1 { 1.0 } else { 0.0 }),
             ("DEEP_SLOTS", DEEP_SLOTS as f64),
         ];
-        let kinds: Vec<&str> = ["box", "cylinder", "ball"]
+        let kinds: Vec<&str> = ["box", "cylinder", "ball", "polyhedron"]
             .into_iter()
             .enumerate()
             .filter(|(k, _)| has(*k))

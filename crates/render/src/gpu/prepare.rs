@@ -191,10 +191,11 @@ pub const MAX_DEEP: usize = 32;
 /// (2: as much as two rays of the 160 x 120 grid carry in full, 1/9600 of the image).
 pub const DEEP_LIGHT: f64 = 2.0;
 
-/// The classes of a box deeper than the listing (5 to 8 events) that carry light to the eye: a
-/// plate's side faces show light totally reflected between its faces several times. Found by the
-/// exact classification of a 160 x 120 grid of eye rays; kept, the brightest first, where they
-/// carry [`DEEP_LIGHT`], leave the glass and are a parallel stack (which the GPU solves). Their id
+/// The classes of a box or a polyhedron deeper than the listing (5 to 8 events) that carry light
+/// to the eye: a plate's side faces show light totally reflected between its faces several times,
+/// a prism's faces light trapped by total reflection. Found by the exact classification of a
+/// 160 x 120 grid of eye rays; kept, the brightest first, where they carry [`DEEP_LIGHT`] and
+/// leave the glass, and for a box where they are a parallel stack (which the GPU solves). Their id
 /// is the reference tracer's for paths beyond its listing, [`crate::classmap::OTHER`].
 pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
     use vitreous_core::f64::glass::{ClassifyLimits, classify};
@@ -207,15 +208,20 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
     let (gw, gh) = (160u32, 120u32);
     let mut out: Vec<KeptClass> = Vec::new();
     for (pi, g) in scene.glass.iter().enumerate() {
-        let Primitive::Cuboid(cube) = g.primitive else {
-            continue;
+        // A box's deep classes are parallel stacks (the GPU solves them); a polyhedron's are
+        // chains of its faces, solved on the CPU.
+        let stacks_only = match g.primitive {
+            Primitive::Cuboid(_) => true,
+            Primitive::Polyhedron(_) => false,
+            _ => continue,
         };
+        let prim = g.primitive;
         let found: Vec<Vec<(ClassKey, f64)>> = crate::par::map_range(gh as usize, |j| {
             let j = j as u32;
             let mut keys: Vec<(ClassKey, f64)> = Vec::new();
             for i in 0..gw {
                 let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, gw, gh);
-                let Ok(b) = classify(&cube, scene.camera.eye, d, &limits) else {
+                let Ok(b) = classify(prim.glass(), scene.camera.eye, d, &limits) else {
                     continue;
                 };
                 for br in b
@@ -253,7 +259,12 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
                 inside: false,
                 slot: None,
             };
-            if stack_path(scene, &class).is_some() {
+            let drawable = if stacks_only {
+                stack_path(scene, &class).is_some()
+            } else {
+                planar_path(scene, &class).is_some_and(|p| p.is_ok())
+            };
+            if drawable {
                 out.push(class);
             }
         }
@@ -528,8 +539,9 @@ pub fn virtual_vertex(
         .ok();
     }
     let toward = |v: DVec3| Some((v - eye).normalize()).filter(|t| t.is_finite());
-    let s = match (g.primitive, near) {
+    let s = match (&g.primitive, near) {
         (Primitive::Cuboid(c), _) => c.solve(eye, p, &class.key, opts),
+        (Primitive::Polyhedron(q), _) => q.solve(eye, p, &class.key, opts),
         (Primitive::Cylinder(c), Hint::Cold) => c.solve_toward(eye, p, &class.key, opts, None),
         (Primitive::Cylinder(c), Hint::Earlier(v) | Hint::EdgeEnd(v)) => {
             c.solve_toward(eye, p, &class.key, opts, toward(v))
@@ -553,15 +565,24 @@ pub fn on_side(scene: &Scene, class: &KeptClass, p: DVec3) -> bool {
     }
 }
 
-/// The unfolded parallel stack of a box's class, when it is one (the GPU solves those).
+/// The unfolded parallel stack of a box's or a polyhedron's class, when it is one (the GPU
+/// solves those).
 pub fn stack_path(scene: &Scene, class: &KeptClass) -> Option<vitreous_core::f64::Path> {
     let eye = scene.camera.eye;
-    let key = &class.key;
+    planar_path(scene, class)?.ok().filter(|p| {
+        let u = p.unfold(eye);
+        u.refractions > 0 && u.is_parallel() && StackClass::from_path(p, eye).is_some()
+    })
+}
+
+/// The planar path of a class of a box or a polyhedron (`None` for curved glass).
+fn planar_path(
+    scene: &Scene,
+    class: &KeptClass,
+) -> Option<Result<vitreous_core::f64::Path, vitreous_core::NoPath>> {
     match scene.glass.get(class.prim)?.primitive {
-        Primitive::Cuboid(c) => c.path(key).ok().filter(|p| {
-            let u = p.unfold(eye);
-            u.refractions > 0 && u.is_parallel() && StackClass::from_path(p, eye).is_some()
-        }),
+        Primitive::Cuboid(c) => Some(c.path(&class.key)),
+        Primitive::Polyhedron(q) => Some(q.path(&class.key)),
         _ => None,
     }
 }
@@ -772,10 +793,7 @@ fn traced_weights(
     let Some(g) = scene.glass.get(class.prim) else {
         return vec![Some(0.0); positions.len()];
     };
-    let path = match g.primitive {
-        Primitive::Cuboid(c) => c.path(&class.key).ok(),
-        _ => None,
-    };
+    let path = planar_path(scene, class).and_then(Result::ok);
     let stack = stack_path(scene, class).map(|p| p.unfold(eye));
     crate::par::flat_map_chunks(positions, 64, |_, chunk| {
         let mut last: Option<vitreous_core::f64::Solution> = None;
@@ -818,6 +836,7 @@ fn core_solve(
     match prim {
         Primitive::Cylinder(c) => c.solve_near(eye, p, key, opts, last),
         Primitive::Cuboid(c) => c.solve(eye, p, key, opts),
+        Primitive::Polyhedron(q) => q.solve(eye, p, key, opts),
         Primitive::Sphere(b) => b.solve(eye, p, key, opts),
     }
 }

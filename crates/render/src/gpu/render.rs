@@ -25,7 +25,7 @@ use super::prepare;
 use super::raster::Raster;
 use super::solve::{StackClass, StackSolver};
 use super::{Gpu, GpuError};
-use crate::scene::Scene;
+use crate::scene::{Primitive, Scene};
 
 /// Where the virtual vertices of the stack classes are solved.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -230,6 +230,20 @@ fn prepare(
              textures are 1 to {max_dim} wide and high",
             opts.width, opts.height
         )));
+    }
+    // A polyhedron's classes are coded by a digit per face event, for six faces at most.
+    for g in &scene.glass {
+        if let Primitive::Polyhedron(q) = g.primitive
+            && q.faces() > super::classify::GPU_FACES
+        {
+            return Err(GpuError::Limits(format!(
+                "glass {:?} is a polyhedron of {} faces; the GPU renderer classifies polyhedra of at most {} \
+                 (`vitreous trace` renders it)",
+                g.name,
+                q.faces(),
+                super::classify::GPU_FACES
+            )));
+        }
     }
     // More triangles than the tessellation may make are refused before any work.
     let triangles: usize = scene.meshes.iter().map(|m| m.indices.len()).sum();
@@ -502,8 +516,8 @@ fn left_out(scene: &Scene, max_events: usize) -> Vec<String> {
     let listing = vitreous_core::ClassOptions::default().max_events;
     let mut out = vec![if max_events > listing {
         format!(
-            "paths of more than {listing} events at a primitive's surfaces, except a box's up to \
-             {max_events} that carry light on a grid of exact rays"
+            "paths of more than {listing} events at a primitive's surfaces, except a box's or a \
+             polyhedron's up to {max_events} that carry light on a grid of exact rays"
         )
     } else {
         format!("paths of more than {max_events} events at a primitive's surfaces")

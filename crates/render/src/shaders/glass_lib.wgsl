@@ -1,10 +1,14 @@
 // The glass primitives as the GPU meets them (vitreous-core's `Glass::first_hit`, in f32): boxes,
-// cylinders solid or hollow, balls. Shared by `classify.wgsl` and `shoot.wgsl`, appended to each;
+// cylinders solid or hollow, balls, convex polyhedra of up to 6 faces. Shared by `classify.wgsl` and `shoot.wgsl`, appended to each;
 // the override constants compile out the kinds a scene lacks.
 
 override HAS_BOX: bool = true;
 override HAS_CYLINDER: bool = true;
 override HAS_BALL: bool = true;
+override HAS_POLYHEDRON: bool = true;
+
+// A polyhedron's faces in `Prim` (`classify::GPU_FACES`).
+const POLY_FACES: u32 = 6u;
 
 // One primitive, relative to the eye.
 struct Prim {
@@ -16,10 +20,13 @@ struct Prim {
     axis0: vec4<f32>,
     axis1: vec4<f32>,
     axis2: vec4<f32>,
-    // Kind (0 box, 1 cylinder, 2 ball), whether a cylinder is hollow.
+    // Kind (0 box, 1 cylinder, 2 ball, 3 polyhedron), whether a cylinder is hollow or a
+    // polyhedron's number of faces.
     shape: vec4<u32>,
     // The glass's index, the medium's.
     index: vec4<f32>,
+    // A polyhedron's face planes: outward normal, and n . x on the plane.
+    planes: array<vec4<f32>, POLY_FACES>,
 }
 
 const NO_SURFACE: u32 = 255u;
@@ -255,9 +262,66 @@ fn ball_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
     return h;
 }
 
+// The first face of a convex polyhedron met by o + t d, t > 0, leaving face `from_face`: the
+// interval inside every face's half-space, [t_in, t_out]; from outside the face that sets t_in,
+// from inside (or the face left, inward) the one that sets t_out. The face left counts at t = 0.
+// A ray within 64 ulp of an edge still meets the solid (t_in <= t_out + 64 eps |t_out|).
+fn poly_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
+    var t_in = -3.4e38;
+    var t_out = 3.4e38;
+    var f_in = NO_SURFACE;
+    var f_out = NO_SURFACE;
+    var n_in = vec3<f32>(0.0);
+    var n_out = vec3<f32>(0.0);
+    var h = no_hit();
+    for (var f = 0u; f < POLY_FACES; f++) {
+        let pl = p.planes[f];
+        if f >= p.shape.y {
+            break;
+        }
+        let den = dot(d, pl.xyz);
+        var num = pl.w - dot(o, pl.xyz);
+        if f == from_face {
+            num = 0.0;
+        }
+        if den == 0.0 {
+            if num < 0.0 {
+                return h;
+            }
+            continue;
+        }
+        let t = num / den;
+        if den < 0.0 {
+            if t > t_in {
+                t_in = t;
+                f_in = f;
+                n_in = pl.xyz;
+            }
+        } else if t < t_out {
+            t_out = t;
+            f_out = f;
+            n_out = pl.xyz;
+        }
+    }
+    if t_in > t_out + 64.0 * EPS * abs(t_out) {
+        return h;
+    }
+    if t_in > 0.0 && f_in != from_face {
+        h.t = t_in;
+        h.face = f_in;
+        h.normal = n_in;
+    } else if t_out > 0.0 && t_out < 3.4e38 && f_out != from_face {
+        h.t = t_out;
+        h.face = f_out;
+        h.normal = n_out;
+    }
+    return h;
+}
+
 fn first_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
     if HAS_BOX && p.shape.x == 0u { return box_hit(p, o, d, from_face); }
     if HAS_CYLINDER && p.shape.x == 1u { return cylinder_hit(p, o, d, from_face); }
     if HAS_BALL && p.shape.x == 2u { return ball_hit(p, o, d, from_face); }
+    if HAS_POLYHEDRON && p.shape.x == 3u { return poly_hit(p, o, d, from_face); }
     return no_hit();
 }
