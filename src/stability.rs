@@ -899,6 +899,43 @@ pub fn cases() -> Vec<Case> {
             6e-15
         ), // worst 1.1e-15
         case!("mirror_reflection", "mirror", true, build_mirror, 5e-15), // worst 9.2e-16
+        // Measured 2026-12-17 (seed 2018).
+        case!(
+            "polyhedron_random",
+            "polyhedron",
+            true,
+            build_polyhedron_random,
+            8e-14
+        ), // worst 1.5e-14
+        case!(
+            "gem_24_facets_ior_2_42",
+            "polyhedron",
+            true,
+            build_gem_ior_2_42,
+            2e-14
+        ), // worst 3.3e-15
+        case!(
+            "prism_minimum_deviation",
+            "polyhedron",
+            true,
+            build_prism_minimum_deviation,
+            3e-15
+        ), // worst 5.1e-16
+        case!(
+            "polyhedron_grazing_89_9_deg",
+            "polyhedron",
+            false,
+            build_polyhedron_grazing,
+            F64_BOUND
+        ), // no instance held to it (every one amplified)
+        // Rays within 1e-6 of a corner: below the f32 twin's resolution of the scene.
+        case!(
+            "polyhedron_rays_at_its_corners",
+            "polyhedron",
+            false,
+            build_polyhedron_corners,
+            4e-14
+        ), // worst 6.6e-15
         case!("cube_random", "cuboid", true, build_cube_random, 6e-14), // worst 1.1e-14
         case!("cube_ior_1_0", "cuboid", true, build_cube_ior_1_0, 2e-15), // worst 3.1e-16
         case!("cube_ior_1_33_water", "cuboid", true, build_cube_ior_1_33, 7e-15), // worst 1.2e-15

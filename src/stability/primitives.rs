@@ -4,7 +4,7 @@
 //! check follows the solved eye ray through the primitive with the oracle (on the finite glass, or
 //! where the ray leaves it within rounding of an edge, on the surfaces the solver extends, which
 //! the row counts).
-use vitreous_core::f64::{Cuboid, Cylinder, Solution, Sphere, Vec3, Wall};
+use vitreous_core::f64::{Cuboid, Cylinder, Plane, Polyhedron, Solution, Sphere, Vec3, Wall};
 use vitreous_core::{ClassKey, ClassOptions, ClassSet, FresnelModel, Interaction, SolveOptions};
 use vitreous_oracle::convert::{key as key_of, steps};
 use vitreous_oracle::{Extended, Fresnel, Judged, Model, Oracle, branches, judge};
@@ -12,8 +12,11 @@ use vitreous_oracle::{Extended, Fresnel, Judged, Model, Oracle, branches, judge}
 use super::{Expect, Instance, Rng};
 
 /// A glass primitive of the table.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
 pub enum Prim {
+    /// A convex polyhedron.
+    Polyhedron(Polyhedron),
     /// A box.
     Cuboid(Cuboid),
     /// A cylinder, solid or hollow.
@@ -26,6 +29,7 @@ impl Prim {
     /// Solves in f64.
     pub fn solve(&self, key: &ClassKey, eye: Vec3, point: Vec3, opts: &SolveOptions) -> Solution {
         match self {
+            Prim::Polyhedron(q) => q.solve(eye, point, key, opts),
             Prim::Cuboid(c) => c.solve(eye, point, key, opts),
             Prim::Cylinder(c) => c.solve(eye, point, key, opts),
             Prim::Sphere(s) => s.solve(eye, point, key, opts),
@@ -68,6 +72,10 @@ impl Prim {
             })
         }
         match self {
+            Prim::Polyhedron(q) => {
+                let g = vitreous_core::twin::polyhedron(q, origin).ok()?;
+                finish(&g, g.solve(e32, p32, key, opts), key, origin, p32, d64)
+            }
             Prim::Cuboid(c) => {
                 let g = vitreous_core::twin::cuboid(c, origin).ok()?;
                 finish(&g, g.solve(e32, p32, key, opts), key, origin, p32, d64)
@@ -114,6 +122,7 @@ impl Prim {
     /// The oracle's glass.
     pub fn oracle(&self) -> vitreous_oracle::Glass {
         match self {
+            Prim::Polyhedron(q) => q.oracle(),
             Prim::Cuboid(c) => c.oracle(),
             Prim::Cylinder(c) => c.oracle(),
             Prim::Sphere(s) => s.oracle(),
@@ -123,6 +132,7 @@ impl Prim {
     /// Where the solver answers a class (see [`Extended`]).
     pub fn extended(&self, key: &ClassKey) -> Option<Model> {
         match self {
+            Prim::Polyhedron(q) => q.extended(key),
             Prim::Cuboid(c) => c.extended(key),
             Prim::Cylinder(c) => c.extended(key),
             Prim::Sphere(s) => s.extended(key),
@@ -132,6 +142,10 @@ impl Prim {
     /// The primitive's size (the f32 deviation's scale where the path is shorter).
     pub fn size(&self) -> f64 {
         match self {
+            Prim::Polyhedron(q) => {
+                let (lo, hi) = q.bounds();
+                (hi - lo).max_element()
+            }
             Prim::Cuboid(c) => 2.0 * c.half.iter().fold(0.0f64, |a, &h| a.max(h)),
             Prim::Cylinder(c) => c.radius.max(c.height),
             Prim::Sphere(s) => s.radius,
@@ -145,6 +159,7 @@ impl Prim {
             ..ClassOptions::default()
         };
         match self {
+            Prim::Polyhedron(q) => q.classes(eye, &opts).ok(),
             Prim::Cuboid(c) => c.classes(eye, &opts).ok(),
             Prim::Cylinder(c) => c.classes(eye, &opts).ok(),
             Prim::Sphere(s) => s.classes(eye, &opts).ok(),
@@ -347,6 +362,125 @@ pub(super) fn build_cube_no_solution(rng: &Rng) -> Vec<Instance> {
             Instance::primitive(Prim::Cuboid(c), key, eye, point, Expect::NoPath)
         })
         .collect()
+}
+
+/// A random convex polyhedron: a random box cut by `cuts` random planes, each at a random depth
+/// below the solid's extent in its direction (a cut that would leave nothing is skipped).
+fn random_polyhedron(rng: &Rng, n: f64, cuts: usize) -> Polyhedron {
+    let c = random_cube(rng, n);
+    let planes: Vec<Plane> = (0..6).map(|f| c.face(f)).collect();
+    let mut q = Polyhedron::new(&planes, n, 1.0).expect("a box is a polyhedron");
+    for _ in 0..cuts {
+        let dir = rng.unit_vector();
+        let reach = q
+            .corners()
+            .iter()
+            .map(|k| (k.point - q.center()).dot(dir))
+            .fold(f64::MIN, f64::max);
+        let plane = Plane::new(q.center() + rng.range(0.3, 0.95) * reach * dir, dir).expect("a plane");
+        if let Ok(next) = q.cut(plane) {
+            q = next;
+        }
+    }
+    q
+}
+
+fn polyhedra(rng: &Rng, n: impl Fn(&Rng) -> f64, cuts: usize) -> Vec<Instance> {
+    let mut out = Vec::new();
+    for _ in 0..40 {
+        let q = random_polyhedron(rng, n(rng), cuts);
+        let (lo, hi) = q.bounds();
+        let r = 0.5 * (hi - lo).length();
+        let eye = q.center() + rng.unit_vector() * r * rng.range(2.0, 20.0);
+        if q.oracle().contains(eye) {
+            continue;
+        }
+        let dirs = aims(rng, eye, q.center(), 0.6 * r, 8);
+        from_rays(rng, Prim::Polyhedron(q), eye, &dirs, false, &mut out);
+    }
+    out
+}
+
+pub(super) fn build_polyhedron_random(rng: &Rng) -> Vec<Instance> {
+    polyhedra(rng, |r| r.range(1.05, 3.0), 6)
+}
+
+/// A gem: a box cut by 24 planes, diamond's index (2.42): total reflections inside.
+pub(super) fn build_gem_ior_2_42(rng: &Rng) -> Vec<Instance> {
+    let mut v = polyhedra(rng, |_| 2.42, 24);
+    v.retain(|i| i.key().is_some_and(|k| k.len() >= 3));
+    v
+}
+
+/// An equilateral prism (n = 1.5) near its minimum deviation: eye rays within a few hundredths
+/// of a radian of the symmetric angle of incidence, `sin i = n sin 30`, on one side face, from
+/// 1 to 100 prism sizes away; the instances of the two refractions through the side faces
+/// (f2 > f1), the point on the traced ray beyond the other face.
+pub(super) fn build_prism_minimum_deviation(rng: &Rng) -> Vec<Instance> {
+    let s = 3f64.sqrt() / 2.0;
+    let planes = [
+        Plane::new(Vec3::ZERO, -Vec3::Y),
+        Plane::new(Vec3::new(0.5, 0.0, 0.0), Vec3::new(s, 0.5, 0.0)),
+        Plane::new(Vec3::new(-0.5, 0.0, 0.0), Vec3::new(-s, 0.5, 0.0)),
+        Plane::new(Vec3::new(0.0, 0.0, 1.0), Vec3::Z),
+        Plane::new(Vec3::new(0.0, 0.0, -1.0), -Vec3::Z),
+    ]
+    .map(|p| p.expect("a plane"));
+    let prism = Polyhedron::new(&planes, 1.5, 1.0).expect("a prism");
+    let tilt = 0.75f64.asin() - std::f64::consts::FRAC_PI_6;
+    let key = ClassKey::from_events(&[(2, Interaction::Refract), (1, Interaction::Refract)]).unwrap();
+    let mut out = Vec::new();
+    for _ in 0..60 {
+        let a = tilt + rng.range(-0.03, 0.03);
+        let d_in = Vec3::new(a.cos(), a.sin(), rng.range(-0.02, 0.02)).normalize();
+        let y = rng.range(0.2, 0.5);
+        let entry = Vec3::new(-0.5 + y / (2.0 * s), y, rng.range(-0.5, 0.5));
+        let eye = entry - rng.log_range(1.0, 100.0) * d_in;
+        from_rays(rng, Prim::Polyhedron(prism), eye, &[d_in], false, &mut out);
+    }
+    out.retain(|i| i.key() == Some(key));
+    out
+}
+
+/// Rays at 89.9 degrees to a face of a random polyhedron.
+pub(super) fn build_polyhedron_grazing(rng: &Rng) -> Vec<Instance> {
+    let mut out = Vec::new();
+    for _ in 0..40 {
+        let q = random_polyhedron(rng, rng.range(1.1, 2.5), 6);
+        let polys = q.face_polygons();
+        let f = (rng.next_u64() as usize) % polys.len();
+        let mid = polys[f].iter().sum::<Vec3>() / polys[f].len() as f64;
+        let face = q.face(f as u8);
+        let (u, _) = face.normal.any_orthonormal_pair();
+        let angle = 89.9f64.to_radians();
+        let d = (-face.normal * angle.cos() + u * angle.sin()).normalize();
+        let (lo, hi) = q.bounds();
+        let eye = mid - 10.0 * (hi - lo).length() * d;
+        from_rays(rng, Prim::Polyhedron(q), eye, &[d], false, &mut out);
+    }
+    out
+}
+
+/// Eye rays aimed within 1e-6 of the polyhedron's size at its corners.
+pub(super) fn build_polyhedron_corners(rng: &Rng) -> Vec<Instance> {
+    let mut out = Vec::new();
+    for _ in 0..40 {
+        let q = random_polyhedron(rng, rng.range(1.1, 2.5), 6);
+        let (lo, hi) = q.bounds();
+        let size = (hi - lo).length();
+        let eye = q.center() + rng.unit_vector() * size * rng.range(2.0, 10.0);
+        if q.oracle().contains(eye) {
+            continue;
+        }
+        let dirs: Vec<Vec3> = q
+            .corners()
+            .iter()
+            .take(8)
+            .map(|k| (k.point + 1e-6 * size * rng.unit_vector() - eye).normalize())
+            .collect();
+        from_rays(rng, Prim::Polyhedron(q), eye, &dirs, false, &mut out);
+    }
+    out
 }
 
 fn random_cylinder(rng: &Rng, n: f64, hollow: bool) -> Cylinder {

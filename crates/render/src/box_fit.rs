@@ -1,7 +1,7 @@
-//! A glTF mesh whose material is transmissive becomes glass when it is a box: its faces lie in
+//! A glTF mesh whose material is transmissive becomes a cuboid when it is a box: its faces lie in
 //! three pairs of parallel planes, at right angles, and every vertex is a corner of the box they
-//! bound. Glass of any other convex polyhedron is not built yet (the mesh is then drawn opaque and
-//! the loader says so).
+//! bound. Any other closed convex mesh becomes a polyhedron
+//! ([`vitreous_core::f64::Polyhedron::from_mesh`]).
 use glam::DVec3;
 
 /// A box fitted to a mesh: its centre, its unit axes (orthogonal) and its half extents.

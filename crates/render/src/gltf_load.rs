@@ -3,14 +3,19 @@ use std::path::Path;
 use glam::{DMat4, DVec3};
 use gltf::accessor::{DataType, Dimensions};
 use serde_json::Value;
-use vitreous_core::FresnelModel;
-use vitreous_core::f64::{Cuboid, Cylinder, Sphere, Wall};
+use vitreous_core::f64::{Cuboid, Cylinder, Polyhedron, Sphere, Wall};
+use vitreous_core::{FresnelModel, MeshError};
 
 use crate::SceneError;
 use crate::gltf_check::{Wanted, check};
 use crate::scene::{Camera, Glass, Loaded, Mesh, Primitive, Scene, Texture};
 
 /// Loads a glTF 2.0 scene (`.gltf` with its buffers and textures, or `.glb`), as [`load_noted`]
+/// How far a transmissive mesh may be from a polyhedron, relative to its size: vertices welded
+/// within it, triangles merged into one face where their normals agree within it (rad) and their
+/// planes within it; glTF's f32 positions are good to about 1e-7.
+const POLYHEDRON_TOLERANCE: f64 = 1e-6;
+
 /// does, without its notes.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
     load_noted(path).map(|l| l.scene)
@@ -21,8 +26,8 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// The camera is the first perspective camera of the default scene; a scene with none is framed
 /// as glTF viewers do ([`Camera::framing`] of its bounds), and [`Loaded::framed`] says so. A mesh
 /// whose material is transmissive (`KHR_materials_transmission` with a factor over 0) is glass
-/// where it is a box (its index `KHR_materials_ior`'s, else 1.5), and drawn opaque with a note
-/// otherwise. Other meshes are opaque and unlit: what the eye sees is the base-colour texture
+/// where it is a closed convex mesh of at most 64 flat faces (a box, else a polyhedron; its index
+/// `KHR_materials_ior`'s, else 1.5), and drawn opaque with a note saying why otherwise. Other meshes are opaque and unlit: what the eye sees is the base-colour texture
 /// times its factor. A node whose `extras` hold
 /// `{"vitreous": {"glass": ...}}` is a glass primitive (its own mesh is only for other viewers).
 /// Errors name the node and the field.
@@ -349,8 +354,8 @@ fn build(
                     )
                 })??;
                 // A transmissive material (KHR_materials_transmission, a factor over 0) makes
-                // glass of a box, its index the material's (KHR_materials_ior, else the
-                // extension's 1.5); any other shape is drawn opaque, with a note.
+                // glass of a closed convex mesh, its index the material's (KHR_materials_ior,
+                // else the extension's 1.5); any other shape is drawn opaque, with a note.
                 let material = prim.material();
                 let transmissive = material
                     .transmission()
@@ -361,19 +366,42 @@ fn build(
                     } else {
                         format!("node {nname:?}")
                     };
-                    match crate::box_fit::fit_box(&m.positions, &m.indices) {
-                        Ok(b) => {
-                            let ior = f64::from(material.ior().unwrap_or(1.5));
-                            let cube =
-                                Cuboid::new(b.center, b.axes, b.half, ior, medium_ior).map_err(|e| {
-                                    SceneError::node(&nname, "material", format!("its box as glass: {e}"))
-                                })?;
+                    let ior = f64::from(material.ior().unwrap_or(1.5));
+                    let as_glass = |e: vitreous_core::InvalidInput| {
+                        SceneError::node(&nname, "material", format!("its mesh as glass: {e}"))
+                    };
+                    // A box is the cuboid (the fast special case), any other closed convex mesh a
+                    // polyhedron; else the mesh is drawn as it is.
+                    let glass = match crate::box_fit::fit_box(&m.positions, &m.indices) {
+                        Ok(b) => Ok((
+                            Primitive::Cuboid(
+                                Cuboid::new(b.center, b.axes, b.half, ior, medium_ior).map_err(as_glass)?,
+                            ),
+                            "a box".to_string(),
+                        )),
+                        Err(_) => match Polyhedron::from_mesh(
+                            &m.positions,
+                            &m.indices,
+                            POLYHEDRON_TOLERANCE,
+                            ior,
+                            medium_ior,
+                        ) {
+                            Ok(q) => Ok((
+                                Primitive::Polyhedron(q),
+                                format!("a convex polyhedron of {} faces", q.faces()),
+                            )),
+                            Err(MeshError::Invalid(e)) => return Err(as_glass(e)),
+                            Err(why) => Err(why),
+                        },
+                    };
+                    match glass {
+                        Ok((primitive, shape)) => {
                             notes.push(format!(
-                                "{what}: a transmissive material on a box: glass, n = {ior}"
+                                "{what}: a transmissive material on {shape}: glass, n = {ior}"
                             ));
                             out.glass.push(Glass {
                                 name: nname.clone(),
-                                primitive: Primitive::Cuboid(cube),
+                                primitive,
                             });
                             // Its mesh is not drawn: nor is the texture read for it alone.
                             out.textures.truncate(textures_before);
@@ -385,9 +413,8 @@ fn build(
                             continue;
                         }
                         Err(why) => notes.push(format!(
-                            "{what}: a transmissive material, drawn opaque: the mesh is not a box ({why}); \
-                             glass from a material is a box for now, and `extras.vitreous` makes a \
-                             cuboid, cylinder or sphere"
+                            "{what}: a transmissive material, drawn opaque: the mesh is not a closed convex \
+                             polyhedron ({why}); `extras.vitreous` makes a cylinder or a sphere"
                         )),
                     }
                 }

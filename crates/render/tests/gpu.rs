@@ -254,6 +254,8 @@ const FIDELITY: &[(&str, f64, f64, f64)] = &[
     ("paperweight", 0.035, 0.087, 0.996),
     // 0.0198 0.0607 99.71 % (the cube lifted off the floor; 0.0331 0.1209 99.14 % before).
     ("display-case", 0.026, 0.079, 0.995),
+    // 0.0150 0.0299 99.74 % (measured 2026-12-17).
+    ("prism", 0.020, 0.039, 0.995),
 ];
 
 #[test]

@@ -376,9 +376,79 @@ fn a_transmissive_box_is_glass_without_extras() {
         loaded
             .notes
             .iter()
-            .any(|n| n.contains("transmissive material, drawn opaque: the mesh is not a box")),
+            .any(|n| n
+                .contains("transmissive material, drawn opaque: the mesh is not a closed convex polyhedron")),
         "{:?}",
         loaded.notes
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A polyhedron we wrote, its extras and its camera taken away: what a user's file with glass
+/// only in its materials is. It loads as the same polyhedron (from its closed display mesh), the
+/// camera framed, with notes saying both; traced from the same camera it is the same image.
+#[test]
+fn a_transmissive_convex_mesh_without_extras_or_camera_is_the_same_polyhedron() {
+    use vitreous_render::load_noted;
+    let dir = tmp("transmissive-prism");
+    let a = assets::builtin("prism").unwrap();
+    let path = save(&a, &dir).unwrap();
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    glass_node(&mut v).as_object_mut().unwrap().remove("extras");
+    for n in v["nodes"].as_array_mut().unwrap() {
+        n.as_object_mut().unwrap().remove("camera");
+    }
+    v.as_object_mut().unwrap().remove("cameras");
+    let bare = dir.join("materials-only.gltf");
+    std::fs::write(&bare, serde_json::to_string(&v).unwrap()).unwrap();
+    let loaded = load_noted(&bare).unwrap();
+    assert!(loaded.framed.is_some(), "no camera: framed");
+    assert!(
+        loaded
+            .notes
+            .iter()
+            .any(|n| n.contains("transmissive material on a convex polyhedron of 5 faces: glass, n = 1.5")),
+        "{:?}",
+        loaded.notes
+    );
+    let mut b = loaded.scene;
+    assert_eq!(b.glass.len(), 1);
+    assert_eq!(
+        b.meshes.len(),
+        a.meshes.len(),
+        "the glass's display mesh is not drawn"
+    );
+    let (Primitive::Polyhedron(x), Primitive::Polyhedron(y)) = (a.glass[0].primitive, b.glass[0].primitive)
+    else {
+        panic!("a polyhedron both times: {:?}", b.glass[0].primitive);
+    };
+    // The same planes, in another order.
+    assert_eq!(x.faces(), y.faces());
+    for p in x.planes() {
+        assert!(
+            y.planes()
+                .iter()
+                .any(|q| p.normal.dot(q.normal) > 1.0 - 1e-9 && q.signed_distance(p.point).abs() < 1e-6),
+            "{p:?} is none of {:?}",
+            y.planes()
+        );
+    }
+    // The same image from the builtin's camera.
+    b.camera = a.camera;
+    use vitreous_render::compare::{Rgba8, compare};
+    use vitreous_render::reference::{TraceOptions, Tracer};
+    let opts = TraceOptions {
+        width: 64,
+        height: 48,
+        progress: false,
+        ..TraceOptions::default()
+    };
+    let image = |s: &vitreous_render::Scene| Tracer::new(s, opts).unwrap().render().rgba8();
+    let c = compare(Rgba8::new(&image(&a), 64, 48), Rgba8::new(&image(&b), 64, 48)).unwrap();
+    assert!(
+        c.flip_mean < 1e-3,
+        "FLIP {} between the glass from extras and from the material",
+        c.flip_mean
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

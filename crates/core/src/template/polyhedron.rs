@@ -97,20 +97,8 @@ impl Polyhedron {
         let size = (max - min).length();
         // Every plane a face: three corners on it, not on one line (a plane touching at an edge
         // or a corner, or missing the solid, is refused).
-        for f in 0..out.faces as usize {
-            let on: Vec<Vec3> = corners
-                .iter()
-                .filter(|c| c.faces & (1 << f) != 0)
-                .map(|c| c.point)
-                .collect();
-            let spans = on.len() >= 3
-                && on.iter().any(|&c| {
-                    on.iter()
-                        .any(|&d| (c - on[0]).cross(d - on[0]).length() > 1e-9 * size * size)
-                });
-            if !spans {
-                return Err(InvalidInput::BadPrimitive);
-            }
+        if (0..out.faces as usize).any(|f| !holds_face(&corners, f, size)) {
+            return Err(InvalidInput::BadPrimitive);
         }
         // Bounded: every edge line (two planes) is cut to a finite piece by the others. (An
         // unbounded solid with a corner has an unbounded edge.)
@@ -326,36 +314,34 @@ impl Polyhedron {
     /// The corners: every point where three planes meet that no plane excludes (within rounding),
     /// each once, with the faces through it.
     pub fn corners(&self) -> Vec<Corner> {
-        let planes = self.planes();
-        let scale = planes
-            .iter()
-            .map(|p| p.point.length())
-            .fold(0.0 as Real, |a, b| a.max(b))
-            .max(1.0);
-        let eps = 1e3 * Real::EPSILON * scale;
-        let mut out: Vec<Corner> = Vec::new();
-        for i in 0..planes.len() {
-            for j in i + 1..planes.len() {
-                for k in j + 1..planes.len() {
-                    let Some(x) = meet(&planes[i], &planes[j], &planes[k]) else {
-                        continue;
-                    };
-                    if planes.iter().any(|p| p.signed_distance(x) > eps) {
-                        continue;
-                    }
-                    let faces = planes
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, p)| math::abs(p.signed_distance(x)) <= eps)
-                        .fold(0u64, |m, (f, _)| m | (1 << f));
-                    match out.iter_mut().find(|c| (c.point - x).length() <= eps) {
-                        Some(c) => c.faces |= faces,
-                        None => out.push(Corner { point: x, faces }),
-                    }
-                }
-            }
+        corners_of(self.planes())
+    }
+
+    /// This polyhedron cut by `plane` (its normal pointing away from what is kept): the part behind
+    /// it. Faces the cut removes whole are dropped; a plane that misses the solid leaves it as it
+    /// is. A gem is a box cut by its facets' planes.
+    ///
+    /// Errors: a non-finite plane or a zero normal; [`InvalidInput::BadPrimitive`] when nothing is
+    /// left, or more than [`MAX_FACES`] faces would be.
+    pub fn cut(&self, plane: Plane) -> Result<Self, InvalidInput> {
+        let plane = Plane::new(plane.point, plane.normal)?;
+        let mut planes: Vec<Plane> = self.planes().to_vec();
+        planes.push(plane);
+        let corners = corners_of(&planes);
+        let (lo, hi) = corners.iter().fold((self.max, self.min), |(lo, hi), c| {
+            (lo.min(c.point), hi.max(c.point))
+        });
+        let size = (hi - lo).length();
+        if corners.len() < 4 || !(size > 0.0) {
+            return Err(InvalidInput::BadPrimitive);
         }
-        out
+        let kept: Vec<Plane> = planes
+            .iter()
+            .enumerate()
+            .filter(|(f, _)| holds_face(&corners, *f, size))
+            .map(|(_, p)| *p)
+            .collect();
+        Self::new(&kept, self.n_glass, self.n_medium)
     }
 
     /// Each face's corners in order around its outward normal (counter-clockwise seen from
@@ -522,6 +508,53 @@ impl Polyhedron {
             Err(e) => Solution::failed(e, eye, point, 0),
         }
     }
+}
+
+/// The corners of the solid behind `planes` (see [`Polyhedron::corners`]).
+fn corners_of(planes: &[Plane]) -> Vec<Corner> {
+    let scale = planes
+        .iter()
+        .map(|p| p.point.length())
+        .fold(0.0 as Real, |a, b| a.max(b))
+        .max(1.0);
+    let eps = 1e3 * Real::EPSILON * scale;
+    let mut out: Vec<Corner> = Vec::new();
+    for i in 0..planes.len() {
+        for j in i + 1..planes.len() {
+            for k in j + 1..planes.len() {
+                let Some(x) = meet(&planes[i], &planes[j], &planes[k]) else {
+                    continue;
+                };
+                if planes.iter().any(|p| p.signed_distance(x) > eps) {
+                    continue;
+                }
+                let faces = planes
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, p)| math::abs(p.signed_distance(x)) <= eps)
+                    .fold(0u64, |m, (f, _)| m | (1 << f));
+                match out.iter_mut().find(|c| (c.point - x).length() <= eps) {
+                    Some(c) => c.faces |= faces,
+                    None => out.push(Corner { point: x, faces }),
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Whether plane `f` holds a face of the solid: three of its corners on it, not on one line.
+fn holds_face(corners: &[Corner], f: usize, size: Real) -> bool {
+    let on: Vec<Vec3> = corners
+        .iter()
+        .filter(|c| c.faces & (1 << f) != 0)
+        .map(|c| c.point)
+        .collect();
+    on.len() >= 3
+        && on.iter().any(|&c| {
+            on.iter()
+                .any(|&d| (c - on[0]).cross(d - on[0]).length() > 1e-9 * size * size)
+        })
 }
 
 /// The point on three planes, `None` where they do not meet in one point.
@@ -790,6 +823,35 @@ mod tests {
         assert_eq!(
             Polyhedron::from_mesh(&[], &[], 1e-6, 1.5, 1.0).err(),
             Some(MeshError::Empty)
+        );
+    }
+
+    #[test]
+    fn a_cut_adds_a_face_and_drops_the_faces_it_removes() {
+        let p = prism();
+        // The apex edge cut off: a sixth face.
+        let q = p
+            .cut(Plane::new(Vec3::new(0.0, 0.6, 0.0), Vec3::Y).unwrap())
+            .unwrap();
+        assert_eq!(q.faces(), 6);
+        assert_eq!(q.corners().len(), 8);
+        // A plane beyond the solid cuts nothing.
+        assert_eq!(
+            p.cut(Plane::new(Vec3::new(0.0, 5.0, 0.0), Vec3::Y).unwrap())
+                .unwrap()
+                .faces(),
+            5
+        );
+        // A cut through the whole of the +z cap's side: the cap goes, the cut plane is its face.
+        let r = p
+            .cut(Plane::new(Vec3::new(0.0, 0.0, 0.5), Vec3::Z).unwrap())
+            .unwrap();
+        assert_eq!(r.faces(), 5);
+        assert!((r.bounds().1.z - 0.5).abs() < 1e-5);
+        // Nothing left.
+        assert!(
+            p.cut(Plane::new(Vec3::new(0.0, -1.0, 0.0), Vec3::Y).unwrap())
+                .is_err()
         );
     }
 
