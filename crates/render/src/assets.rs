@@ -443,6 +443,89 @@ pub fn equilateral_prism(edge: f64, length: f64, base: f64, n: f64, medium: f64)
     Primitive::Polyhedron(Polyhedron::new(&planes, n, medium).expect("valid prism"))
 }
 
+/// A round brilliant of girdle diameter `d` centred on `center`, table up: a table, 8 bezel and
+/// 8 star facets and 8 upper girdle facets on the crown (34.5 degrees), a girdle of 16 flat
+/// faces, 8 main and 8 lower girdle facets on the pavilion (40.75 degrees): 49 faces, cut from a
+/// box.
+pub fn brilliant(center: DVec3, d: f64, n: f64, medium: f64) -> Primitive {
+    let r = 0.5 * d;
+    let (girdle, crown, pavilion) = (0.015 * d, 34.5f64.to_radians(), 40.75f64.to_radians());
+    let table = girdle + (r - 0.285 * d) * crown.tan();
+    let box_planes: Vec<Plane> = (0..6)
+        .map(|f| {
+            let axis = [DVec3::X, DVec3::Y, DVec3::Z][f / 2];
+            let n = if f % 2 == 0 { axis } else { -axis };
+            Plane::new(center + d * n, n).expect("a plane")
+        })
+        .collect();
+    let mut gem = Polyhedron::new(&box_planes, n, medium).expect("a box");
+    let mut cut = |point: DVec3, normal: DVec3| {
+        if let Ok(next) = gem.cut(Plane::new(center + point, normal).expect("a plane")) {
+            gem = next;
+        }
+    };
+    cut(DVec3::new(0.0, table, 0.0), DVec3::Y);
+    for k in 0..16 {
+        let a = k as f64 * std::f64::consts::PI / 8.0;
+        let radial = DVec3::new(a.cos(), 0.0, a.sin());
+        cut(r * radial, radial);
+    }
+    for k in 0..8 {
+        let a = k as f64 * std::f64::consts::FRAC_PI_4;
+        let b = a + std::f64::consts::PI / 8.0;
+        let (ra, rb) = (
+            DVec3::new(a.cos(), 0.0, a.sin()),
+            DVec3::new(b.cos(), 0.0, b.sin()),
+        );
+        // Crown: the bezel through the girdle's top at its azimuth; the upper girdle facet
+        // steeper between two bezels; the star shallower by the table.
+        cut(
+            r * ra + girdle * DVec3::Y,
+            crown.sin() * ra + crown.cos() * DVec3::Y,
+        );
+        let upper = crown + 8f64.to_radians();
+        cut(
+            r * rb + girdle * DVec3::Y,
+            upper.sin() * rb + upper.cos() * DVec3::Y,
+        );
+        let star = crown - 13f64.to_radians();
+        cut(
+            0.33 * d * rb + table * DVec3::Y,
+            star.sin() * rb + star.cos() * DVec3::Y,
+        );
+        // Pavilion: the main facet to the culet; the lower girdle facet steeper between mains.
+        cut(
+            r * ra - girdle * DVec3::Y,
+            pavilion.sin() * ra - pavilion.cos() * DVec3::Y,
+        );
+        let lower = pavilion + 2.5f64.to_radians();
+        cut(
+            r * rb - girdle * DVec3::Y,
+            lower.sin() * rb - lower.cos() * DVec3::Y,
+        );
+    }
+    Primitive::Polyhedron(gem)
+}
+
+/// A round brilliant ([`brilliant`], n = 2.42, diamond) over a patterned cloth, seen from above
+/// at an angle. Not among the built-in scenes yet: the GPU renderer leaves out most of its light
+/// (paths of more than 4 events at 49 faces, and classes it does not tessellate finely enough).
+pub fn gem() -> Scene {
+    let cloth = floor("cloth", 0.0, 3.0, 0, 6.0);
+    let tex = checker(8, 16, [235, 225, 200, 255], [40, 60, 120, 255]);
+    let glass = Glass {
+        name: "gem".into(),
+        primitive: brilliant(DVec3::new(0.0, 0.7, 0.0), 1.4, 2.42, 1.0),
+    };
+    let cam = Camera::look_at(
+        DVec3::new(0.9, 2.6, 2.2),
+        DVec3::new(0.0, 0.6, 0.0),
+        DVec3::Y,
+        35f64.to_radians(),
+    );
+    scene("gem", cam, vec![cloth], vec![tex], vec![glass])
+}
+
 fn prism() -> Scene {
     // The card stands on the floor behind the prism; the prism's base 0.25 above the floor.
     let card = quad(

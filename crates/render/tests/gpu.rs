@@ -2,7 +2,7 @@
 //! vertices equal the f64 core's within 1e-5 relative on the asset scenes. Without an adapter the
 //! GPU tests say so loudly, and fail when `CI` is set.
 use glam::DVec3;
-use vitreous_core::{ClassOptions, SolveOptions};
+use vitreous_core::{ClassKey, ClassOptions, SolveOptions};
 use vitreous_render::gpu::solve::{StackClass, StackSolver};
 use vitreous_render::gpu::{Backend, Gpu, SHADERS};
 use vitreous_render::{Primitive, assets};
@@ -254,8 +254,9 @@ const FIDELITY: &[(&str, f64, f64, f64)] = &[
     ("paperweight", 0.035, 0.087, 0.996),
     // 0.0198 0.0607 99.71 % (the cube lifted off the floor; 0.0331 0.1209 99.14 % before).
     ("display-case", 0.026, 0.079, 0.995),
-    // 0.0150 0.0299 99.74 % (measured 2026-12-17).
-    ("prism", 0.020, 0.039, 0.995),
+    // 0.0142 0.0261 99.74 % (measured 2026-12-17; 0.0150 0.0299 with the box's 32 deep classes
+    // of two rays' light, not 1024 of a quarter ray's).
+    ("prism", 0.019, 0.034, 0.995),
 ];
 
 #[test]
@@ -322,6 +323,8 @@ fn oracle_of(p: &Primitive) -> vitreous_oracle::Glass {
 fn gpu_classification_matches_the_oracle() {
     use vitreous_render::gpu::classify::{GlassClassifier, PARTS, read_u32};
     let Some(gpu) = gpu() else { return };
+    // The prism's five faces take the dense code table; the gem's 49 the hashed one, its codes
+    // in radix 99, every kept class of its listing (two events) in a table of 4096 entries.
     for (name, fresnel) in [
         ("cube-graphics", None),
         ("cube-eraser", Some(vitreous_core::FresnelModel::Schlick)),
@@ -329,8 +332,14 @@ fn gpu_classification_matches_the_oracle() {
         ("cylinder-eraser", None),
         ("cylinder-eraser", Some(vitreous_core::FresnelModel::Off)),
         ("paperweight", None),
+        ("prism", None),
+        ("gem", None),
     ] {
-        let mut scene = assets::builtin(name).unwrap();
+        let mut scene = if name == "gem" {
+            assets::gem()
+        } else {
+            assets::builtin(name).unwrap()
+        };
         if let Some(f) = fresnel {
             scene.fresnel = f;
         }
@@ -345,10 +354,20 @@ fn gpu_classification_matches_the_oracle() {
                 },
             )
             .unwrap();
-        let slots: Vec<_> = set
-            .kept()
+        let mut keys: Vec<ClassKey> = set.kept().map(|c| c.key).collect();
+        // And the gem's deeper classes that the renderer finds carrying light (3 and 4 events,
+        // within the oracle's 4 here).
+        if name == "gem" {
+            keys.extend(
+                vitreous_render::gpu::prepare::deep_classes(&scene, 8)
+                    .iter()
+                    .map(|c| c.key),
+            );
+        }
+        let slots: Vec<_> = keys
+            .iter()
             .enumerate()
-            .map(|(k, c)| (c.key, k as u32 + 1))
+            .map(|(k, key)| (*key, k as u32 + 1))
             .collect();
         let table: Vec<_> = slots.iter().map(|(k, s)| (0, *k, *s)).collect();
         let background = slots.len() as u32 + 1;
@@ -710,7 +729,7 @@ fn wgpu_errors_are_returned_not_raised() {
 #[test]
 fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
     use vitreous_core::f64::Vec3;
-    use vitreous_render::gpu::classify::{prim_u, read_u32};
+    use vitreous_render::gpu::classify::read_u32;
     use vitreous_render::gpu::prepare;
     use vitreous_render::gpu::solve::{ShootClass, ShootSolver};
     use wgpu::util::DeviceExt;
@@ -788,7 +807,7 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
                 [r.x, r.y, r.z, 0.0]
             })
             .collect();
-        let prim_data: Vec<_> = prims.iter().map(|p| prim_u(p, eye)).collect();
+        let prim_data = vitreous_render::gpu::classify::PrimsU::new(&prims, eye);
         let pb = init("points", bytemuck::cast_slice(&pts), storage);
         let cb = init("classes", bytemuck::cast_slice(&classes), storage);
         let ob = init(
@@ -796,7 +815,8 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
             bytemuck::cast_slice(&starts),
             storage | wgpu::BufferUsages::COPY_SRC,
         );
-        let prb = init("prims", bytemuck::cast_slice(&prim_data), storage);
+        let prb = init("prims", bytemuck::cast_slice(&prim_data.prims), storage);
+        let ppb = init("planes", bytemuck::cast_slice(&prim_data.planes), storage);
         let solver = ShootSolver::new(&gpu, &prims);
         let mut enc = dev.create_command_encoder(&Default::default());
         solver.encode(
@@ -809,6 +829,7 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
             &cb,
             &ob,
             &prb,
+            &ppb,
             None,
         );
         gpu.queue.submit([enc.finish()]);

@@ -434,10 +434,38 @@ impl Polyhedron {
         out
     }
 
+    /// The number of classes [`Polyhedron::enumerate`] lists for `faces` faces to `events` events.
+    pub fn class_count(faces: usize, events: usize) -> u64 {
+        let f = faces as u64;
+        // Classes at and below a node of `len` events inside the glass.
+        fn below(f: u64, len: usize, max: usize) -> u64 {
+            let mut n = 1;
+            if len < max {
+                n += (f - 1) * (1 + if len + 2 <= max { below(f, len + 1, max) } else { 0 });
+            }
+            n
+        }
+        if events == 0 || f == 0 {
+            return 0;
+        }
+        f + f * below(f, 1, events.min(crate::MAX_EVENTS))
+    }
+
+    /// The deepest listing, at most `max_events`, whose classes fit [`MAX_CLASSES`] (a box's six
+    /// faces: 8 events and more; a prism's five: 6; a gem of 33: 3).
+    pub fn listing_depth(faces: usize, max_events: usize) -> usize {
+        (1..=max_events.min(crate::MAX_EVENTS))
+            .take_while(|&d| Self::class_count(faces, d) <= MAX_CLASSES as u64)
+            .last()
+            .unwrap_or(0)
+    }
+
     /// The classes from `eye`, each with its bound and pruning reason: an entry face the eye is
     /// behind is hidden; the bound is the product of the events' largest weights (a refraction
     /// `1 - R` at its least reflectance over all angles, a reflection 1: total reflection is
-    /// possible).
+    /// possible). With many faces the listing stops at [`Polyhedron::listing_depth`] (a gem of
+    /// 33 facets: 3 events); deeper classes are found where they carry light (the renderer's grid
+    /// of exact rays).
     ///
     /// Errors: non-finite eye; [`NoPath::EyeInsideGlass`].
     pub fn classes(&self, eye: Vec3, opts: &ClassOptions) -> Result<ClassSet, NoPath> {
@@ -457,7 +485,7 @@ impl Polyhedron {
             }
         };
         let (t_in, t_out) = (1.0 - least_r(nm, ng), 1.0 - least_r(ng, nm));
-        let keys = Self::enumerate(self.faces(), opts.max_events)
+        let keys = Self::enumerate(self.faces(), Self::listing_depth(self.faces(), opts.max_events))
             .into_iter()
             .map(|k| (k, k.ends_in_glass()));
         Ok(ClassSet::enumerated(
@@ -860,6 +888,15 @@ mod tests {
         // F external reflections; per entry face N(1) with N(L) = 1 + (F - 1)(1 + N(L + 1)).
         let keys = Polyhedron::enumerate(5, 4);
         assert_eq!(keys.len(), 5 + 5 * 105);
+        assert_eq!(Polyhedron::class_count(5, 4), keys.len() as u64);
+        for (f, d) in [(4, 3), (6, 5), (9, 2)] {
+            assert_eq!(
+                Polyhedron::class_count(f, d),
+                Polyhedron::enumerate(f, d).len() as u64
+            );
+        }
+        assert_eq!(Polyhedron::listing_depth(33, 4), 3);
+        assert_eq!(Polyhedron::listing_depth(5, 4), 4);
         let mut sorted = keys.clone();
         sorted.sort();
         sorted.dedup();

@@ -1,5 +1,6 @@
 //! The exact per-pixel classification of the scene's glass on the GPU (`classify.wgsl`): boxes,
-//! cylinders and balls, several at once (a path that meets a second primitive is left out).
+//! cylinders, balls and convex polyhedra, several at once (a path that meets a second primitive
+//! is left out).
 use bytemuck::Zeroable;
 use glam::DVec3;
 use vitreous_core::{ClassKey, FresnelModel, Interaction};
@@ -18,21 +19,45 @@ pub const DEEP_EVENTS: usize = 8;
 /// The size of the class-code table (13^4).
 pub const CODES: usize = 28_561;
 
-/// The code of a class key as the shader computes it: `sum_i (2 face + reflect + 1) 13^i`.
-pub fn code(key: &ClassKey) -> Option<usize> {
+/// The radix of a primitive's class codes: 13 (a digit `2 face + reflect + 1` per event, faces 0
+/// to 5), or `2 faces + 1` for a polyhedron of more than six faces (`classify.wgsl`'s `radix`).
+pub fn radix(p: &Primitive) -> u32 {
+    match p {
+        Primitive::Polyhedron(q) if q.faces() > 6 => 2 * q.faces() as u32 + 1,
+        _ => 13,
+    }
+}
+
+/// The most events a class of a primitive of this radix can have on the GPU: its code,
+/// `radix^events` at most, fits a `u32` (13: 8; a gem of 33 faces: 5; of 64: 4).
+pub fn events_fitting(radix: u32) -> usize {
+    (1..=DEEP_EVENTS as u32)
+        .take_while(|&e| {
+            (radix as u64)
+                .checked_pow(e)
+                .is_some_and(|c| c <= u32::MAX as u64)
+        })
+        .last()
+        .unwrap_or(0) as usize
+}
+
+/// The code of a class key as the shader computes it: `sum_i (2 face + reflect + 1) radix^i`;
+/// `None` past [`DEEP_EVENTS`], for a face the radix has no digit for, or past a `u32`.
+pub fn code(key: &ClassKey, radix: u32) -> Option<u32> {
     if key.len() > DEEP_EVENTS {
         return None;
     }
-    let mut c = 0usize;
-    let mut p = 1usize;
+    let mut c = 0u64;
+    let mut p = 1u64;
     for (face, i) in key.events() {
-        if face as usize >= GPU_FACES {
+        let digit = 2 * face as u64 + u64::from(i == Interaction::Reflect) + 1;
+        if digit >= radix as u64 {
             return None;
         }
-        c += (2 * face as usize + usize::from(i == Interaction::Reflect) + 1) * p;
-        p *= 13;
+        c += digit * p;
+        p *= radix as u64;
     }
-    Some(c)
+    u32::try_from(c).ok()
 }
 
 #[repr(C)]
@@ -44,16 +69,12 @@ struct Params {
     width: u32,
     height: u32,
     max_events: u32,
-    _pad0: u32,
+    deep_slots: u32,
     min_weight: f32,
     background: u32,
     prims: u32,
     _pad1: u32,
 }
-
-/// The most faces of a polyhedron the GPU classifies: a class's code has a base-13 digit per
-/// event, `2 face + reflect + 1`, for faces 0 to 5 (a box's six, a prism's five).
-pub const GPU_FACES: usize = 6;
 
 /// One primitive as `glass_lib.wgsl` reads it (relative to the eye).
 #[repr(C)]
@@ -66,8 +87,48 @@ pub struct PrimU {
     axis2: [f32; 4],
     shape: [u32; 4],
     index: [f32; 4],
-    /// A polyhedron's face planes: the outward normal and `n . x` on the plane, relative to the eye.
-    planes: [[f32; 4]; GPU_FACES],
+}
+
+/// The primitives as the shaders read them, relative to the eye: one [`PrimU`] each, and every
+/// polyhedron's face planes (`poly_planes`: the outward normal and `n . x` on the plane).
+pub struct PrimsU {
+    /// One per primitive (one of zeros for none).
+    pub prims: Vec<PrimU>,
+    /// The planes (one of zeros for none).
+    pub planes: Vec<[f32; 4]>,
+}
+
+impl PrimsU {
+    /// The primitives relative to the eye.
+    pub fn new(prims: &[Primitive], eye: DVec3) -> Self {
+        let mut planes: Vec<[f32; 4]> = Vec::new();
+        let mut data: Vec<PrimU> = prims
+            .iter()
+            .map(|p| {
+                let mut u = prim_u(p, eye);
+                if let Primitive::Polyhedron(q) = p {
+                    u.shape[2] = planes.len() as u32;
+                    planes.extend(q.planes().iter().map(|pl| {
+                        let n = pl.normal;
+                        [
+                            n.x as f32,
+                            n.y as f32,
+                            n.z as f32,
+                            (-pl.signed_distance(eye)) as f32,
+                        ]
+                    }));
+                }
+                u
+            })
+            .collect();
+        if data.is_empty() {
+            data.push(PrimU::zeroed());
+        }
+        if planes.is_empty() {
+            planes.push([0.0; 4]);
+        }
+        Self { prims: data, planes }
+    }
 }
 
 /// A primitive for the shaders, relative to the eye.
@@ -82,7 +143,6 @@ pub fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
             axis2: v4(c.axes[2]),
             shape: [0, 0, 0, 0],
             index: [c.n_glass as f32, c.n_medium as f32, 0.0, 0.0],
-            planes: [[0.0; 4]; GPU_FACES],
         },
         Primitive::Cylinder(c) => PrimU {
             center: v4(c.base - eye),
@@ -97,7 +157,6 @@ pub fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
             axis2: [0.0; 4],
             shape: [1, u32::from(c.wall.is_some()), 0, 0],
             index: [c.n_glass as f32, c.n_medium as f32, 0.0, 0.0],
-            planes: [[0.0; 4]; GPU_FACES],
         },
         Primitive::Sphere(b) => PrimU {
             center: v4(b.center - eye),
@@ -107,30 +166,17 @@ pub fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
             axis2: [0.0; 4],
             shape: [2, 0, 0, 0],
             index: [b.n_glass as f32, b.n_medium as f32, 0.0, 0.0],
-            planes: [[0.0; 4]; GPU_FACES],
         },
-        Primitive::Polyhedron(q) => {
-            let mut planes = [[0.0; 4]; GPU_FACES];
-            for (out, pl) in planes.iter_mut().zip(q.planes()) {
-                let n = pl.normal;
-                *out = [
-                    n.x as f32,
-                    n.y as f32,
-                    n.z as f32,
-                    (-pl.signed_distance(eye)) as f32,
-                ];
-            }
-            PrimU {
-                center: v4(q.center() - eye),
-                size: [0.0; 4],
-                axis0: [0.0; 4],
-                axis1: [0.0; 4],
-                axis2: [0.0; 4],
-                shape: [3, q.faces().min(GPU_FACES) as u32, 0, 0],
-                index: [q.n_glass as f32, q.n_medium as f32, 0.0, 0.0],
-                planes,
-            }
-        }
+        // Its planes follow in `poly_planes` ([`PrimsU`]: their offset is set there).
+        Primitive::Polyhedron(q) => PrimU {
+            center: v4(q.center() - eye),
+            size: [0.0; 4],
+            axis0: [0.0; 4],
+            axis1: [0.0; 4],
+            axis2: [0.0; 4],
+            shape: [3, q.faces() as u32, 0, if q.faces() > 6 { radix(p) } else { 0 }],
+            index: [q.n_glass as f32, q.n_medium as f32, 0.0, 0.0],
+        },
     }
 }
 
@@ -186,7 +232,6 @@ impl GlassClassifier {
             ("FRESNEL", model as f64),
             ("CHAIN", if chain { 1.0 } else { 0.0 }),
             ("SEVERAL", if prims.len() > 1 { 1.0 } else { 0.0 }),
-            ("DEEP_SLOTS", DEEP_SLOTS as f64),
         ];
         let kinds: Vec<&str> = ["box", "cylinder", "ball", "polyhedron"]
             .into_iter()
@@ -237,16 +282,25 @@ impl GlassClassifier {
         });
         let mut table = vec![u32::MAX; CODES * prims.len().max(1)];
         let mut deep: Vec<[u32; 4]> = Vec::new();
+        let radixes: Vec<u32> = prims.iter().map(radix).collect();
         for (p, key, slot) in slots {
-            match code(key) {
-                Some(c) if key.len() <= MAX_EVENTS => table[p * CODES + c] = *slot,
-                Some(c) => deep.push([*p as u32, c as u32, *slot, 0]),
+            let r = radixes.get(*p).copied().unwrap_or(13);
+            match code(key, r) {
+                Some(c) if key.len() <= MAX_EVENTS && r == 13 => table[p * CODES + c as usize] = *slot,
+                Some(c) => deep.push([*p as u32, c, *slot, 0]),
                 None => {}
             }
         }
-        // Branches are followed as deep as the deepest drawn class.
-        let depth = if deep.is_empty() { MAX_EVENTS } else { DEEP_EVENTS };
-        let deep = deep_table(&deep);
+        // Branches are followed as deep as the deepest drawn class, and no deeper than a
+        // polyhedron's codes fit.
+        let drawn_depth = slots.iter().map(|s| s.1.len()).max().unwrap_or(0);
+        let fitting = radixes
+            .iter()
+            .map(|&r| events_fitting(r))
+            .min()
+            .unwrap_or(DEEP_EVENTS);
+        let depth = drawn_depth.clamp(MAX_EVENTS, DEEP_EVENTS).min(fitting);
+        let (deep, deep_slots) = deep_table(&deep);
         let eye = camera.eye;
         let v4 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
         let t = (0.5 * camera.yfov).tan();
@@ -258,16 +312,13 @@ impl GlassClassifier {
             width,
             height,
             max_events: depth as u32,
-            _pad0: 0,
+            deep_slots: deep_slots as u32,
             min_weight,
             background,
             prims: prims.len() as u32,
             _pad1: 0,
         };
-        let mut data: Vec<PrimU> = prims.iter().map(|p| prim_u(p, eye)).collect();
-        if data.is_empty() {
-            data.push(PrimU::zeroed());
-        }
+        let data = PrimsU::new(prims, eye);
         let dev = &gpu.device;
         let ub = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("classify params"),
@@ -281,7 +332,12 @@ impl GlassClassifier {
         });
         let pb = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("primitives"),
-            contents: bytemuck::cast_slice(&data),
+            contents: bytemuck::cast_slice(&data.prims),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let fb = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("polyhedron planes"),
+            contents: bytemuck::cast_slice(&data.planes),
             usage: wgpu::BufferUsages::STORAGE,
         });
         let db = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -289,7 +345,7 @@ impl GlassClassifier {
             contents: bytemuck::cast_slice(&deep),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let entries: Vec<wgpu::BindGroupEntry> = [&ub, &tb, &out, &pb, &db]
+        let entries: Vec<wgpu::BindGroupEntry> = [&ub, &tb, &out, &pb, &db, &fb]
             .iter()
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry {
@@ -319,28 +375,29 @@ impl GlassClassifier {
     }
 }
 
-/// The entries of the shader's table of deep classes (the override `DEEP_SLOTS` of
-/// `classify.wgsl`, set from here).
+/// The fewest entries of the table of deep classes (`params.deep_slots` of `classify.wgsl`).
 pub const DEEP_SLOTS: usize = 128;
 
-/// The table's hash of a class (as `deep_hash` in `classify.wgsl`).
-fn deep_hash(prim: u32, code: u32) -> usize {
-    ((code ^ prim.wrapping_mul(0x9e37_79b9)).wrapping_mul(0x85eb_ca6b) >> 16) as usize % DEEP_SLOTS
+/// The table's hash of a class (as `deep_hash` in `classify.wgsl`), for a table of `slots`
+/// entries (a power of two).
+fn deep_hash(prim: u32, code: u32, slots: usize) -> usize {
+    ((code ^ prim.wrapping_mul(0x9e37_79b9)).wrapping_mul(0x85eb_ca6b) >> 16) as usize & (slots - 1)
 }
 
-/// The deep classes `(prim, code, slot, 0)` in an open-addressed table, probed linearly from
-/// their hash; empty entries have slot `u32::MAX`. At most `DEEP_SLOTS / 4` classes
-/// ([`super::prepare::MAX_DEEP`]).
-fn deep_table(deep: &[[u32; 4]]) -> Vec<[u32; 4]> {
-    let mut table = vec![[u32::MAX; 4]; DEEP_SLOTS];
-    for e in deep.iter().take(DEEP_SLOTS - 1) {
-        let mut k = deep_hash(e[0], e[1]);
+/// The deep classes `(prim, code, slot, 0)` (and every class of a polyhedron of more than six
+/// faces) in an open-addressed table, probed linearly from their hash; empty entries have slot
+/// `u32::MAX`. Its size: a power of two, at least [`DEEP_SLOTS`] and four times the classes.
+fn deep_table(deep: &[[u32; 4]]) -> (Vec<[u32; 4]>, usize) {
+    let size = (4 * deep.len()).next_power_of_two().max(DEEP_SLOTS);
+    let mut table = vec![[u32::MAX; 4]; size];
+    for e in deep {
+        let mut k = deep_hash(e[0], e[1], size);
         while table[k][2] != u32::MAX {
-            k = (k + 1) % DEEP_SLOTS;
+            k = (k + 1) & (size - 1);
         }
         table[k] = *e;
     }
-    table
+    (table, size)
 }
 
 /// Reads a buffer of `u32` back.
@@ -364,6 +421,71 @@ pub fn read_u32(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u32>, GpuError> 
 mod tests {
     use super::*;
 
+    /// The size of struct `ty` in `shader` and its members' offsets, as naga lays it out.
+    fn wgsl(shader: &str, ty: &str) -> (u32, Vec<(String, u32)>) {
+        let src = super::super::SHADERS
+            .iter()
+            .find(|s| s.0 == shader)
+            .expect("a shader")
+            .1;
+        let module = naga::front::wgsl::parse_str(src).expect("parses");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("lays out");
+        let (_, t) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(ty))
+            .unwrap_or_else(|| panic!("{shader} has no struct {ty}"));
+        match &t.inner {
+            naga::TypeInner::Struct { members, span } => (
+                *span,
+                members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect(),
+            ),
+            other => panic!("{ty} is {other:?}"),
+        }
+    }
+
+    /// `Prim` (in `classify.wgsl` and `shoot.wgsl`, from `glass_lib.wgsl`) and `Params` have one
+    /// layout on each side.
+    #[test]
+    fn rust_and_wgsl_agree_on_the_primitives_and_the_parameters() {
+        for shader in ["classify.wgsl", "shoot.wgsl"] {
+            let (size, members) = wgsl(shader, "Prim");
+            assert_eq!(size as usize, std::mem::size_of::<PrimU>(), "Prim in {shader}");
+            let at = |f: &str| members.iter().find(|m| m.0 == f).map(|m| m.1 as usize);
+            assert_eq!(at("center"), Some(std::mem::offset_of!(PrimU, center)));
+            assert_eq!(at("shape"), Some(std::mem::offset_of!(PrimU, shape)));
+            assert_eq!(at("index"), Some(std::mem::offset_of!(PrimU, index)));
+        }
+        let (size, members) = wgsl("classify.wgsl", "Params");
+        assert_eq!(size as usize, std::mem::size_of::<Params>());
+        let at = |f: &str| members.iter().find(|m| m.0 == f).map(|m| m.1 as usize);
+        assert_eq!(at("max_events"), Some(std::mem::offset_of!(Params, max_events)));
+        assert_eq!(at("deep_slots"), Some(std::mem::offset_of!(Params, deep_slots)));
+        assert_eq!(at("background"), Some(std::mem::offset_of!(Params, background)));
+        assert_eq!(at("prims"), Some(std::mem::offset_of!(Params, prims)));
+    }
+
+    /// Codes as the shader computes them: base 13 for a box, a polyhedron's own radix past six
+    /// faces, `None` where a code would pass a `u32`.
+    #[test]
+    fn class_codes_fit_their_radix() {
+        let k = ClassKey::from_events(&[(5, Interaction::Refract), (0, Interaction::Reflect)]).unwrap();
+        assert_eq!(code(&k, 13), Some(11 + 2 * 13));
+        assert_eq!(code(&k, 99), Some(11 + 2 * 99));
+        let wide = ClassKey::from_events(&[(40, Interaction::Refract)]).unwrap();
+        assert_eq!(code(&wide, 13), None);
+        assert_eq!(code(&wide, 99), Some(81));
+        let long = ClassKey::from_events(&[(40, Interaction::Reflect); 5]).unwrap();
+        assert_eq!(code(&long, 99), None);
+        assert_eq!(events_fitting(13), 8);
+        assert_eq!(events_fitting(99), 4);
+        assert_eq!(events_fitting(67), 5);
+    }
+
     /// Probing as the shader does finds every class of a full table of deep classes at its slot,
     /// and an absent class at an empty entry.
     #[test]
@@ -371,15 +493,15 @@ mod tests {
         let deep: Vec<[u32; 4]> = (0..super::super::prepare::MAX_DEEP as u32)
             .map(|k| [k % 3, 28_561 * (k + 1) + 7 * k, k + 2, 0])
             .collect();
-        let table = deep_table(&deep);
+        let (table, size) = deep_table(&deep);
         let find = |prim: u32, code: u32| {
-            let mut k = deep_hash(prim, code);
-            for _ in 0..DEEP_SLOTS {
+            let mut k = deep_hash(prim, code, size);
+            for _ in 0..size {
                 let e = table[k];
                 if e[2] == u32::MAX || (e[0] == prim && e[1] == code) {
                     return e[2];
                 }
-                k = (k + 1) % DEEP_SLOTS;
+                k = (k + 1) & (size - 1);
             }
             u32::MAX
         };
@@ -387,6 +509,10 @@ mod tests {
             assert_eq!(find(e[0], e[1]), e[2]);
         }
         assert_eq!(find(5, 123), u32::MAX);
-        const { assert!(super::super::prepare::MAX_DEEP * 4 <= DEEP_SLOTS) };
+        // A table for a gem's thousand classes grows, a quarter full.
+        let many: Vec<[u32; 4]> = (0..1000u32).map(|k| [0, 67 * k + 1, k + 2, 0]).collect();
+        let (big, size) = deep_table(&many);
+        assert_eq!(size, 4096);
+        assert_eq!(big.iter().filter(|e| e[2] != u32::MAX).count(), 1000);
     }
 }

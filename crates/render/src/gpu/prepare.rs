@@ -184,8 +184,15 @@ fn scene_label(scene: &Scene, pi: usize, label: &str) -> String {
     }
 }
 
-/// The most classes beyond the listing's depth a scene may add.
+/// The most classes beyond the listing's depth a box may add.
 pub const MAX_DEEP: usize = 32;
+
+/// The most classes beyond the listing's depth a polyhedron may add (a gem's light is spread over
+/// hundreds of facet sequences; its listing stops early, [`vitreous_core::f64::Polyhedron::listing_depth`]).
+pub const MAX_DEEP_POLYHEDRON: usize = 1024;
+
+/// The light a polyhedron's deep class must carry: a quarter of a grid ray's.
+pub const DEEP_LIGHT_POLYHEDRON: f64 = 0.25;
 
 /// The light a deep class must carry to be drawn: the sum of its weights over the grid's rays
 /// (2: as much as two rays of the 160 x 120 grid carry in full, 1/9600 of the image).
@@ -216,6 +223,19 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
             _ => continue,
         };
         let prim = g.primitive;
+        // Deeper than its own listing, and no deeper than its class codes fit on the GPU.
+        let (listed, limits) = match prim {
+            Primitive::Polyhedron(q) => (
+                vitreous_core::f64::Polyhedron::listing_depth(q.faces(), listing),
+                ClassifyLimits {
+                    max_events: limits
+                        .max_events
+                        .min(super::classify::events_fitting(super::classify::radix(&prim))),
+                    ..limits
+                },
+            ),
+            _ => (listing, limits),
+        };
         let found: Vec<Vec<(ClassKey, f64)>> = crate::par::map_range(gh as usize, |j| {
             let j = j as u32;
             let mut keys: Vec<(ClassKey, f64)> = Vec::new();
@@ -227,7 +247,7 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
                 for br in b
                     .as_slice()
                     .iter()
-                    .filter(|br| br.key.len() > listing && br.escaped)
+                    .filter(|br| br.key.len() > listed && br.escaped)
                 {
                     match keys.iter_mut().find(|k| k.0 == br.key) {
                         Some(k) => k.1 += br.weight,
@@ -244,11 +264,16 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
                 None => keys.push((k, w)),
             }
         }
-        keys.retain(|k| k.1 >= DEEP_LIGHT);
+        let (max_deep, light) = if stacks_only {
+            (MAX_DEEP, DEEP_LIGHT)
+        } else {
+            (MAX_DEEP_POLYHEDRON, DEEP_LIGHT_POLYHEDRON)
+        };
+        keys.retain(|k| k.1 >= light);
         // The brightest first; ties by key, so that the choice does not depend on the threads.
         keys.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
         for (key, _) in keys {
-            if out.len() >= MAX_DEEP {
+            if out.len() >= max_deep {
                 break;
             }
             let class = KeptClass {

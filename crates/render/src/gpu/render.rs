@@ -25,7 +25,7 @@ use super::prepare;
 use super::raster::Raster;
 use super::solve::{StackClass, StackSolver};
 use super::{Gpu, GpuError};
-use crate::scene::{Primitive, Scene};
+use crate::scene::Scene;
 
 /// Where the virtual vertices of the stack classes are solved.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -230,20 +230,6 @@ fn prepare(
              textures are 1 to {max_dim} wide and high",
             opts.width, opts.height
         )));
-    }
-    // A polyhedron's classes are coded by a digit per face event, for six faces at most.
-    for g in &scene.glass {
-        if let Primitive::Polyhedron(q) = g.primitive
-            && q.faces() > super::classify::GPU_FACES
-        {
-            return Err(GpuError::Limits(format!(
-                "glass {:?} is a polyhedron of {} faces; the GPU renderer classifies polyhedra of at most {} \
-                 (`vitreous trace` renders it)",
-                g.name,
-                q.faces(),
-                super::classify::GPU_FACES
-            )));
-        }
     }
     // More triangles than the tessellation may make are refused before any work.
     let triangles: usize = scene.meshes.iter().map(|m| m.indices.len()).sum();

@@ -258,8 +258,8 @@ impl ShootSolver {
 
     /// Records the refinement of `vertices` points for `classes` classes into `enc`, in place in
     /// `out` (`vec4` per slot and vertex, the start and the answer): the buffers are the points
-    /// (`vec4`), the classes ([`ShootClass`]) and the primitives
-    /// ([`super::classify::PrimU`]).
+    /// (`vec4`), the classes ([`ShootClass`]), the primitives and the polyhedra's planes
+    /// ([`super::classify::PrimsU`]).
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &self,
@@ -272,6 +272,7 @@ impl ShootSolver {
         class_data: &wgpu::Buffer,
         out: &wgpu::Buffer,
         prims: &wgpu::Buffer,
+        poly_planes: &wgpu::Buffer,
         timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let params = Params {
@@ -280,7 +281,7 @@ impl ShootSolver {
             max_iterations,
             _pad: 0,
         };
-        let buffers = [points, class_data, out, prims];
+        let buffers = [points, class_data, out, prims, poly_planes];
         dispatch(
             gpu,
             enc,

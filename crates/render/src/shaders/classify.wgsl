@@ -1,10 +1,11 @@
 // Exact classification of every pixel's eye ray through the scene's glass primitives (boxes,
-// cylinders solid or hollow, balls: vitreous-core's `glass::classify`, in f32): the ray splits at
-// every surface into the reflected branch (Fresnel R, or 1 on total internal reflection) and the
-// refracted one (1 - R), down to `max_events` events or `min_weight`. Each branch's class is its
-// primitive and its event sequence, coded as sum_i digit_i 13^i with digit = 2 surface + (1 if
-// reflect) + 1, and looked up in `slots` at prim * 13^4 + code for up to 4 events, in the hash
-// table `deep` (prim, code, slot) for up to 8; a branch whose class is not drawn,
+// cylinders solid or hollow, balls, convex polyhedra: vitreous-core's `glass::classify`, in f32):
+// the ray splits at every surface into the reflected branch (Fresnel R, or 1 on total internal
+// reflection) and the refracted one (1 - R), down to `max_events` events or `min_weight`. Each
+// branch's class is its primitive and its event sequence, coded as sum_i digit_i radix^i with
+// digit = 2 surface + (1 if reflect) + 1 and radix 13 (a polyhedron of more than 6 faces: 2 faces
+// + 1, `radix`), and looked up in `slots` at prim * 13^4 + code for up to 4 events of radix 13, in
+// the hash table `deep` (prim, code, slot) otherwise; a branch whose class is not drawn,
 // or whose path goes on to a second primitive, goes to the background slot. Each pixel writes up
 // to `PARTS - 1` slots packed as `slot << 16 | weight * 65535` in the order its branches end (the
 // heaviest kept where more end), then the background's, then 0xffffffff: as `composite.wgsl`
@@ -22,7 +23,8 @@ struct Params {
     width: u32,
     height: u32,
     max_events: u32,
-    _pad0: u32,
+    // The entries of `deep`, a power of two.
+    deep_slots: u32,
     min_weight: f32,
     background: u32,
     prims: u32,
@@ -32,8 +34,9 @@ struct Params {
 @group(0) @binding(1) var<storage, read> slots: array<u32>;
 @group(0) @binding(2) var<storage, read_write> parts: array<u32>;
 @group(0) @binding(3) var<storage, read> prims: array<Prim>;
-// The drawn classes of 5 to 8 events: (prim, code, slot, 0) in an open-addressed table of
-// DEEP_SLOTS entries (slot 0xffffffff: empty).
+// The drawn classes of 5 to 8 events, and every drawn class of a polyhedron of more than 6
+// faces: (prim, code, slot, 0) in an open-addressed table of `params.deep_slots` entries (slot
+// 0xffffffff: empty).
 @group(0) @binding(4) var<storage, read> deep: array<vec4<u32>>;
 const PARTS: u32 = 8u;
 const NONE: u32 = 0xffffffffu;
@@ -122,11 +125,14 @@ fn add(slot: u32, w: f32) {
     }
 }
 
-// The deep table's entries, set from `classify::DEEP_SLOTS`.
-override DEEP_SLOTS: u32 = 128u;
-
 fn deep_hash(prim: u32, code: u32) -> u32 {
-    return (((code ^ (prim * 0x9e3779b9u)) * 0x85ebca6bu) >> 16u) % DEEP_SLOTS;
+    return (((code ^ (prim * 0x9e3779b9u)) * 0x85ebca6bu) >> 16u) & (params.deep_slots - 1u);
+}
+
+// The radix of a primitive's class codes: 13 (a digit 2 face + reflect + 1 for faces 0 to 5),
+// or a polyhedron's own 2 faces + 1 where it has more faces (`shape.w`).
+fn radix(p: Prim) -> u32 {
+    return select(13u, p.shape.w, HAS_POLYHEDRON && p.shape.w != 0u);
 }
 
 fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
@@ -134,17 +140,21 @@ fn slot_of(prim: u32, code: u32, len: u32) -> u32 {
         return 0u;
     }
     var s = NONE;
-    if len <= 4u {
+    var dense = len <= 4u;
+    if HAS_POLYHEDRON && prims[prim].shape.w != 0u {
+        dense = false;
+    }
+    if dense {
         s = slots[prim * CODES + code];
     } else {
-        // An open-addressed table of DEEP_SLOTS entries, probed linearly from the key's hash
+        // An open-addressed table of `params.deep_slots` entries, probed linearly from the key's hash
         // (`classify.rs` fills it the same way; at most a quarter full, so an empty entry ends
         // every probe). The loop's condition is the lane's own: llvmpipe runs a loop of a fixed
         // count to its end for lanes that do not take it too, masked.
         var k = deep_hash(prim, code);
         var e = deep[k];
-        for (var probe = 1u; probe < DEEP_SLOTS && e.z != NONE && !(e.x == prim && e.y == code); probe++) {
-            k = (k + 1u) % DEEP_SLOTS;
+        for (var probe = 1u; probe < params.deep_slots && e.z != NONE && !(e.x == prim && e.y == code); probe++) {
+            k = (k + 1u) & (params.deep_slots - 1u);
             e = deep[k];
         }
         if e.x == prim && e.y == code {
@@ -242,7 +252,11 @@ fn tree(d0: vec3<f32>) {
                 in_glass = !in_glass;
             }
             len += 1u;
-            p13 *= 13u;
+            if SEVERAL {
+                p13 *= radix(prims[hp]);
+            } else {
+                p13 *= radix(only);
+            }
             prim = hp;
             from_face = h.face;
         }
@@ -350,7 +364,7 @@ fn chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
         }
         d = go;
         code = go_code;
-        p13 *= 13u;
+        p13 *= radix(pr);
         in_glass = true;
         h = first_hit(pr, o, d, h.face);
         if h.face == NO_SURFACE {

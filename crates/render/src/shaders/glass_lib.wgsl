@@ -1,5 +1,5 @@
 // The glass primitives as the GPU meets them (vitreous-core's `Glass::first_hit`, in f32): boxes,
-// cylinders solid or hollow, balls, convex polyhedra of up to 6 faces. Shared by `classify.wgsl` and `shoot.wgsl`, appended to each;
+// cylinders solid or hollow, balls, convex polyhedra (their face planes in `poly_planes`). Shared by `classify.wgsl` and `shoot.wgsl`, appended to each;
 // the override constants compile out the kinds a scene lacks.
 
 override HAS_BOX: bool = true;
@@ -7,8 +7,9 @@ override HAS_CYLINDER: bool = true;
 override HAS_BALL: bool = true;
 override HAS_POLYHEDRON: bool = true;
 
-// A polyhedron's faces in `Prim` (`classify::GPU_FACES`).
-const POLY_FACES: u32 = 6u;
+// Every polyhedron's face planes, relative to the eye: the outward normal, and n . x on the
+// plane; a polyhedron's are `shape.y` of them from `shape.z`. (One vec4 of zeros without one.)
+@group(0) @binding(5) var<storage, read> poly_planes: array<vec4<f32>>;
 
 // One primitive, relative to the eye.
 struct Prim {
@@ -20,13 +21,12 @@ struct Prim {
     axis0: vec4<f32>,
     axis1: vec4<f32>,
     axis2: vec4<f32>,
-    // Kind (0 box, 1 cylinder, 2 ball, 3 polyhedron), whether a cylinder is hollow or a
-    // polyhedron's number of faces.
+    // Kind (0 box, 1 cylinder, 2 ball, 3 polyhedron); whether a cylinder is hollow, or a
+    // polyhedron's number of faces, its first plane in `poly_planes`, and the radix of its
+    // classes' codes (0: 13, `classify.wgsl`).
     shape: vec4<u32>,
     // The glass's index, the medium's.
     index: vec4<f32>,
-    // A polyhedron's face planes: outward normal, and n . x on the plane.
-    planes: array<vec4<f32>, POLY_FACES>,
 }
 
 const NO_SURFACE: u32 = 255u;
@@ -274,11 +274,8 @@ fn poly_hit(p: Prim, o: vec3<f32>, d: vec3<f32>, from_face: u32) -> Hit {
     var n_in = vec3<f32>(0.0);
     var n_out = vec3<f32>(0.0);
     var h = no_hit();
-    for (var f = 0u; f < POLY_FACES; f++) {
-        let pl = p.planes[f];
-        if f >= p.shape.y {
-            break;
-        }
+    for (var f = 0u; f < p.shape.y; f++) {
+        let pl = poly_planes[p.shape.z + f];
         let den = dot(d, pl.xyz);
         var num = pl.w - dot(o, pl.xyz);
         if f == from_face {
