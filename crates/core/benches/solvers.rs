@@ -362,6 +362,30 @@ fn primitives(c: &mut Criterion) {
     g.bench_function("cuboid_classes_per_eye", |b| {
         b.iter(|| black_box(cube.classes(black_box(eye), &ClassOptions::default()).ok()))
     });
+    // The same cube as a polyhedron (its six planes, faces numbered as the cuboid's): what the
+    // general primitive costs where the box is its fast special case.
+    let planes: Vec<d::Plane> = (0..6).map(|f| cube.face(f)).collect();
+    let poly = d::Polyhedron::new(&planes, 1.5, 1.0).unwrap();
+    g.throughput(Throughput::Elements(pts.len() as u64));
+    g.bench_function("polyhedron_cube_side_tir_f64", |b| {
+        b.iter(|| {
+            for p in &pts {
+                black_box(poly.solve(black_box(eye), *p, &tir, &opts));
+            }
+        })
+    });
+    g.throughput(Throughput::Elements(N as u64));
+    g.bench_function("classify_polyhedron_cube_ray_f64", |b| {
+        b.iter(|| {
+            for r in &rays {
+                black_box(d::glass::classify(&poly, black_box(eye), *r, &limits).ok());
+            }
+        })
+    });
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("polyhedron_cube_classes_per_eye", |b| {
+        b.iter(|| black_box(poly.classes(black_box(eye), &ClassOptions::default()).ok()))
+    });
     g.finish();
 }
 
