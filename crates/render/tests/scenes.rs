@@ -342,22 +342,7 @@ fn a_transmissive_box_is_glass_without_extras() {
         assert!((x.half[i] - y.half[j]).abs() < 1e-6, "{x:?} {y:?}");
     }
     // And the same image, traced (the box's frame named differently: faces, not light, differ).
-    use vitreous_render::compare::{Rgba8, compare};
-    use vitreous_render::reference::{TraceOptions, Tracer};
-    let opts = TraceOptions {
-        width: 64,
-        height: 48,
-        progress: false,
-        ..TraceOptions::default()
-    };
-    let image = |s: &vitreous_render::Scene| Tracer::new(s, opts).unwrap().render().rgba8();
-    let (ia, ib) = (image(&a), image(b));
-    let c = compare(Rgba8::new(&ia, 64, 48), Rgba8::new(&ib, 64, 48)).unwrap();
-    assert!(
-        c.flip_mean < 1e-3,
-        "FLIP {} between the glass from extras and from the material",
-        c.flip_mean
-    );
+    assert_traced_alike(&a, b);
 
     // A transmissive mesh that is not a box (the card, made transmissive): drawn, with a note.
     let mut v = doc(&dir);
@@ -382,6 +367,25 @@ fn a_transmissive_box_is_glass_without_extras() {
         loaded.notes
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Two scenes whose glass came from extras and from a material trace alike (64 x 48, FLIP 1e-3).
+fn assert_traced_alike(a: &vitreous_render::Scene, b: &vitreous_render::Scene) {
+    use vitreous_render::compare::{Rgba8, compare};
+    use vitreous_render::reference::{TraceOptions, Tracer};
+    let opts = TraceOptions {
+        width: 64,
+        height: 48,
+        progress: false,
+        ..TraceOptions::default()
+    };
+    let image = |s: &vitreous_render::Scene| Tracer::new(s, opts).unwrap().render().rgba8();
+    let c = compare(Rgba8::new(&image(a), 64, 48), Rgba8::new(&image(b), 64, 48)).unwrap();
+    assert!(
+        c.flip_mean < 1e-3,
+        "FLIP {} between the glass from extras and from the material",
+        c.flip_mean
+    );
 }
 
 /// A polyhedron we wrote, its extras and its camera taken away: what a user's file with glass
@@ -435,20 +439,6 @@ fn a_transmissive_convex_mesh_without_extras_or_camera_is_the_same_polyhedron() 
     }
     // The same image from the builtin's camera.
     b.camera = a.camera;
-    use vitreous_render::compare::{Rgba8, compare};
-    use vitreous_render::reference::{TraceOptions, Tracer};
-    let opts = TraceOptions {
-        width: 64,
-        height: 48,
-        progress: false,
-        ..TraceOptions::default()
-    };
-    let image = |s: &vitreous_render::Scene| Tracer::new(s, opts).unwrap().render().rgba8();
-    let c = compare(Rgba8::new(&image(&a), 64, 48), Rgba8::new(&image(&b), 64, 48)).unwrap();
-    assert!(
-        c.flip_mean < 1e-3,
-        "FLIP {} between the glass from extras and from the material",
-        c.flip_mean
-    );
+    assert_traced_alike(&a, &b);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -317,16 +317,7 @@ impl Cuboid {
     /// classes of water to the Fermat chain. [`super::glass::follow`] says whether the ray stays on
     /// the finite faces.
     pub fn solve(&self, eye: Vec3, point: Vec3, key: &ClassKey, opts: &SolveOptions) -> Solution {
-        if !eye.is_finite() || !point.is_finite() {
-            return Solution::failed(InvalidInput::NonFinite.into(), eye, point, 0);
-        }
-        if self.contains(eye) {
-            return Solution::failed(NoPath::EyeInsideGlass, eye, point, 0);
-        }
-        match self.path(key) {
-            Ok(p) => p.solve(eye, point, opts),
-            Err(e) => Solution::failed(e, eye, point, 0),
-        }
+        super::glass::solve_planar(self, self.path(key), eye, point, opts)
     }
 
     /// The chapter's boundary-line search (Section 4.1, Fig. 12): on the entry face `entry`, in the

@@ -320,6 +320,28 @@ pub fn classify<G: Glass + ?Sized>(
     Ok(out)
 }
 
+/// The virtual vertex of `point` seen from `eye` through a class of planar glass whose path is
+/// `path` (the faces' planes extended, [`Path::solve`]): a box's, a polyhedron's.
+pub fn solve_planar<G: Glass + ?Sized>(
+    glass: &G,
+    path: Result<Path, NoPath>,
+    eye: Vec3,
+    point: Vec3,
+    opts: &crate::SolveOptions,
+) -> super::solution::Solution {
+    use super::solution::Solution;
+    if !eye.is_finite() || !point.is_finite() {
+        return Solution::failed(InvalidInput::NonFinite.into(), eye, point, 0);
+    }
+    if glass.contains(eye) {
+        return Solution::failed(NoPath::EyeInsideGlass, eye, point, 0);
+    }
+    match path {
+        Ok(p) => p.solve(eye, point, opts),
+        Err(e) => Solution::failed(e, eye, point, 0),
+    }
+}
+
 /// The [`Path`] of a class whose surfaces are planes (`plane(surface)`; `None` for a curved one),
 /// from an eye outside the glass: refractions alternate between the glass and the medium, a
 /// reflection's far side is the other medium.

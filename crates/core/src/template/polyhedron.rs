@@ -525,16 +525,7 @@ impl Polyhedron {
     /// extended beyond the solid (as [`super::cuboid::Cuboid::solve`]); [`super::glass::follow`]
     /// says whether the ray stays on the finite faces.
     pub fn solve(&self, eye: Vec3, point: Vec3, key: &ClassKey, opts: &SolveOptions) -> Solution {
-        if !eye.is_finite() || !point.is_finite() {
-            return Solution::failed(InvalidInput::NonFinite.into(), eye, point, 0);
-        }
-        if self.contains(eye) {
-            return Solution::failed(NoPath::EyeInsideGlass, eye, point, 0);
-        }
-        match self.path(key) {
-            Ok(p) => p.solve(eye, point, opts),
-            Err(e) => Solution::failed(e, eye, point, 0),
-        }
+        super::glass::solve_planar(self, self.path(key), eye, point, opts)
     }
 }
 

@@ -927,28 +927,7 @@ mod layouts {
     //! the Rust struct's size and field offsets against naga's layout of the shader's.
     use super::*;
 
-    /// The size of struct `ty` in `shader` and its members' offsets, by name, as naga lays it out.
-    fn wgsl(shader: &str, ty: &str) -> (u32, Vec<(String, u32)>) {
-        let src = SHADERS.iter().find(|s| s.0 == shader).expect("a shader").1;
-        let module = naga::front::wgsl::parse_str(src).expect("parses");
-        let mut layouter = naga::proc::Layouter::default();
-        layouter.update(module.to_ctx()).expect("lays out");
-        let (_, t) = module
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some(ty))
-            .unwrap_or_else(|| panic!("{shader} has no struct {ty}"));
-        match &t.inner {
-            naga::TypeInner::Struct { members, span } => (
-                *span,
-                members
-                    .iter()
-                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
-                    .collect(),
-            ),
-            other => panic!("{ty} is {other:?}"),
-        }
-    }
+    use super::super::wgsl_layout as wgsl;
 
     macro_rules! agree {
         ($shader:literal, $wgsl:literal, $rust:ty, $($field:ident),+) => {{
