@@ -443,10 +443,10 @@ pub fn equilateral_prism(edge: f64, length: f64, base: f64, n: f64, medium: f64)
     Primitive::Polyhedron(Polyhedron::new(&planes, n, medium).expect("valid prism"))
 }
 
-/// A round brilliant of girdle diameter `d` centred on `center`, table up: a table, 8 bezel and
-/// 8 star facets and 8 upper girdle facets on the crown (34.5 degrees), a girdle of 16 flat
-/// faces, 8 main and 8 lower girdle facets on the pavilion (40.75 degrees): 49 faces, cut from a
-/// box.
+/// A round brilliant of girdle diameter `d` centred on `center`, table up: a table, 8 bezel
+/// facets (34.5 degrees) and 8 steeper upper girdle facets on the crown, a girdle of 16 flat
+/// faces, 8 main facets (40.75 degrees) and 8 steeper lower girdle facets on the pavilion: 49
+/// faces, cut from a box.
 pub fn brilliant(center: DVec3, d: f64, n: f64, medium: f64) -> Primitive {
     let r = 0.5 * d;
     let (girdle, crown, pavilion) = (0.015 * d, 34.5f64.to_radians(), 40.75f64.to_radians());
@@ -478,7 +478,7 @@ pub fn brilliant(center: DVec3, d: f64, n: f64, medium: f64) -> Primitive {
             DVec3::new(b.cos(), 0.0, b.sin()),
         );
         // Crown: the bezel through the girdle's top at its azimuth; the upper girdle facet
-        // steeper between two bezels; the star shallower by the table.
+        // steeper between two bezels.
         cut(
             r * ra + girdle * DVec3::Y,
             crown.sin() * ra + crown.cos() * DVec3::Y,

@@ -3,19 +3,19 @@ use std::path::Path;
 use glam::{DMat4, DVec3};
 use gltf::accessor::{DataType, Dimensions};
 use serde_json::Value;
+use vitreous_core::FresnelModel;
 use vitreous_core::f64::{Cuboid, Cylinder, Polyhedron, Sphere, Wall};
-use vitreous_core::{FresnelModel, MeshError};
 
 use crate::SceneError;
 use crate::gltf_check::{Wanted, check};
 use crate::scene::{Camera, Glass, Loaded, Mesh, Primitive, Scene, Texture};
 
-/// Loads a glTF 2.0 scene (`.gltf` with its buffers and textures, or `.glb`), as [`load_noted`]
-/// How far a transmissive mesh may be from a polyhedron, relative to its size: vertices welded
-/// within it, triangles merged into one face where their normals agree within it (rad) and their
-/// planes within it; glTF's f32 positions are good to about 1e-7.
+/// How far a transmissive mesh may be from a polyhedron, relative to its size
+/// ([`Polyhedron::from_mesh`]: vertices welded on a grid of cells of it, triangles merged into
+/// one face where their planes agree within it); glTF's f32 positions are good to about 1e-7.
 const POLYHEDRON_TOLERANCE: f64 = 1e-6;
 
+/// Loads a glTF 2.0 scene (`.gltf` with its buffers and textures, or `.glb`), as [`load_noted`]
 /// does, without its notes.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
     load_noted(path).map(|l| l.scene)
@@ -390,7 +390,6 @@ fn build(
                                 Primitive::Polyhedron(q),
                                 format!("a convex polyhedron of {} faces", q.faces()),
                             )),
-                            Err(MeshError::Invalid(e)) => return Err(as_glass(e)),
                             Err(why) => Err(why),
                         },
                     };

@@ -81,6 +81,19 @@ impl Polyhedron {
         for (slot, p) in out.planes.iter_mut().zip(planes) {
             *slot = Plane::new(p.point, p.normal)?;
         }
+        // The same plane twice would be two faces in one place (a zero-length event between them).
+        let given = out.planes();
+        for (i, a) in given.iter().enumerate() {
+            for b in &given[i + 1..] {
+                let reach = math::abs(a.normal.dot(a.point)).max(math::abs(b.normal.dot(b.point)));
+                if a.normal.dot(b.normal) > 1.0 - 1e3 * Real::EPSILON
+                    && math::abs(a.signed_distance(b.point))
+                        <= 1e3 * Real::EPSILON * reach.max(Real::MIN_POSITIVE)
+                {
+                    return Err(InvalidInput::BadPrimitive);
+                }
+            }
+        }
         let corners = out.corners();
         if corners.len() < 4 {
             return Err(InvalidInput::BadPrimitive);
@@ -136,10 +149,11 @@ impl Polyhedron {
         out
     }
 
-    /// The polyhedron of a closed convex triangle mesh: vertices within `tolerance` (relative to
-    /// the mesh's size) are welded, coplanar triangles (normals within `tolerance` rad, offsets
-    /// within `tolerance` of the size) merged into faces. The triangles may wind either way, all
-    /// the same way.
+    /// The polyhedron of a closed convex triangle mesh: vertices are welded on a grid of cells of
+    /// `tolerance` times the mesh's size (positions that round to one cell are one vertex),
+    /// coplanar triangles merged into faces (normals whose cosine is within `tolerance` of 1, an
+    /// angle of `sqrt(2 tolerance)`; offsets within `tolerance` of the size). The triangles may
+    /// wind either way, all the same way; positions no triangle uses are ignored.
     ///
     /// Errors ([`MeshError`]): no triangles, an index out of range or a non-finite position; an
     /// open mesh (an edge not shared by exactly two triangles), inconsistent winding, a mesh that
@@ -272,9 +286,13 @@ impl Polyhedron {
                 normal: g.area_normal.normalize(),
             })
             .collect();
-        // Convex: no vertex beyond any face's plane.
+        // Convex: no vertex of a triangle beyond any face's plane.
+        let mut used = alloc::vec![false; welded.len()];
+        for &i in tris.iter().flatten() {
+            used[i as usize] = true;
+        }
         for (f, p) in planes.iter().enumerate() {
-            for (v, &x) in welded.iter().enumerate() {
+            for (v, &x) in welded.iter().enumerate().filter(|(v, _)| used[*v]) {
                 if p.signed_distance(x) > tolerance * size {
                     return Err(MeshError::NotConvex {
                         vertex: v as u32,
@@ -325,6 +343,9 @@ impl Polyhedron {
     /// left, or more than [`MAX_FACES`] faces would be.
     pub fn cut(&self, plane: Plane) -> Result<Self, InvalidInput> {
         let plane = Plane::new(plane.point, plane.normal)?;
+        if self.faces() >= MAX_FACES {
+            return Err(InvalidInput::BadPrimitive);
+        }
         let mut planes: Vec<Plane> = self.planes().to_vec();
         planes.push(plane);
         let corners = corners_of(&planes);
@@ -404,7 +425,7 @@ impl Polyhedron {
         true
     }
 
-    /// The label of a class: its faces' names and events, as the cuboid's (`f0 > f3 >`).
+    /// The label of a class: its faces' names and events, as the cuboid's (`f1>r(f0)>f2`).
     pub fn label(&self, key: &ClassKey) -> alloc::string::String {
         key.label(|s| FACE_NAMES.get(s as usize).copied().unwrap_or("?"), |_| false)
     }
@@ -436,23 +457,25 @@ impl Polyhedron {
 
     /// The number of classes [`Polyhedron::enumerate`] lists for `faces` faces to `events` events.
     pub fn class_count(faces: usize, events: usize) -> u64 {
-        let f = faces as u64;
-        // Classes at and below a node of `len` events inside the glass.
+        let f = faces.min(MAX_FACES) as u64;
+        // Classes at and below a node of `len` events inside the glass (saturating: the count
+        // only has to be compared with MAX_CLASSES).
         fn below(f: u64, len: usize, max: usize) -> u64 {
-            let mut n = 1;
+            let mut n: u64 = 1;
             if len < max {
-                n += (f - 1) * (1 + if len + 2 <= max { below(f, len + 1, max) } else { 0 });
+                let deeper = if len + 2 <= max { below(f, len + 1, max) } else { 0 };
+                n = n.saturating_add((f - 1).saturating_mul(deeper.saturating_add(1)));
             }
             n
         }
         if events == 0 || f == 0 {
             return 0;
         }
-        f + f * below(f, 1, events.min(crate::MAX_EVENTS))
+        f.saturating_add(f.saturating_mul(below(f, 1, events.min(crate::MAX_EVENTS))))
     }
 
-    /// The deepest listing, at most `max_events`, whose classes fit [`MAX_CLASSES`] (a box's six
-    /// faces: 8 events and more; a prism's five: 6; a gem of 33: 3).
+    /// The deepest listing, at most `max_events`, whose classes fit [`MAX_CLASSES`] (as a
+    /// polyhedron, a box's six faces: 6 events; a prism's five: 7; a gem of 33 faces: 3).
     pub fn listing_depth(faces: usize, max_events: usize) -> usize {
         (1..=max_events.min(crate::MAX_EVENTS))
             .take_while(|&d| Self::class_count(faces, d) <= MAX_CLASSES as u64)
@@ -531,11 +554,12 @@ impl Polyhedron {
 
 /// The corners of the solid behind `planes` (see [`Polyhedron::corners`]).
 fn corners_of(planes: &[Plane]) -> Vec<Corner> {
+    // Rounding of a corner scales with the planes' distances from the origin (not with their
+    // reference points, which may lie anywhere on them).
     let scale = planes
         .iter()
-        .map(|p| p.point.length())
-        .fold(0.0 as Real, |a, b| a.max(b))
-        .max(1.0);
+        .map(|p| math::abs(p.normal.dot(p.point)))
+        .fold(0.0 as Real, |a, b| a.max(b));
     let eps = 1e3 * Real::EPSILON * scale;
     let mut out: Vec<Corner> = Vec::new();
     for i in 0..planes.len() {
@@ -628,14 +652,19 @@ impl Glass for Polyhedron {
         let (mut f_in, mut f_out) = (0u8, 0u8);
         for (f, p) in self.planes().iter().enumerate() {
             let den = d.dot(p.normal);
-            let num = -p.signed_distance(o);
+            // The face the ray starts on: on it exactly.
+            let num = if from == Some(f as u8) {
+                0.0
+            } else {
+                -p.signed_distance(o)
+            };
             if den == 0.0 {
-                if num < 0.0 || (num == 0.0 && from != Some(f as u8)) {
+                if num < 0.0 {
                     return None;
                 }
                 continue;
             }
-            let t = if from == Some(f as u8) { 0.0 } else { num / den };
+            let t = num / den;
             if den < 0.0 {
                 if t > t_in {
                     t_in = t;
@@ -646,12 +675,13 @@ impl Glass for Polyhedron {
                 f_out = f as u8;
             }
         }
-        if t_in > t_out {
+        // Within 64 ulp of an edge the ray still meets the solid (as `glass_lib.wgsl`'s `poly_hit`).
+        if t_in > t_out + 64.0 * Real::EPSILON * math::abs(t_out) {
             return None;
         }
-        let (t, f) = if t_in > 0.0 {
+        let (t, f) = if t_in > 0.0 && Some(f_in) != from {
             (t_in, f_in)
-        } else if t_out > 0.0 && t_out.is_finite() {
+        } else if t_out > 0.0 && t_out.is_finite() && Some(f_out) != from {
             (t_out, f_out)
         } else {
             return None;
@@ -888,6 +918,9 @@ mod tests {
         }
         assert_eq!(Polyhedron::listing_depth(33, 4), 3);
         assert_eq!(Polyhedron::listing_depth(5, 4), 4);
+        assert_eq!(Polyhedron::listing_depth(6, 16), 6);
+        assert_eq!(Polyhedron::listing_depth(5, 16), 7);
+        assert!(Polyhedron::class_count(64, 16) > MAX_CLASSES as u64);
         let mut sorted = keys.clone();
         sorted.sort();
         sorted.dedup();

@@ -105,7 +105,7 @@ pub fn solid_containing(scene: &Scene, p: DVec3) -> Option<usize> {
 /// The kept classes of every glass primitive for the scene's eye. With several primitives a
 /// class's id is the reference tracer's `(primitive + 1) << 16 | id` and its label is prefixed
 /// with the primitive's name. Classes of more than `max_events` events are left out; above the
-/// listing's depth (4), a box's [`deep_classes`] up to `max_events` are added.
+/// listing's depth, a box's and a polyhedron's [`deep_classes`] up to `max_events` are added.
 pub fn kept_classes(scene: &Scene, max_events: usize) -> Result<Vec<KeptClass>, GpuError> {
     let listing = ClassOptions::default().max_events;
     let several = scene.glass.len() > 1;
@@ -198,12 +198,15 @@ pub const DEEP_LIGHT_POLYHEDRON: f64 = 0.25;
 /// (2: as much as two rays of the 160 x 120 grid carry in full, 1/9600 of the image).
 pub const DEEP_LIGHT: f64 = 2.0;
 
-/// The classes of a box or a polyhedron deeper than the listing (5 to 8 events) that carry light
-/// to the eye: a plate's side faces show light totally reflected between its faces several times,
-/// a prism's faces light trapped by total reflection. Found by the exact classification of a
-/// 160 x 120 grid of eye rays; kept, the brightest first, where they carry [`DEEP_LIGHT`] and
-/// leave the glass, and for a box where they are a parallel stack (which the GPU solves). Their id
-/// is the reference tracer's for paths beyond its listing, [`crate::classmap::OTHER`].
+/// The classes of a box or a polyhedron deeper than its listing (a box: 5 to 8 events; a
+/// polyhedron: past [`vitreous_core::f64::Polyhedron::listing_depth`], as deep as its GPU codes
+/// fit, [`super::classify::events_fitting`]) that carry light to the eye: a plate's side faces
+/// show light totally reflected between its faces several times, a prism's faces light trapped
+/// by total reflection. Found by the exact classification of a 160 x 120 grid of eye rays; kept,
+/// the brightest first, [`MAX_DEEP`] of a box's where they carry [`DEEP_LIGHT`] and are a
+/// parallel stack (which the GPU solves), [`MAX_DEEP_POLYHEDRON`] of a polyhedron's where they
+/// carry [`DEEP_LIGHT_POLYHEDRON`], where they leave the glass. Their id is the reference
+/// tracer's for paths beyond its listing, [`crate::classmap::OTHER`].
 pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
     use vitreous_core::f64::glass::{ClassifyLimits, classify};
     let listing = ClassOptions::default().max_events;
@@ -272,8 +275,9 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
         keys.retain(|k| k.1 >= light);
         // The brightest first; ties by key, so that the choice does not depend on the threads.
         keys.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        let start = out.len();
         for (key, _) in keys {
-            if out.len() >= max_deep {
+            if out.len() - start >= max_deep {
                 break;
             }
             let class = KeptClass {

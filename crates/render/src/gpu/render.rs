@@ -502,8 +502,10 @@ fn left_out(scene: &Scene, max_events: usize) -> Vec<String> {
     let listing = vitreous_core::ClassOptions::default().max_events;
     let mut out = vec![if max_events > listing {
         format!(
-            "paths of more than {listing} events at a primitive's surfaces, except a box's or a \
-             polyhedron's up to {max_events} that carry light on a grid of exact rays"
+            "paths of more than {listing} events at a primitive's surfaces (a polyhedron of many \
+             faces: its listing's depth), except a box's or a polyhedron's up to {max_events} (a \
+             polyhedron of more than six faces: as many as its class codes fit) that carry light \
+             on a grid of exact rays"
         )
     } else {
         format!("paths of more than {max_events} events at a primitive's surfaces")
