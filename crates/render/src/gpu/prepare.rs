@@ -218,17 +218,15 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
     let (gw, gh) = (160u32, 120u32);
     let mut out: Vec<KeptClass> = Vec::new();
     for (pi, g) in scene.glass.iter().enumerate() {
-        // A box's deep classes are parallel stacks (the GPU solves them); a polyhedron's are
-        // chains of its faces, solved on the CPU.
-        let stacks_only = match g.primitive {
-            Primitive::Cuboid(_) => true,
-            Primitive::Polyhedron(_) => false,
-            _ => continue,
-        };
+        // What each kind looks for: a box past the listing's depth, its parallel stacks (the GPU
+        // solves them), the brightest 32 of two rays' light; a polyhedron past its own listing's
+        // depth and no deeper than its class codes fit on the GPU, chains of its faces (solved on
+        // the CPU), up to 1024 of a quarter ray's light.
         let prim = g.primitive;
-        // Deeper than its own listing, and no deeper than its class codes fit on the GPU.
-        let (listed, limits) = match prim {
+        let (stacks_only, listed, limits, max_deep, light) = match prim {
+            Primitive::Cuboid(_) => (true, listing, limits, MAX_DEEP, DEEP_LIGHT),
             Primitive::Polyhedron(q) => (
+                false,
                 vitreous_core::f64::Polyhedron::listing_depth(q.faces(), listing),
                 ClassifyLimits {
                     max_events: limits
@@ -236,8 +234,10 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
                         .min(super::classify::events_fitting(super::classify::radix(&prim))),
                     ..limits
                 },
+                MAX_DEEP_POLYHEDRON,
+                DEEP_LIGHT_POLYHEDRON,
             ),
-            _ => (listing, limits),
+            _ => continue,
         };
         let found: Vec<Vec<(ClassKey, f64)>> = crate::par::map_range(gh as usize, |j| {
             let j = j as u32;
@@ -267,11 +267,6 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
                 None => keys.push((k, w)),
             }
         }
-        let (max_deep, light) = if stacks_only {
-            (MAX_DEEP, DEEP_LIGHT)
-        } else {
-            (MAX_DEEP_POLYHEDRON, DEEP_LIGHT_POLYHEDRON)
-        };
         keys.retain(|k| k.1 >= light);
         // The brightest first; ties by key, so that the choice does not depend on the threads.
         keys.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
