@@ -105,9 +105,8 @@ impl PrimsU {
         let mut data: Vec<PrimU> = prims
             .iter()
             .map(|p| {
-                let mut u = prim_u(p, eye);
+                let u = prim_u(p, eye, planes.len() as u32);
                 if let Primitive::Polyhedron(q) = p {
-                    u.shape[2] = planes.len() as u32;
                     planes.extend(q.planes().iter().map(|pl| {
                         let n = pl.normal;
                         [
@@ -131,8 +130,9 @@ impl PrimsU {
     }
 }
 
-/// A primitive for the shaders, relative to the eye.
-pub fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
+/// A primitive for the shaders, relative to the eye; a polyhedron's planes are to follow in
+/// `poly_planes` from `first_plane` ([`PrimsU::new`] puts them there).
+fn prim_u(p: &Primitive, eye: DVec3, first_plane: u32) -> PrimU {
     let v4 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
     match p {
         Primitive::Cuboid(c) => PrimU {
@@ -167,14 +167,18 @@ pub fn prim_u(p: &Primitive, eye: DVec3) -> PrimU {
             shape: [2, 0, 0, 0],
             index: [b.n_glass as f32, b.n_medium as f32, 0.0, 0.0],
         },
-        // Its planes follow in `poly_planes` ([`PrimsU`]: their offset is set there).
         Primitive::Polyhedron(q) => PrimU {
             center: v4(q.center() - eye),
             size: [0.0; 4],
             axis0: [0.0; 4],
             axis1: [0.0; 4],
             axis2: [0.0; 4],
-            shape: [3, q.faces() as u32, 0, if q.faces() > 6 { radix(p) } else { 0 }],
+            shape: [
+                3,
+                q.faces() as u32,
+                first_plane,
+                if q.faces() > 6 { radix(p) } else { 0 },
+            ],
             index: [q.n_glass as f32, q.n_medium as f32, 0.0, 0.0],
         },
     }
