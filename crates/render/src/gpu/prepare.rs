@@ -107,7 +107,6 @@ pub fn solid_containing(scene: &Scene, p: DVec3) -> Option<usize> {
 /// with the primitive's name. Classes of more than `max_events` events are left out; above the
 /// listing's depth, a box's and a polyhedron's [`deep_classes`] up to `max_events` are added.
 pub fn kept_classes(scene: &Scene, max_events: usize) -> Result<Vec<KeptClass>, GpuError> {
-    let listing = ClassOptions::default().max_events;
     let several = scene.glass.len() > 1;
     let mut out = Vec::new();
     for (pi, g) in scene.glass.iter().enumerate() {
@@ -126,9 +125,7 @@ pub fn kept_classes(scene: &Scene, max_events: usize) -> Result<Vec<KeptClass>, 
             slot: None,
         }));
     }
-    if max_events > listing {
-        out.extend(deep_classes(scene, max_events));
-    }
+    out.extend(deep_classes(scene, max_events));
     Ok(out)
 }
 
@@ -239,6 +236,10 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
             ),
             _ => continue,
         };
+        // Nothing deeper than the listing to find.
+        if limits.max_events <= listed {
+            continue;
+        }
         let found: Vec<Vec<(ClassKey, f64)>> = crate::par::map_range(gh as usize, |j| {
             let j = j as u32;
             let mut keys: Vec<(ClassKey, f64)> = Vec::new();
