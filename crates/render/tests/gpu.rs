@@ -807,7 +807,7 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
                 [r.x, r.y, r.z, 0.0]
             })
             .collect();
-        let prim_data = vitreous_render::gpu::classify::PrimsU::new(&prims, eye);
+        let prim_data = vitreous_render::gpu::classify::PrimsU::new(&prims, eye).expect("fits the GPU");
         let pb = init("points", bytemuck::cast_slice(&pts), storage);
         let cb = init("classes", bytemuck::cast_slice(&classes), storage);
         let ob = init(
@@ -815,8 +815,9 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
             bytemuck::cast_slice(&starts),
             storage | wgpu::BufferUsages::COPY_SRC,
         );
-        let prb = init("prims", bytemuck::cast_slice(&prim_data.prims), storage);
-        let ppb = init("planes", bytemuck::cast_slice(&prim_data.planes), storage);
+        let uniform = wgpu::BufferUsages::UNIFORM;
+        let prb = init("prims", bytemuck::cast_slice(&prim_data.prims), uniform);
+        let ppb = init("planes", bytemuck::cast_slice(&prim_data.planes), uniform);
         let solver = ShootSolver::new(&gpu, &prims);
         let mut enc = dev.create_command_encoder(&Default::default());
         solver.encode(

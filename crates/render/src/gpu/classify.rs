@@ -89,18 +89,45 @@ pub struct PrimU {
     index: [f32; 4],
 }
 
+/// The most glass primitives of a scene the GPU classifies (`MAX_PRIMS` of `glass_lib.wgsl`: a
+/// uniform array of 14 KiB).
+pub const MAX_PRIMS: usize = 128;
+/// The most polyhedron face planes of a scene on the GPU, all its polyhedra together
+/// (`MAX_PLANES` of `glass_lib.wgsl`: a uniform array of 16 KiB).
+pub const MAX_PLANES: usize = 1024;
+
 /// The primitives as the shaders read them, relative to the eye: one [`PrimU`] each, and every
-/// polyhedron's face planes (`poly_planes`: the outward normal and `n . x` on the plane).
+/// polyhedron's face planes (`poly_planes`: the outward normal and `n . x` on the plane), each
+/// padded with zeros to the shaders' uniform arrays ([`MAX_PRIMS`], [`MAX_PLANES`]).
 pub struct PrimsU {
-    /// One per primitive (one of zeros for none).
+    /// [`MAX_PRIMS`] entries, the primitives' first.
     pub prims: Vec<PrimU>,
-    /// The planes (one of zeros for none).
+    /// [`MAX_PLANES`] entries, the polyhedra's planes first.
     pub planes: Vec<[f32; 4]>,
 }
 
 impl PrimsU {
-    /// The primitives relative to the eye.
-    pub fn new(prims: &[Primitive], eye: DVec3) -> Self {
+    /// The primitives relative to the eye; [`GpuError::Limits`] past [`MAX_PRIMS`] primitives or
+    /// [`MAX_PLANES`] planes.
+    pub fn new(prims: &[Primitive], eye: DVec3) -> Result<Self, GpuError> {
+        if prims.len() > MAX_PRIMS {
+            return Err(GpuError::Limits(format!(
+                "{} glass primitives: the GPU renderer takes at most {MAX_PRIMS}",
+                prims.len()
+            )));
+        }
+        let faces: usize = prims
+            .iter()
+            .map(|p| match p {
+                Primitive::Polyhedron(q) => q.faces(),
+                _ => 0,
+            })
+            .sum();
+        if faces > MAX_PLANES {
+            return Err(GpuError::Limits(format!(
+                "{faces} polyhedron faces: the GPU renderer takes at most {MAX_PLANES} in a scene"
+            )));
+        }
         let mut planes: Vec<[f32; 4]> = Vec::new();
         let mut data: Vec<PrimU> = prims
             .iter()
@@ -120,13 +147,9 @@ impl PrimsU {
                 u
             })
             .collect();
-        if data.is_empty() {
-            data.push(PrimU::zeroed());
-        }
-        if planes.is_empty() {
-            planes.push([0.0; 4]);
-        }
-        Self { prims: data, planes }
+        data.resize(MAX_PRIMS, PrimU::zeroed());
+        planes.resize(MAX_PLANES, [0.0; 4]);
+        Ok(Self { prims: data, planes })
     }
 }
 
@@ -322,7 +345,7 @@ impl GlassClassifier {
             prims: prims.len() as u32,
             _pad1: 0,
         };
-        let data = PrimsU::new(prims, eye);
+        let data = PrimsU::new(prims, eye)?;
         let dev = &gpu.device;
         let ub = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("classify params"),
@@ -337,12 +360,12 @@ impl GlassClassifier {
         let pb = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("primitives"),
             contents: bytemuck::cast_slice(&data.prims),
-            usage: wgpu::BufferUsages::STORAGE,
+            usage: wgpu::BufferUsages::UNIFORM,
         });
         let fb = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("polyhedron planes"),
             contents: bytemuck::cast_slice(&data.planes),
-            usage: wgpu::BufferUsages::STORAGE,
+            usage: wgpu::BufferUsages::UNIFORM,
         });
         let db = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("deep classes"),
@@ -446,6 +469,31 @@ mod tests {
         assert_eq!(at("deep_slots"), Some(std::mem::offset_of!(Params, deep_slots)));
         assert_eq!(at("background"), Some(std::mem::offset_of!(Params, background)));
         assert_eq!(at("prims"), Some(std::mem::offset_of!(Params, prims)));
+    }
+
+    /// The uniform arrays hold [`MAX_PRIMS`] primitives and are padded to their size; one more
+    /// is a clear error, not a shader reading past its array.
+    #[test]
+    fn the_primitives_fill_the_uniform_arrays_up_to_their_size() {
+        use vitreous_core::Sphere;
+        let ball = |k: usize| {
+            Primitive::Sphere(
+                Sphere::new(DVec3::new(3.0 * k as f64, 0.0, 0.0), 1.0, 1.5, 1.0).expect("a ball"),
+            )
+        };
+        let most: Vec<Primitive> = (0..MAX_PRIMS).map(ball).collect();
+        let u = PrimsU::new(&most, DVec3::ZERO).expect("fits");
+        assert_eq!(u.prims.len(), MAX_PRIMS);
+        assert_eq!(u.planes.len(), MAX_PLANES);
+        assert_eq!(u.prims[MAX_PRIMS - 1].center[0], 3.0 * (MAX_PRIMS - 1) as f32);
+        let too_many: Vec<Primitive> = (0..=MAX_PRIMS).map(ball).collect();
+        let e = PrimsU::new(&too_many, DVec3::ZERO).err().expect("refused");
+        assert!(e.to_string().contains("129 glass primitives"), "{e}");
+        let lib = include_str!("../shaders/glass_lib.wgsl");
+        assert!(lib.contains(&format!("const MAX_PRIMS: u32 = {MAX_PRIMS}u;")));
+        assert!(lib.contains(&format!("const MAX_PLANES: u32 = {MAX_PLANES}u;")));
+        let (size, _) = wgsl("classify.wgsl", "Prim");
+        assert!(size as usize * MAX_PRIMS <= 16 * 1024 && 16 * MAX_PLANES <= 16 * 1024);
     }
 
     /// Codes as the shader computes them: base 13 for a box, a polyhedron's own radix past six

@@ -33,7 +33,8 @@ struct Params {
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> slots: array<u32>;
 @group(0) @binding(2) var<storage, read_write> parts: array<u32>;
-@group(0) @binding(3) var<storage, read> prims: array<Prim>;
+// The primitives (`MAX_PRIMS` entries, zeros past `params.prims`).
+@group(0) @binding(3) var<uniform> prims: array<Prim, MAX_PRIMS>;
 // The drawn classes of 5 to 8 events, and every drawn class of a polyhedron of more than 6
 // faces: (prim, code, slot, 0) in an open-addressed table of `params.deep_slots` entries (slot
 // 0xffffffff: empty).

@@ -7,9 +7,17 @@ override HAS_CYLINDER: bool = true;
 override HAS_BALL: bool = true;
 override HAS_POLYHEDRON: bool = true;
 
+// The most glass primitives, and polyhedron face planes, of a scene on the GPU
+// (`classify::MAX_PRIMS`, `classify::MAX_PLANES`): both are uniform arrays, 16 KiB at most each
+// (the least any adapter allows), which llvmpipe reads at a fraction of a storage buffer's cost
+// (a storage load is made lane by lane: the primitive's fields alone were a third of the
+// classification).
+const MAX_PRIMS: u32 = 128u;
+const MAX_PLANES: u32 = 1024u;
+
 // Every polyhedron's face planes, relative to the eye: the outward normal, and n . x on the
-// plane; a polyhedron's are `shape.y` of them from `shape.z`. (One vec4 of zeros without one.)
-@group(0) @binding(5) var<storage, read> poly_planes: array<vec4<f32>>;
+// plane; a polyhedron's are `shape.y` of them from `shape.z` (zeros past the last).
+@group(0) @binding(5) var<uniform> poly_planes: array<vec4<f32>, MAX_PLANES>;
 
 // One primitive, relative to the eye.
 struct Prim {

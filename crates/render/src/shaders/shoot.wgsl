@@ -23,7 +23,7 @@ struct ShootParams {
 @group(0) @binding(1) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> classes: array<u32>;
 @group(0) @binding(3) var<storage, read_write> out: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read> prims: array<Prim>;
+@group(0) @binding(4) var<uniform> prims: array<Prim, MAX_PRIMS>;
 
 const CLASS_WORDS: u32 = 12u;
 
