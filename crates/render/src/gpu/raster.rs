@@ -35,7 +35,8 @@ struct FrameU {
     color: [f32; 4],
 }
 
-/// One draw of a class layer, as `mesh_common.wgsl` reads it (its instance index is the draw's).
+/// One draw of a class layer, as `mesh_common.wgsl` reads it: an instance-rate vertex buffer
+/// ([`DrawU::ATTRIBUTES`]), the draw's first instance its index.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 struct DrawU {
@@ -51,6 +52,31 @@ struct DrawU {
     to_tile: [f32; 4],
 }
 
+impl DrawU {
+    /// `Draw` of `mesh_common.wgsl`: `which` (slot, band, own, inside) at location 1, `to_tile`
+    /// at location 2.
+    const ATTRIBUTES: [wgpu::VertexAttribute; 2] = [
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Uint32x4,
+            offset: std::mem::offset_of!(DrawU, slot) as u64,
+            shader_location: 1,
+        },
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x4,
+            offset: std::mem::offset_of!(DrawU, to_tile) as u64,
+            shader_location: 2,
+        },
+    ];
+}
+
+/// The virtual vertices (`[f32; 4]`: the position relative to the eye, and the status or the
+/// inside mark in w) as `mesh_common.wgsl`'s attribute 0.
+const VIRTUAL_VERTEX: [wgpu::VertexAttribute; 1] = [wgpu::VertexAttribute {
+    format: wgpu::VertexFormat::Float32x4,
+    offset: 0,
+    shader_location: 0,
+}];
+
 /// Where a virtual vertex of a slot lands, for the culling of a layer's triangles.
 #[derive(Clone, Copy)]
 enum Corner {
@@ -63,11 +89,13 @@ enum Corner {
     At(glam::Vec2),
 }
 
-/// One draw call of a class layer: a run of the drawn-triangle list (three vertices each), the
-/// mesh's texture, and the draw ([`DrawU`]) as its instance.
+/// One draw call of a class layer: a run of the index list (the mesh's vertices, three a
+/// triangle) from the base vertex of the draw's slot, the mesh's texture, and the draw
+/// ([`DrawU`]) as its instance.
 #[derive(Clone, Debug, PartialEq)]
 struct DrawCall {
-    vertices: std::ops::Range<u32>,
+    indices: std::ops::Range<u32>,
+    base_vertex: i32,
     texture: usize,
     draw: u32,
 }
@@ -276,6 +304,10 @@ pub(super) struct Raster {
     ids_v: wgpu::TextureView,
     bg_color: wgpu::Color,
     pub(super) vv_b: wgpu::Buffer,
+    /// The draws ([`DrawU`]), an instance-rate vertex buffer.
+    draws_b: wgpu::Buffer,
+    /// The draws' indices.
+    index_b: wgpu::Buffer,
 }
 
 impl Raster {
@@ -392,10 +424,13 @@ impl Raster {
         };
         let storage = wgpu::BufferUsages::STORAGE;
         let cam_b = buf("camera", bytemuck::bytes_of(&cam_u), wgpu::BufferUsages::UNIFORM);
-        let vv_b = buf("virtual vertices", bytemuck::cast_slice(vv), storage);
+        let vv_b = buf(
+            "virtual vertices",
+            bytemuck::cast_slice(vv),
+            storage | wgpu::BufferUsages::VERTEX,
+        );
         let vw_b = buf("vertex weights", bytemuck::cast_slice(vw), storage);
         let uv_b = buf("uvs", bytemuck::cast_slice(uvs), storage);
-        let tri_b = buf("triangles", bytemuck::cast_slice(tris), storage);
         let replace = |format| {
             Some(wgpu::ColorTargetState {
                 format,
@@ -414,7 +449,7 @@ impl Raster {
         // Each layer's draws: its inside prefixes' virtual objects, nearest first, then its own.
         let mut draws: Vec<DrawU> = Vec::new();
         let mut calls: Vec<Vec<DrawCall>> = vec![Vec::new(); slots.len()];
-        let mut tri_list: Vec<u32> = Vec::new();
+        let mut index_list: Vec<u32> = Vec::new();
         let view_proj = glam::Mat4::from_cols_array_2d(&cam_u.view_proj);
         let margin = 2.0;
         // Where each vertex's virtual vertex of slot `s` lands on screen, projected once per slot
@@ -524,10 +559,13 @@ impl Raster {
                 if run.is_empty() {
                     continue;
                 }
-                let start = tri_list.len() as u32;
-                tri_list.extend(run);
+                let start = index_list.len() as u32;
+                index_list.extend(run.iter().flat_map(|&t| &tris[3 * t as usize..][..3]));
                 calls[j.slot].push(DrawCall {
-                    vertices: 3 * start..3 * tri_list.len() as u32,
+                    indices: start..index_list.len() as u32,
+                    base_vertex: i32::try_from(j.s as usize * nv).map_err(|_| {
+                        GpuError::Limits(format!("{} virtual vertices", vv.len()))
+                    })?,
                     texture,
                     draw: j.draw,
                 });
@@ -582,14 +620,18 @@ impl Raster {
                 draws[c.draw as usize].to_tile = to_tile(tile, (w, h), atlas.page_size);
             }
         }
-        if tri_list.is_empty() {
-            tri_list.push(0);
+        if index_list.is_empty() {
+            index_list.push(0);
         }
-        let tri_list_b = buf("drawn triangles", bytemuck::cast_slice(&tri_list), storage);
+        let index_b = buf(
+            "drawn triangles",
+            bytemuck::cast_slice(&index_list),
+            wgpu::BufferUsages::INDEX,
+        );
         if draws.is_empty() {
             draws.push(bytemuck::Zeroable::zeroed());
         }
-        let draws_b = buf("draws", bytemuck::cast_slice(&draws), storage);
+        let draws_b = buf("draws", bytemuck::cast_slice(&draws), wgpu::BufferUsages::VERTEX);
         let tiles_b = dev.create_buffer(&wgpu::BufferDescriptor {
             label: Some("tiles"),
             size: (slots.len().max(1) * std::mem::size_of::<TileU>()) as u64,
@@ -629,7 +671,18 @@ impl Raster {
                     module: &mesh_sm,
                     entry_point: Some("vs_main"),
                     compilation_options: mesh_variant(),
-                    buffers: &[],
+                    buffers: &[
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: 16,
+                            step_mode: wgpu::VertexStepMode::Vertex,
+                            attributes: &VIRTUAL_VERTEX,
+                        }),
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: std::mem::size_of::<DrawU>() as u64,
+                            step_mode: wgpu::VertexStepMode::Instance,
+                            attributes: &DrawU::ATTRIBUTES,
+                        }),
+                    ],
                 },
                 primitive: wgpu::PrimitiveState::default(),
                 depth_stencil: Some(wgpu::DepthStencilState {
@@ -689,28 +742,12 @@ impl Raster {
                 resource: cam_b.as_entire_binding(),
             },
             wgpu::BindGroupEntry {
-                binding: 1,
-                resource: vv_b.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
                 binding: 2,
                 resource: uv_b.as_entire_binding(),
             },
             wgpu::BindGroupEntry {
-                binding: 3,
-                resource: tri_b.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
                 binding: 7,
                 resource: vw_b.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 8,
-                resource: draws_b.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 9,
-                resource: tri_list_b.as_entire_binding(),
             },
         ];
         if let Some((points, data, slot_class)) = vertex_mode {
@@ -781,6 +818,8 @@ impl Raster {
             ids_v,
             bg_color,
             vv_b,
+            draws_b,
+            index_b,
         })
     }
 
@@ -860,6 +899,9 @@ impl Raster {
             work.passes += 1;
             pass.set_pipeline(&self.mesh_p);
             pass.set_bind_group(0, &self.mesh_bg, &[]);
+            pass.set_vertex_buffer(0, self.vv_b.slice(..));
+            pass.set_vertex_buffer(1, self.draws_b.slice(..));
+            pass.set_index_buffer(self.index_b.slice(..), wgpu::IndexFormat::Uint32);
             for (slot, tile) in self.atlas.on_page(page as u32) {
                 if !shown.get(slot as usize).copied().unwrap_or(false) {
                     continue;
@@ -867,9 +909,9 @@ impl Raster {
                 pass.set_scissor_rect(tile.x, tile.y, tile.width(), tile.height());
                 for c in &self.calls[slot as usize] {
                     pass.set_bind_group(1, &self.textures.bind_groups[c.texture], &[]);
-                    pass.draw(c.vertices.clone(), c.draw..c.draw + 1);
+                    pass.draw_indexed(c.indices.clone(), c.base_vertex, c.draw..c.draw + 1);
                     work.draws += 1;
-                    work.triangles += (c.vertices.end - c.vertices.start) / 3;
+                    work.triangles += (c.indices.end - c.indices.start) / 3;
                 }
             }
         }
