@@ -563,9 +563,8 @@ impl Raster {
                 index_list.extend(run.iter().flat_map(|&t| &tris[3 * t as usize..][..3]));
                 calls[j.slot].push(DrawCall {
                     indices: start..index_list.len() as u32,
-                    base_vertex: i32::try_from(j.s as usize * nv).map_err(|_| {
-                        GpuError::Limits(format!("{} virtual vertices", vv.len()))
-                    })?,
+                    base_vertex: i32::try_from(j.s as usize * nv)
+                        .map_err(|_| GpuError::Limits(format!("{} virtual vertices", vv.len())))?,
                     texture,
                     draw: j.draw,
                 });
@@ -999,12 +998,60 @@ mod layouts {
             color
         );
         agree!("composite.wgsl", "Tile", TileU, offset, page, shown);
-        for shader in ["mesh.wgsl", "mesh_solve.wgsl"] {
-            let (size, _) = wgsl(shader, "Draw");
-            assert_eq!(size as usize, std::mem::size_of::<DrawU>());
-        }
-        agree!("mesh.wgsl", "Draw", DrawU, slot, band, own, inside, to_tile);
         agree!("mesh.wgsl", "Camera", CameraU, view_proj, vertices);
+    }
+
+    /// The vertex shaders' inputs are the vertex buffers' attributes: location, and a vector of
+    /// four of the attribute format's scalar kind.
+    #[test]
+    fn the_vertex_buffers_feed_the_vertex_shader_s_inputs() {
+        let attributes: Vec<wgpu::VertexAttribute> =
+            VIRTUAL_VERTEX.iter().chain(&DrawU::ATTRIBUTES).copied().collect();
+        assert_eq!(
+            DrawU::ATTRIBUTES[1].offset as usize + 16,
+            std::mem::size_of::<DrawU>()
+        );
+        for shader in ["mesh.wgsl", "mesh_solve.wgsl"] {
+            let src = SHADERS.iter().find(|s| s.0 == shader).expect("a shader").1;
+            let module = naga::front::wgsl::parse_str(src).expect("parses");
+            let vs = module
+                .entry_points
+                .iter()
+                .find(|e| e.name == "vs_main")
+                .expect("vs_main");
+            // (location, scalar kind, components) of every input, in structs too.
+            let mut inputs = Vec::new();
+            let mut add = |binding: &Option<naga::Binding>, ty: naga::Handle<naga::Type>| {
+                if let Some(naga::Binding::Location { location, .. }) = binding
+                    && let naga::TypeInner::Vector { size, scalar } = module.types[ty].inner
+                {
+                    inputs.push((*location, scalar.kind, size as u32));
+                }
+            };
+            for arg in &vs.function.arguments {
+                match &module.types[arg.ty].inner {
+                    naga::TypeInner::Struct { members, .. } => {
+                        for m in members {
+                            add(&m.binding, m.ty);
+                        }
+                    }
+                    _ => add(&arg.binding, arg.ty),
+                }
+            }
+            inputs.sort_by_key(|i| i.0);
+            let wanted: Vec<(u32, naga::ScalarKind, u32)> = attributes
+                .iter()
+                .map(|a| {
+                    let kind = match a.format {
+                        wgpu::VertexFormat::Uint32x4 => naga::ScalarKind::Uint,
+                        wgpu::VertexFormat::Float32x4 => naga::ScalarKind::Float,
+                        f => panic!("{f:?}"),
+                    };
+                    (a.shader_location, kind, 4)
+                })
+                .collect();
+            assert_eq!(inputs, wanted, "{shader}");
+        }
     }
 
     #[test]
