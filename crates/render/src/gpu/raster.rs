@@ -297,7 +297,8 @@ pub(super) struct Raster {
     page_v: Vec<(wgpu::TextureView, wgpu::TextureView)>,
     /// Per slot, its draw calls.
     calls: Vec<Vec<DrawCall>>,
-    tiles_b: wgpu::Buffer,
+    /// The slots' tiles, a texel each ([`TileU`]).
+    tiles_t: wgpu::Texture,
     accum_v: wgpu::TextureView,
     pub(super) accum: wgpu::Texture,
     pub(super) ids: wgpu::Texture,
@@ -631,14 +632,59 @@ impl Raster {
             draws.push(bytemuck::Zeroable::zeroed());
         }
         let draws_b = buf("draws", bytemuck::cast_slice(&draws), wgpu::BufferUsages::VERTEX);
-        let tiles_b = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("tiles"),
-            size: (slots.len().max(1) * std::mem::size_of::<TileU>()) as u64,
-            usage: storage | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        // The compositing's inputs are textures (llvmpipe fetches texels in bulk, and loads a
+        // storage buffer lane by lane): the tiles, one texel a slot (`TileU` is an Rgba32Sint
+        // texel), written each frame, and the pixels' packed class weights, entries 0 to 3 of
+        // every pixel in layer 0 and 4 to 7 in layer 1.
+        let tiles_t = gpu.texture_2d(
+            "tiles",
+            (slots.len().max(1) as u32, 1),
+            wgpu::TextureFormat::Rgba32Sint,
+            wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        );
         let frame_b = buf("frame", bytemuck::bytes_of(&frame_u), wgpu::BufferUsages::UNIFORM);
-        let wt_b = buf("weights", bytemuck::cast_slice(weights), storage);
+        let parts_t = gpu.texture_layers(
+            "pixel weights",
+            (w, h),
+            2,
+            wgpu::TextureFormat::Rgba32Uint,
+            wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        );
+        let half = PARTS / 2;
+        for layer in 0..2 {
+            let texels: Vec<u32> = weights
+                .chunks_exact(PARTS)
+                .flat_map(|e| &e[layer * half..][..half])
+                .copied()
+                .collect();
+            gpu.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &parts_t,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d {
+                        x: 0,
+                        y: 0,
+                        z: layer as u32,
+                    },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                bytemuck::cast_slice(&texels),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(16 * w),
+                    rows_per_image: Some(h),
+                },
+                wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
+        let parts_v = parts_t.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
         // The variant: per-vertex Fresnel weights or per-pixel ones.
         let vertex_fresnel = [("VERTEX_FRESNEL", if vw.len() > 1 { 1.0 } else { 0.0 })];
         let mesh_constants = [vertex_fresnel[0], ("STACK_ITERATIONS", iterations as f64)];
@@ -782,7 +828,7 @@ impl Raster {
                 },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: wt_b.as_entire_binding(),
+                    resource: wgpu::BindingResource::TextureView(&parts_v),
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,
@@ -790,7 +836,7 @@ impl Raster {
                 },
                 wgpu::BindGroupEntry {
                     binding: 3,
-                    resource: tiles_b.as_entire_binding(),
+                    resource: wgpu::BindingResource::TextureView(&tiles_t.create_view(&Default::default())),
                 },
             ],
         });
@@ -810,7 +856,7 @@ impl Raster {
             atlas,
             page_v,
             calls,
-            tiles_b,
+            tiles_t,
             accum_v,
             accum,
             ids,
@@ -868,7 +914,20 @@ impl Raster {
                 }
             })
             .collect();
-        queue.write_buffer(&self.tiles_b, 0, bytemuck::cast_slice(&tiles));
+        queue.write_texture(
+            self.tiles_t.as_image_copy(),
+            bytemuck::cast_slice(&tiles),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some((tiles.len() * std::mem::size_of::<TileU>()) as u32),
+                rows_per_image: None,
+            },
+            wgpu::Extent3d {
+                width: tiles.len() as u32,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+        );
         let mut layer_clear = self.bg_color;
         layer_clear.a = 0.0;
         for (page, (color_v, depth_v)) in self.page_v.iter().enumerate() {
@@ -997,7 +1056,13 @@ mod layouts {
             slots,
             color
         );
-        agree!("composite.wgsl", "Tile", TileU, offset, page, shown);
+        // A tile is one Rgba32Sint texel of `composite.wgsl`'s `tiles`: x, y, page, shown.
+        assert_eq!(
+            std::mem::size_of::<TileU>() as u64,
+            wgpu::TextureFormat::Rgba32Sint.block_copy_size(None).unwrap_or(0) as u64
+        );
+        assert_eq!(std::mem::offset_of!(TileU, page), 8);
+        assert_eq!(std::mem::offset_of!(TileU, shown), 12);
         agree!("mesh.wgsl", "Camera", CameraU, view_proj, vertices);
     }
 

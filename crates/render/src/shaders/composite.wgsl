@@ -21,16 +21,14 @@ struct Frame {
     color: vec4<f32>,
 }
 
-struct Tile {
-    offset: vec2<i32>,
-    page: u32,
-    shown: u32,
-}
-
 @group(0) @binding(0) var<uniform> frame: Frame;
-@group(0) @binding(1) var<storage, read> parts: array<u32>;
+// The pixels' entries: 0 to 3 in layer 0, 4 to 7 in layer 1 (textures, not storage buffers:
+// llvmpipe fetches texels in bulk and loads a storage buffer lane by lane).
+@group(0) @binding(1) var parts: texture_2d_array<u32>;
 @group(0) @binding(2) var atlas: texture_2d_array<f32>;
-@group(0) @binding(3) var<storage, read> tiles: array<Tile>;
+// A texel per slot (`raster::TileU`): the offset from a frame pixel to the tile's (xy), its page
+// (z, as i32: -1 for NO_TILE), whether it is shown (w).
+@group(0) @binding(3) var tiles: texture_2d<i32>;
 
 struct Out {
     @builtin(position) pos: vec4<f32>,
@@ -56,7 +54,7 @@ const NO_TILE: u32 = 0xffffffffu;
 @fragment
 fn fs_main(in: Out) -> Targets {
     let p = vec2<u32>(in.pos.xy);
-    let base = (p.y * frame.width + p.x) * frame.parts;
+    var entries = textureLoad(parts, vec2<i32>(p), 0, 0);
     var color = vec3<f32>(0.0);
     var best_w = 0u;
     var best = 0xffffffffu;
@@ -66,28 +64,33 @@ fn fs_main(in: Out) -> Targets {
     // Each entry's tile is read once and its layer's texel at most once (the pass costs about
     // a third less on llvmpipe than reading them again for the heaviest).
     for (var k = 0u; k < frame.parts; k++) {
-        let e = parts[base + k];
+        if k == 4u {
+            entries = textureLoad(parts, vec2<i32>(p), 1, 0);
+        }
+        let e = entries[k & 3u];
         // The entries in the order the pixel's branches ended, then none.
         if e == 0xffffffffu {
             break;
         }
         let s = min(e >> 16u, frame.slots - 1u);
         let q = e & 0xffffu;
-        let t = tiles[s];
+        let tile = textureLoad(tiles, vec2<u32>(s, 0u), 0);
+        let page = bitcast<u32>(tile.z);
+        let shown = tile.w != 0;
         // What slot s's layer shows here: the background's colour for the background slot
         // and a slot that draws nothing (or is hidden).
         var c = vec4<f32>(frame.color.rgb, 0.0);
-        if s != frame.background && t.page != NO_TILE && t.shown != 0u {
-            c = textureLoad(atlas, vec2<i32>(p) + t.offset, i32(t.page), 0);
+        if s != frame.background && page != NO_TILE && shown {
+            c = textureLoad(atlas, vec2<i32>(p) + tile.xy, i32(page), 0);
         }
         // The heaviest names the pixel (of equal weights, the lower slot: whatever the order).
         if q > 0u && (q > best_w || (q == best_w && s < best)) {
             best_w = q;
             best = s;
             best_a = c.a;
-            best_shown = t.shown != 0u;
+            best_shown = shown;
         }
-        if t.shown == 0u {
+        if !shown {
             continue;
         }
         var w = f32(q) / 65535.0;
