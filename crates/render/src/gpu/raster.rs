@@ -636,9 +636,11 @@ impl Raster {
         // storage buffer lane by lane): the tiles, one texel a slot (`TileU` is an Rgba32Sint
         // texel), written each frame, and the pixels' packed class weights, entries 0 to 3 of
         // every pixel in layer 0 and 4 to 7 in layer 1.
+        // Its width is the most slots, whatever the view's: llvmpipe compiles a shader again
+        // for a texture whose size turns to or from a power of two.
         let tiles_t = gpu.texture_2d(
             "tiles",
-            (slots.len().max(1) as u32, 1),
+            (super::render::MAX_SLOTS as u32, 1),
             wgpu::TextureFormat::Rgba32Sint,
             wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         );

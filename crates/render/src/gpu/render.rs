@@ -39,7 +39,7 @@ pub enum Mode {
 }
 
 /// The most slots a frame draws: a layer marks its fragments with their slot in a half float.
-const MAX_SLOTS: usize = 2048;
+pub(super) const MAX_SLOTS: usize = 2048;
 
 /// How to render.
 #[derive(Clone, Copy, Debug, PartialEq)]
