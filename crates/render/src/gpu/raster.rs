@@ -634,10 +634,10 @@ impl Raster {
         let draws_b = buf("draws", bytemuck::cast_slice(&draws), wgpu::BufferUsages::VERTEX);
         // The compositing's inputs are textures (llvmpipe fetches texels in bulk, and loads a
         // storage buffer lane by lane): the tiles, one texel a slot (`TileU` is an Rgba32Sint
-        // texel), written each frame, and the pixels' packed class weights, entries 0 to 3 of
-        // every pixel in layer 0 and 4 to 7 in layer 1.
-        // Its width is the most slots, whatever the view's: llvmpipe compiles a shader again
-        // for a texture whose size turns to or from a power of two.
+        // texel), written each frame, and the pixels' packed class weights, two Rgba32Uint
+        // texels a pixel side by side (entries 0 to 3, then 4 to 7: the classification's own
+        // order, uploaded as it is). Its width is the most slots, whatever the view's: llvmpipe
+        // compiles a shader again for a texture whose size turns to or from a power of two.
         let tiles_t = gpu.texture_2d(
             "tiles",
             (super::render::MAX_SLOTS as u32, 1),
@@ -645,48 +645,35 @@ impl Raster {
             wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         );
         let frame_b = buf("frame", bytemuck::bytes_of(&frame_u), wgpu::BufferUsages::UNIFORM);
-        let parts_t = gpu.texture_layers(
+        let texels = PARTS as u32 / 4;
+        if texels * w > limits.max_texture_dimension_2d {
+            return Err(GpuError::Limits(format!(
+                "the pixel weights of a {w}-wide image take a texture {} wide; this adapter has at most {}",
+                texels * w,
+                limits.max_texture_dimension_2d
+            )));
+        }
+        let parts_t = gpu.texture_2d(
             "pixel weights",
-            (w, h),
-            2,
+            (texels * w, h),
             wgpu::TextureFormat::Rgba32Uint,
             wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         );
-        let half = PARTS / 2;
-        for layer in 0..2 {
-            let texels: Vec<u32> = weights
-                .chunks_exact(PARTS)
-                .flat_map(|e| &e[layer * half..][..half])
-                .copied()
-                .collect();
-            gpu.queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &parts_t,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d {
-                        x: 0,
-                        y: 0,
-                        z: layer as u32,
-                    },
-                    aspect: wgpu::TextureAspect::All,
-                },
-                bytemuck::cast_slice(&texels),
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(16 * w),
-                    rows_per_image: Some(h),
-                },
-                wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-            );
-        }
-        let parts_v = parts_t.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        });
+        gpu.queue.write_texture(
+            parts_t.as_image_copy(),
+            bytemuck::cast_slice(weights),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(16 * texels * w),
+                rows_per_image: Some(h),
+            },
+            wgpu::Extent3d {
+                width: texels * w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        let parts_v = parts_t.create_view(&Default::default());
         // The variant: per-vertex Fresnel weights or per-pixel ones.
         let vertex_fresnel = [("VERTEX_FRESNEL", if vw.len() > 1 { 1.0 } else { 0.0 })];
         let mesh_constants = [vertex_fresnel[0], ("STACK_ITERATIONS", iterations as f64)];

@@ -22,9 +22,9 @@ struct Frame {
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-// The pixels' entries: 0 to 3 in layer 0, 4 to 7 in layer 1 (textures, not storage buffers:
-// llvmpipe fetches texels in bulk and loads a storage buffer lane by lane).
-@group(0) @binding(1) var parts: texture_2d_array<u32>;
+// The pixels' entries: 0 to 3 in texel (2x, y), 4 to 7 in (2x + 1, y) (textures, not storage
+// buffers: llvmpipe fetches texels in bulk and loads a storage buffer lane by lane).
+@group(0) @binding(1) var parts: texture_2d<u32>;
 @group(0) @binding(2) var atlas: texture_2d_array<f32>;
 // A texel per slot (`raster::TileU`): the offset from a frame pixel to the tile's (xy), its page
 // (z, as i32: -1 for NO_TILE), whether it is shown (w).
@@ -54,7 +54,7 @@ const NO_TILE: u32 = 0xffffffffu;
 @fragment
 fn fs_main(in: Out) -> Targets {
     let p = vec2<u32>(in.pos.xy);
-    var entries = textureLoad(parts, vec2<i32>(p), 0, 0);
+    var entries = textureLoad(parts, vec2<u32>(2u * p.x, p.y), 0);
     var color = vec3<f32>(0.0);
     var best_w = 0u;
     var best = 0xffffffffu;
@@ -65,7 +65,7 @@ fn fs_main(in: Out) -> Targets {
     // a third less on llvmpipe than reading them again for the heaviest).
     for (var k = 0u; k < frame.parts; k++) {
         if k == 4u {
-            entries = textureLoad(parts, vec2<i32>(p), 1, 0);
+            entries = textureLoad(parts, vec2<u32>(2u * p.x + 1u, p.y), 0);
         }
         let e = entries[k & 3u];
         // The entries in the order the pixel's branches ended, then none.
