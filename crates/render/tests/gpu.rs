@@ -988,3 +988,56 @@ fn a_frame_timed_by_stage_draws_what_a_frame_draws() {
         }
     }
 }
+
+/// An object moved under the same camera and glass keeps the view's classification (no pixel is
+/// classified again) and draws what a renderer made for the moved scene draws, bit for bit; a
+/// moved camera or an edited glass classifies again.
+#[test]
+fn moving_an_object_keeps_the_classification_and_draws_what_a_new_view_draws() {
+    use vitreous_render::gpu::render::{RenderOptions, Renderer};
+    let Some(gpu) = gpu() else { return };
+    let opts = RenderOptions {
+        width: 96,
+        height: 72,
+        ..RenderOptions::default()
+    };
+    let stages = |r: &Renderer| -> Vec<&'static str> { r.prepare_stages().iter().map(|l| l.stage).collect() };
+    for name in ["cube-graphics", "paperweight"] {
+        let scene = assets::builtin(name).unwrap();
+        let mut moved = scene.clone();
+        let last = moved.meshes.len() - 1;
+        for p in &mut moved.meshes[last].positions {
+            *p += DVec3::new(0.03, 0.02, 0.0);
+        }
+        let mut r = Renderer::new(&gpu, &scene, &opts).unwrap();
+        r.frame(&gpu).unwrap();
+        let before = r.image(&gpu).unwrap();
+        r.set_scene(&gpu, &moved).unwrap();
+        let s = stages(&r);
+        assert!(
+            s.contains(&"classification kept") && !s.contains(&"pixel classification"),
+            "{name}: {s:?}"
+        );
+        r.frame(&gpu).unwrap();
+        let kept = r.image(&gpu).unwrap();
+        let fresh = Renderer::new(&gpu, &moved, &opts).unwrap();
+        fresh.frame(&gpu).unwrap();
+        let fresh = fresh.image(&gpu).unwrap();
+        assert!(
+            kept.rgba == fresh.rgba,
+            "{name}: the kept classification draws other bits"
+        );
+        assert_eq!(kept.class_ids, fresh.class_ids, "{name}");
+        assert!(kept.rgba != before.rgba, "{name}: the move shows");
+        // A moved camera, and an edited glass, classify again.
+        let mut cam = moved.camera;
+        cam.eye += 0.01 * cam.up;
+        r.set_camera(&gpu, cam).unwrap();
+        assert!(stages(&r).contains(&"pixel classification"), "{name}");
+        let mut edited = moved.clone();
+        edited.camera = cam;
+        edited.glass[0].name.push('2');
+        r.set_scene(&gpu, &edited).unwrap();
+        assert!(stages(&r).contains(&"pixel classification"), "{name}");
+    }
+}

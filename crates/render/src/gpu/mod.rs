@@ -6,6 +6,7 @@
 pub mod atlas;
 pub mod classify;
 pub mod device;
+pub mod kept_classification;
 pub mod laps;
 pub mod pipelines;
 pub mod prepare;

@@ -137,12 +137,7 @@ pub fn listing_of(scene: &Scene, pi: usize, max_events: usize) -> Result<vitreou
         .get(pi)
         .ok_or_else(|| GpuError::Work(format!("no glass primitive {pi}")))?;
     let solid = is_solid(&g.primitive);
-    let holds_objects = solid
-        && scene
-            .meshes
-            .iter()
-            .flat_map(|m| &m.positions)
-            .any(|p| g.primitive.glass().contains(*p));
+    let holds_objects = holds_objects(scene, pi);
     g.primitive
         .classes(
             scene.camera.eye,
@@ -156,6 +151,19 @@ pub fn listing_of(scene: &Scene, pi: usize, max_events: usize) -> Result<vitreou
             },
         )
         .map_err(|e| GpuError::Work(format!("{}: {e}", g.name)))
+}
+
+/// Whether glass primitive `pi` is solid and some mesh vertex lies inside it (its listing then
+/// keeps the classes that end inside the glass).
+pub fn holds_objects(scene: &Scene, pi: usize) -> bool {
+    scene.glass.get(pi).is_some_and(|g| {
+        is_solid(&g.primitive)
+            && scene
+                .meshes
+                .iter()
+                .flat_map(|m| &m.positions)
+                .any(|p| g.primitive.glass().contains(*p))
+    })
 }
 
 /// The classes of every glass primitive that the listing prunes for the scene's eye: label (with

@@ -8,7 +8,8 @@
 //! - View ([`Renderer::new`], [`Renderer::set_camera`], [`Renderer::set_scene`]; per camera and
 //!   size): the class listing, the exact classification of
 //!   every sample's eye ray (a compute pass, read back to give slots only to the classes some ray
-//!   takes), the adaptive tessellation with the virtual vertices it solves on the CPU in f64 (a
+//!   takes; kept from the last view where its camera, glass and size are the same,
+//!   `kept_classification.rs`: a scene whose objects moved is not classified again), the adaptive tessellation with the virtual vertices it solves on the CPU in f64 (a
 //!   parallel-stack class's by a compute pass instead without a tolerance, and by the vertex
 //!   shader in [`Mode::Vertex`]), each class layer's tile of the atlas
 //!   (`atlas.rs`) and the triangles that can land in it. [`Renderer::prepare_stages`] times each step.
@@ -16,11 +17,13 @@
 //!   one render pass per atlas page drawing every shown class's virtual meshes into its tile, and
 //!   one compositing pass that adds each pixel's classes' layers weighted by the class's share of
 //!   its eye ray.
+use std::sync::Arc;
 use std::time::Instant;
 
 use vitreous_core::SolveOptions;
 use wgpu::util::DeviceExt;
 
+use super::kept_classification::{ClassificationKey, KeptClassification};
 use super::prepare;
 use super::raster::Raster;
 use super::solve::{StackClass, StackSolver};
@@ -188,7 +191,7 @@ pub struct Frame {
 /// Renders a scene (its first glass primitive).
 pub fn render(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Frame, GpuError> {
     // One view, never moved: the renderer keeps no copy of the scene.
-    let r = gpu.checked("the preparation", || prepare(gpu, scene, opts, None))?;
+    let r = gpu.checked("the preparation", || prepare(gpu, scene, opts, None, None))?;
     let t = r.frame(gpu)?;
     let mut f = r.image(gpu)?;
     f.classify_ms = t.classify_ms;
@@ -210,6 +213,7 @@ fn prepare(
     scene: &Scene,
     opts: &RenderOptions,
     kept: Option<super::raster::Kept>,
+    classification: Option<Arc<KeptClassification>>,
 ) -> Result<Renderer, GpuError> {
     opts.validate()?;
     scene.validate()?;
@@ -239,11 +243,25 @@ fn prepare(
             opts.max_triangles
         )));
     }
+    // The last view's classification where it was made for this camera and glass (only objects
+    // or textures changed), else a new one.
+    let key = ClassificationKey::of(scene, opts.max_events, (w, h));
+    let classification = match KeptClassification::reuse(classification, &key) {
+        Some(c) => {
+            laps.lap("classification kept");
+            c
+        }
+        None => Arc::new(KeptClassification {
+            view: prepare::classify_view(gpu, scene, opts.max_events, w, h, &mut laps)?,
+            key,
+        }),
+    };
     let prepare::ViewClassification {
         classifier,
         weights,
         slots,
-    } = prepare::classify_view(gpu, scene, opts.max_events, w, h, &mut laps)?;
+    } = &classification.view;
+    let slots = slots.clone();
     let classify_ms = class_start.elapsed().as_secs_f64() * 1e3;
     if slots.len() > MAX_SLOTS {
         return Err(GpuError::Limits(format!(
@@ -268,7 +286,7 @@ fn prepare(
     let meshes = prepare::tessellate_meshes(
         scene,
         &slots,
-        &weights,
+        weights,
         w,
         h,
         opts.max_edge,
@@ -444,7 +462,7 @@ fn prepare(
         &vv,
         &vw,
         &meshes,
-        &weights,
+        weights,
         &slots,
         vertex_mode.as_ref().map(|(p, d, sc)| (*p, *d, sc)),
         opts.max_iterations,
@@ -452,7 +470,7 @@ fn prepare(
         &mut laps,
     )?;
     let mut shaders: Vec<String> = Vec::new();
-    if let Some(c) = &classifier {
+    if let Some(c) = classifier {
         shaders.push(c.variant().to_string());
     }
     if compute.is_some() && opts.mode == Mode::Compute {
@@ -489,6 +507,7 @@ fn prepare(
         out: (opts.width, opts.height),
         timer: super::timer::Timer::new(gpu),
         laps,
+        classification,
         // The stack classes are solved by the preparation.
         stale: Stale {
             stack: false.into(),
@@ -555,6 +574,8 @@ pub struct Renderer {
     hidden: Vec<String>,
     /// The preparation's stages.
     laps: super::laps::Laps,
+    /// The view's classification, kept for a next view of the same camera and glass.
+    classification: Arc<KeptClassification>,
     /// What the next frame must run.
     stale: Stale,
 }
@@ -644,7 +665,7 @@ struct Stale {
 impl Renderer {
     /// Prepares a scene (see [`render`]).
     pub fn new(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Self, GpuError> {
-        let mut r = gpu.checked("the preparation", || prepare(gpu, scene, opts, None))?;
+        let mut r = gpu.checked("the preparation", || prepare(gpu, scene, opts, None, None))?;
         r.scene = Some(scene.clone());
         Ok(r)
     }
@@ -662,7 +683,10 @@ impl Renderer {
         };
         let before = std::mem::replace(&mut scene.camera, camera);
         let kept = self.raster.kept(true);
-        match gpu.checked("the preparation", || prepare(gpu, &scene, &self.opts, Some(kept))) {
+        let classification = Some(self.classification.clone());
+        match gpu.checked("the preparation", || {
+            prepare(gpu, &scene, &self.opts, Some(kept), classification)
+        }) {
             Ok(view) => {
                 self.replace_view(view, scene);
                 Ok(())
@@ -676,15 +700,20 @@ impl Renderer {
     }
 
     /// Shows a changed scene (glass edited, objects moved, the camera moved) with the same
-    /// options: as [`Renderer::set_camera`], keeping the scene's textures where they are the same.
-    /// On an error the renderer keeps its last view.
+    /// options: as [`Renderer::set_camera`], keeping the scene's textures where they are the same,
+    /// and the last view's classification of the pixels where the camera and the glass are (and
+    /// every solid primitive holds objects or not as before): then only the tessellation, the
+    /// solves and the draw lists are made again. On an error the renderer keeps its last view.
     pub fn set_scene(&mut self, gpu: &Gpu, scene: &Scene) -> Result<(), GpuError> {
         let Some(mut old) = self.scene.take() else {
             return Err(GpuError::Work("the renderer has no scene".into()));
         };
         let same_textures = old.textures == scene.textures;
         let kept = self.raster.kept(same_textures);
-        match gpu.checked("the preparation", || prepare(gpu, scene, &self.opts, Some(kept))) {
+        let classification = Some(self.classification.clone());
+        match gpu.checked("the preparation", || {
+            prepare(gpu, scene, &self.opts, Some(kept), classification)
+        }) {
             Ok(view) => {
                 // The textures are moved over where they are the same, not copied.
                 let textures = if same_textures {
