@@ -419,6 +419,7 @@ pub fn classify_pixels_timed(
         (0..width * height).flat_map(|_| pack(&[1.0], 1)).collect()
     };
     // Which classes some pixel takes, and the bounds of their pixels: by rows in parallel, merged.
+    // A pixel's entries come first, then none (0xffffffff) to its end.
     let row = width as usize * PARTS;
     let empty = [u32::MAX, u32::MAX, 0, 0];
     let band = 16 * row.max(1);
@@ -429,7 +430,10 @@ pub fn classify_pixels_timed(
             let y = (k * 16 + dy) as u32;
             for (x, chunk) in line.chunks_exact(PARTS).enumerate() {
                 for &e in chunk {
-                    if e != u32::MAX && (e & 0xffff) > 0 {
+                    if e == u32::MAX {
+                        break;
+                    }
+                    if (e & 0xffff) > 0 {
                         let b = &mut bounds[((e >> 16) as usize).min(all - 1)];
                         let x = x as u32;
                         *b = merge(*b, [x, y, x + 1, y + 1]);
@@ -488,8 +492,9 @@ pub fn classify_pixels_timed(
             s => kept[s - 1].slot.unwrap_or(bg),
         }
     };
-    crate::par::for_each_mut(&mut packed, |e| {
-        if *e != u32::MAX {
+    let pixels: &mut [[u32; PARTS]] = bytemuck::cast_slice_mut(&mut packed);
+    crate::par::for_each_mut(pixels, |px| {
+        for e in px.iter_mut().take_while(|e| **e != u32::MAX) {
             *e = (new_slot(*e >> 16) << 16) | (*e & 0xffff);
         }
     });
