@@ -1041,3 +1041,47 @@ fn moving_an_object_keeps_the_classification_and_draws_what_a_new_view_draws() {
         assert!(stages(&r).contains(&"pixel classification"), "{name}");
     }
 }
+
+/// The deep classes a grid of rays finds on the GPU (f32, in the renderer's view) are the ones
+/// the CPU's exact f64 classification of the same grid finds: on every single-primitive asset
+/// scene with a box or a polyhedron, the same classes, at most one swapped at the light
+/// threshold; and the scene's listing and deep classes together are what `kept_classes` keeps.
+#[test]
+fn deep_classes_found_on_the_gpu_are_the_cpu_s() {
+    use vitreous_render::gpu::classify::GlassClassifier;
+    use vitreous_render::gpu::prepare;
+    let Some(gpu) = gpu() else { return };
+    let mut compared = 0;
+    let scenes = assets::SCENES
+        .iter()
+        .map(|s| assets::builtin(s.0).unwrap())
+        .chain([assets::gem()]);
+    for scene in scenes {
+        let name = scene.name.as_str();
+        let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
+        if prims.len() != 1 || prepare::DeepSearch::of(&prims[0], 8).is_none() {
+            continue;
+        }
+        let d = GlassClassifier::discoverer(&gpu, &prims, scene.fresnel);
+        let on_gpu = prepare::deep_classes_on_gpu(&gpu, &d, &scene, 8).unwrap();
+        let on_cpu = prepare::deep_classes(&scene, 8);
+        assert!(!on_cpu.is_empty(), "{name}: no deep class to compare");
+        let keys = |v: &[prepare::KeptClass]| -> std::collections::BTreeSet<ClassKey> {
+            v.iter().map(|c| c.key).collect()
+        };
+        let (g, c) = (keys(&on_gpu), keys(&on_cpu));
+        let only_gpu = g.difference(&c).count();
+        let only_cpu = c.difference(&g).count();
+        eprintln!(
+            "{name}: {} deep classes on the CPU, {} on the GPU, {only_cpu} only on the CPU, {only_gpu} only on the GPU",
+            c.len(),
+            g.len()
+        );
+        assert!(only_gpu <= 1 && only_cpu <= 1, "{name}: CPU {c:?}\nGPU {g:?}");
+        let listed = prepare::listed_classes(&scene, 8).unwrap();
+        let kept = prepare::kept_classes(&scene, 8).unwrap();
+        assert_eq!(kept.len(), listed.len() + on_cpu.len(), "{name}");
+        compared += 1;
+    }
+    assert!(compared >= 4, "{compared} scenes compared");
+}

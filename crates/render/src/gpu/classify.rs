@@ -153,10 +153,23 @@ impl PrimsU {
     }
 }
 
+/// The events of a primitive's listing past which the discovery looks for deeper classes
+/// (`Prim.index.z` of `classify.wgsl`): a box's listing depth, a polyhedron's own
+/// ([`vitreous_core::f64::Polyhedron::listing_depth`]); 0 for curved glass (nothing looked for).
+pub fn listed_depth(p: &Primitive) -> usize {
+    let listing = vitreous_core::ClassOptions::default().max_events;
+    match p {
+        Primitive::Cuboid(_) => listing,
+        Primitive::Polyhedron(q) => vitreous_core::f64::Polyhedron::listing_depth(q.faces(), listing),
+        _ => 0,
+    }
+}
+
 /// A primitive for the shaders, relative to the eye; a polyhedron's planes are to follow in
 /// `poly_planes` from `first_plane` ([`PrimsU::new`] puts them there).
 fn prim_u(p: &Primitive, eye: DVec3, first_plane: u32) -> PrimU {
     let v4 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+    let listed = listed_depth(p) as f32;
     match p {
         Primitive::Cuboid(c) => PrimU {
             center: v4(c.center - eye),
@@ -165,7 +178,7 @@ fn prim_u(p: &Primitive, eye: DVec3, first_plane: u32) -> PrimU {
             axis1: v4(c.axes[1]),
             axis2: v4(c.axes[2]),
             shape: [0, 0, 0, 0],
-            index: [c.n_glass as f32, c.n_medium as f32, 0.0, 0.0],
+            index: [c.n_glass as f32, c.n_medium as f32, listed, 0.0],
         },
         Primitive::Cylinder(c) => PrimU {
             center: v4(c.base - eye),
@@ -202,7 +215,7 @@ fn prim_u(p: &Primitive, eye: DVec3, first_plane: u32) -> PrimU {
                 first_plane,
                 if q.faces() > 6 { radix(p) } else { 0 },
             ],
-            index: [q.n_glass as f32, q.n_medium as f32, 0.0, 0.0],
+            index: [q.n_glass as f32, q.n_medium as f32, listed, 0.0],
         },
     }
 }
@@ -242,6 +255,15 @@ impl GlassClassifier {
     /// Builds the variant for these primitives and this Fresnel model (the code for kinds the
     /// scene lacks, and the reflectance with Fresnel off, are compiled out).
     pub fn new(gpu: &Gpu, prims: &[Primitive], fresnel: FresnelModel) -> Self {
+        Self::variant_of(gpu, prims, fresnel, false)
+    }
+
+    /// The discovery variant ([`GlassClassifier::discover`]).
+    pub fn discoverer(gpu: &Gpu, prims: &[Primitive], fresnel: FresnelModel) -> Self {
+        Self::variant_of(gpu, prims, fresnel, true)
+    }
+
+    fn variant_of(gpu: &Gpu, prims: &[Primitive], fresnel: FresnelModel, discover: bool) -> Self {
         let has = |k: usize| kinds(prims)[k];
         let model = match fresnel {
             FresnelModel::Exact => 0,
@@ -259,6 +281,7 @@ impl GlassClassifier {
             ("FRESNEL", model as f64),
             ("CHAIN", if chain { 1.0 } else { 0.0 }),
             ("SEVERAL", if prims.len() > 1 { 1.0 } else { 0.0 }),
+            ("DISCOVER", if discover { 1.0 } else { 0.0 }),
         ];
         let kinds: Vec<&str> = ["box", "cylinder", "ball", "polyhedron"]
             .into_iter()
@@ -269,9 +292,10 @@ impl GlassClassifier {
         Self {
             pipeline: gpu.compute_variant("classify.wgsl", &constants),
             variant: format!(
-                "classify.wgsl [{}; fresnel {fresnel:?}{}]",
+                "classify.wgsl [{}; fresnel {fresnel:?}{}{}]",
                 kinds.join(", "),
-                if chain { "; chain" } else { "" }
+                if chain { "; chain" } else { "" },
+                if discover { "; discovery" } else { "" }
             ),
         }
     }
@@ -296,6 +320,82 @@ impl GlassClassifier {
         slots: &[(usize, ClassKey, u32)],
         background: u32,
         min_weight: f32,
+    ) -> Result<(wgpu::Buffer, wgpu::SubmissionIndex), GpuError> {
+        let depth = None;
+        self.run_with(
+            gpu,
+            prims,
+            camera,
+            (width, height),
+            slots,
+            background,
+            min_weight,
+            depth,
+            None,
+        )
+    }
+
+    /// The light of every class deeper than its primitive's listing (boxes and polyhedra) that
+    /// some ray of a `width x height` grid of `camera` takes, the rays followed to `depth`
+    /// events: per primitive, the classes' keys and their summed weights over the grid's rays
+    /// (a ray's whole light is 1), in no particular order. Runs the discovery variant
+    /// ([`GlassClassifier::discoverer`]) and waits for it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn discover(
+        &self,
+        gpu: &Gpu,
+        prims: &[Primitive],
+        camera: &Camera,
+        (width, height): (u32, u32),
+        depth: usize,
+        min_weight: f32,
+    ) -> Result<Vec<Vec<(ClassKey, f64)>>, GpuError> {
+        let entries = FOUND * prims.len().max(1);
+        let found = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("deep classes found"),
+            size: (entries * 8) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let (_, index) = self.run_with(
+            gpu,
+            prims,
+            camera,
+            (width, height),
+            &[],
+            1,
+            min_weight,
+            Some(depth),
+            Some(&found),
+        )?;
+        gpu.wait_for(Some(index))?;
+        let words = read_u32(gpu, &found)?;
+        Ok(prims
+            .iter()
+            .enumerate()
+            .map(|(p, prim)| {
+                let r = radix(prim);
+                words[2 * FOUND * p..2 * FOUND * (p + 1)]
+                    .chunks_exact(2)
+                    .filter(|e| e[0] != 0)
+                    .filter_map(|e| Some((key_of(e[0] - 1, r)?, e[1] as f64 / 65536.0)))
+                    .collect()
+            })
+            .collect())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run_with(
+        &self,
+        gpu: &Gpu,
+        prims: &[Primitive],
+        camera: &Camera,
+        (width, height): (u32, u32),
+        slots: &[(usize, ClassKey, u32)],
+        background: u32,
+        min_weight: f32,
+        depth: Option<usize>,
+        found: Option<&wgpu::Buffer>,
     ) -> Result<(wgpu::Buffer, wgpu::SubmissionIndex), GpuError> {
         let size = (width as u64) * (height as u64) * PARTS as u64 * 4;
         if size > gpu.device.limits().max_storage_buffer_binding_size {
@@ -326,7 +426,10 @@ impl GlassClassifier {
             .map(|&r| events_fitting(r))
             .min()
             .unwrap_or(DEEP_EVENTS);
-        let depth = drawn_depth.clamp(MAX_EVENTS, DEEP_EVENTS).min(fitting);
+        let depth = depth
+            .unwrap_or(drawn_depth)
+            .clamp(MAX_EVENTS, DEEP_EVENTS)
+            .min(fitting);
         let (deep, deep_slots) = deep_table(&deep);
         let eye = camera.eye;
         let v4 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
@@ -372,7 +475,17 @@ impl GlassClassifier {
             contents: bytemuck::cast_slice(&deep),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let entries: Vec<wgpu::BindGroupEntry> = [&ub, &tb, &out, &pb, &db, &fb]
+        // Bound in every variant (`classify.wgsl`), written by the discovery's only.
+        let none_found = found.is_none().then(|| {
+            dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("no deep classes found"),
+                size: 8,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
+        });
+        let found = found.or(none_found.as_ref()).expect("a buffer either way");
+        let entries: Vec<wgpu::BindGroupEntry> = [&ub, &tb, &out, &pb, &db, &fb, found]
             .iter()
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry {
@@ -400,6 +513,30 @@ impl GlassClassifier {
         let index = gpu.queue.submit([enc.finish()]);
         Ok((out, index))
     }
+}
+
+/// The entries of each primitive's region of the discovery's table (`FOUND` of `classify.wgsl`).
+pub const FOUND: usize = 4096;
+
+/// The class key of a code in a radix (the inverse of [`code`]; `None` for a digit 0, which no
+/// code holds, or past the events a key holds).
+pub fn key_of(code: u32, radix: u32) -> Option<ClassKey> {
+    let mut events: Vec<(u8, Interaction)> = Vec::new();
+    let mut c = code;
+    while c > 0 {
+        let d = c % radix;
+        if d == 0 {
+            return None;
+        }
+        let i = if (d - 1) % 2 == 1 {
+            Interaction::Reflect
+        } else {
+            Interaction::Refract
+        };
+        events.push((u8::try_from((d - 1) / 2).ok()?, i));
+        c /= radix;
+    }
+    ClassKey::from_events(&events)
 }
 
 /// The fewest entries of the table of deep classes (`params.deep_slots` of `classify.wgsl`).
@@ -508,6 +645,12 @@ mod tests {
         assert_eq!(code(&wide, 99), Some(81));
         let long = ClassKey::from_events(&[(40, Interaction::Reflect); 5]).unwrap();
         assert_eq!(code(&long, 99), None);
+        // The discovery reads codes back into keys.
+        for (key, r) in [(k, 13), (k, 99), (wide, 99)] {
+            assert_eq!(key_of(code(&key, r).unwrap(), r), Some(key));
+        }
+        assert_eq!(key_of(13, 13), None, "a digit 0 is no event");
+        assert!(include_str!("../shaders/classify.wgsl").contains(&format!("const FOUND: u32 = {FOUND}u;")));
         assert_eq!(events_fitting(13), 8);
         assert_eq!(events_fitting(99), 4);
         assert_eq!(events_fitting(67), 5);

@@ -107,6 +107,14 @@ pub fn solid_containing(scene: &Scene, p: DVec3) -> Option<usize> {
 /// with the primitive's name. Classes of more than `max_events` events are left out; above the
 /// listing's depth, a box's and a polyhedron's [`deep_classes`] up to `max_events` are added.
 pub fn kept_classes(scene: &Scene, max_events: usize) -> Result<Vec<KeptClass>, GpuError> {
+    let mut out = listed_classes(scene, max_events)?;
+    out.extend(deep_classes(scene, max_events));
+    Ok(out)
+}
+
+/// The kept classes of every glass primitive's listing ([`kept_classes`] without the deep
+/// classes).
+pub fn listed_classes(scene: &Scene, max_events: usize) -> Result<Vec<KeptClass>, GpuError> {
     let several = scene.glass.len() > 1;
     let mut out = Vec::new();
     for (pi, g) in scene.glass.iter().enumerate() {
@@ -125,7 +133,6 @@ pub fn kept_classes(scene: &Scene, max_events: usize) -> Result<Vec<KeptClass>, 
             slot: None,
         }));
     }
-    out.extend(deep_classes(scene, max_events));
     Ok(out)
 }
 
@@ -214,40 +221,18 @@ pub const DEEP_LIGHT: f64 = 2.0;
 /// tracer's for paths beyond its listing, [`crate::classmap::OTHER`].
 pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
     use vitreous_core::f64::glass::{ClassifyLimits, classify};
-    let listing = ClassOptions::default().max_events;
-    let limits = ClassifyLimits {
-        max_events: max_events.min(super::classify::DEEP_EVENTS),
-        min_weight: MIN_WEIGHT,
-        fresnel: scene.fresnel,
-    };
-    let (gw, gh) = (160u32, 120u32);
+    let (gw, gh) = DEEP_GRID;
     let mut out: Vec<KeptClass> = Vec::new();
     for (pi, g) in scene.glass.iter().enumerate() {
-        // What each kind looks for: a box past the listing's depth, its parallel stacks (the GPU
-        // solves them), the brightest 32 of two rays' light; a polyhedron past its own listing's
-        // depth and no deeper than its class codes fit on the GPU, chains of its faces (solved on
-        // the CPU), up to 1024 of a quarter ray's light.
         let prim = g.primitive;
-        let (stacks_only, listed, limits, max_deep, light) = match prim {
-            Primitive::Cuboid(_) => (true, listing, limits, MAX_DEEP, DEEP_LIGHT),
-            Primitive::Polyhedron(q) => (
-                false,
-                vitreous_core::f64::Polyhedron::listing_depth(q.faces(), listing),
-                ClassifyLimits {
-                    max_events: limits
-                        .max_events
-                        .min(super::classify::events_fitting(super::classify::radix(&prim))),
-                    ..limits
-                },
-                MAX_DEEP_POLYHEDRON,
-                DEEP_LIGHT_POLYHEDRON,
-            ),
-            _ => continue,
-        };
-        // Nothing deeper than the listing to find.
-        if limits.max_events <= listed {
+        let Some(search) = DeepSearch::of(&prim, max_events) else {
             continue;
-        }
+        };
+        let limits = ClassifyLimits {
+            max_events: search.max_events,
+            min_weight: MIN_WEIGHT,
+            fresnel: scene.fresnel,
+        };
         let found: Vec<Vec<(ClassKey, f64)>> = crate::par::map_range(gh as usize, |j| {
             let j = j as u32;
             let mut keys: Vec<(ClassKey, f64)> = Vec::new();
@@ -259,7 +244,7 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
                 for br in b
                     .as_slice()
                     .iter()
-                    .filter(|br| br.key.len() > listed && br.escaped)
+                    .filter(|br| br.key.len() > search.listed && br.escaped)
                 {
                     match keys.iter_mut().find(|k| k.0 == br.key) {
                         Some(k) => k.1 += br.weight,
@@ -276,33 +261,122 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
                 None => keys.push((k, w)),
             }
         }
-        keys.retain(|k| k.1 >= light);
-        // The brightest first; ties by key, so that the choice does not depend on the threads.
-        keys.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
-        let start = out.len();
-        for (key, _) in keys {
-            if out.len() - start >= max_deep {
-                break;
-            }
-            let class = KeptClass {
-                prim: pi,
-                key,
-                id: crate::classmap::OTHER,
-                label: scene_label(scene, pi, &g.primitive.label(&key)),
-                inside: false,
-                slot: None,
-            };
-            let drawable = if stacks_only {
-                stack_path(scene, &class).is_some()
-            } else {
-                planar_path(scene, &class).is_some_and(|p| p.is_ok())
-            };
-            if drawable {
-                out.push(class);
-            }
+        out.extend(choose_deep(scene, pi, &search, keys));
+    }
+    out
+}
+
+/// The grid of eye rays that finds the deep classes.
+pub const DEEP_GRID: (u32, u32) = (160, 120);
+
+/// What a primitive's search for deep classes looks for: a box past the listing's depth, its
+/// parallel stacks (the GPU solves them), the brightest [`MAX_DEEP`] of [`DEEP_LIGHT`]; a
+/// polyhedron past its own listing's depth and no deeper than its class codes fit on the GPU,
+/// chains of its faces (solved on the CPU), up to [`MAX_DEEP_POLYHEDRON`] of
+/// [`DEEP_LIGHT_POLYHEDRON`].
+pub struct DeepSearch {
+    /// The listing's depth.
+    pub listed: usize,
+    /// The most events followed.
+    pub max_events: usize,
+    stacks_only: bool,
+    max_deep: usize,
+    light: f64,
+}
+
+impl DeepSearch {
+    /// The search of a primitive, up to `max_events`; `None` where there is nothing deeper than
+    /// its listing to find (curved glass, or `max_events` within the listing).
+    pub fn of(prim: &Primitive, max_events: usize) -> Option<Self> {
+        let max_events = max_events.min(super::classify::DEEP_EVENTS);
+        let listed = super::classify::listed_depth(prim);
+        let search = match prim {
+            Primitive::Cuboid(_) => DeepSearch {
+                listed,
+                max_events,
+                stacks_only: true,
+                max_deep: MAX_DEEP,
+                light: DEEP_LIGHT,
+            },
+            Primitive::Polyhedron(_) => DeepSearch {
+                listed,
+                max_events: max_events.min(super::classify::events_fitting(super::classify::radix(prim))),
+                stacks_only: false,
+                max_deep: MAX_DEEP_POLYHEDRON,
+                light: DEEP_LIGHT_POLYHEDRON,
+            },
+            _ => return None,
+        };
+        (search.max_events > search.listed).then_some(search)
+    }
+}
+
+/// The deep classes kept of primitive `pi`'s candidates (key, light summed over the grid's
+/// rays): those of enough light, the brightest first (ties by key, so that the choice depends
+/// on neither the threads nor the order found), as many as the search keeps, of those drawable.
+fn choose_deep(
+    scene: &Scene,
+    pi: usize,
+    search: &DeepSearch,
+    mut keys: Vec<(ClassKey, f64)>,
+) -> Vec<KeptClass> {
+    let Some(g) = scene.glass.get(pi) else {
+        return Vec::new();
+    };
+    keys.retain(|k| k.1 >= search.light);
+    keys.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    let mut out = Vec::new();
+    for (key, _) in keys {
+        if out.len() >= search.max_deep {
+            break;
+        }
+        let class = KeptClass {
+            prim: pi,
+            key,
+            id: crate::classmap::OTHER,
+            label: scene_label(scene, pi, &g.primitive.label(&key)),
+            inside: false,
+            slot: None,
+        };
+        let drawable = if search.stacks_only {
+            stack_path(scene, &class).is_some()
+        } else {
+            planar_path(scene, &class).is_some_and(|p| p.is_ok())
+        };
+        if drawable {
+            out.push(class);
         }
     }
     out
+}
+
+/// [`deep_classes`] with the grid's rays classified on the GPU (f32; `discoverer` is
+/// [`GlassClassifier::discoverer`] for the scene's glass): the same search, every primitive's
+/// rays classified through the scene's glass as a pixel's are (a branch that goes on to another
+/// primitive is no class of one, where the CPU's follows one primitive alone).
+pub fn deep_classes_on_gpu(
+    gpu: &Gpu,
+    discoverer: &GlassClassifier,
+    scene: &Scene,
+    max_events: usize,
+) -> Result<Vec<KeptClass>, GpuError> {
+    let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
+    let searches: Vec<Option<DeepSearch>> = prims.iter().map(|p| DeepSearch::of(p, max_events)).collect();
+    let Some(depth) = searches.iter().flatten().map(|s| s.max_events).max() else {
+        return Ok(Vec::new());
+    };
+    let found = discoverer.discover(gpu, &prims, &scene.camera, DEEP_GRID, depth, MIN_WEIGHT as f32)?;
+    let mut out = Vec::new();
+    for (pi, (search, keys)) in searches.iter().zip(found).enumerate() {
+        if let Some(search) = search {
+            let keys = keys
+                .into_iter()
+                .filter(|k| k.0.len() <= search.max_events)
+                .collect();
+            out.extend(choose_deep(scene, pi, search, keys));
+        }
+    }
+    Ok(out)
 }
 
 /// Packs a pixel's slot weights into `PARTS` entries `slot << 16 | weight * 65535`: its
@@ -339,9 +413,11 @@ pub struct ViewClassification {
     pub slots: Slots,
 }
 
-/// The classes kept for the eye (up to `max_events` events; "class listing"), the classifier for
-/// the scene's glass ("pipelines"), and the classification of a `width` x `height` grid of samples
-/// ([`classify_pixels_timed`]): the renderer's first step for a view.
+/// The classifier for the scene's glass ("pipelines"), the classes kept for the eye (up to
+/// `max_events` events: the listing's, "class listing", and the deep classes a grid of rays
+/// classified on the GPU finds, [`deep_classes_on_gpu`], "deep classes"), and the classification
+/// of a `width` x `height` grid of samples ([`classify_pixels_timed`]): the renderer's first step
+/// for a view.
 pub fn classify_view(
     gpu: &Gpu,
     scene: &Scene,
@@ -350,11 +426,17 @@ pub fn classify_view(
     height: u32,
     laps: &mut super::laps::Laps,
 ) -> Result<ViewClassification, GpuError> {
-    let kept = kept_classes(scene, max_events)?;
-    laps.lap("class listing");
     let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
     let classifier = (!prims.is_empty()).then(|| GlassClassifier::new(gpu, &prims, scene.fresnel));
+    let deep = prims.iter().any(|p| DeepSearch::of(p, max_events).is_some());
+    let discoverer = deep.then(|| GlassClassifier::discoverer(gpu, &prims, scene.fresnel));
     laps.lap("pipelines");
+    let mut kept = listed_classes(scene, max_events)?;
+    laps.lap("class listing");
+    if let Some(d) = &discoverer {
+        kept.extend(deep_classes_on_gpu(gpu, d, scene, max_events)?);
+    }
+    laps.lap("deep classes");
     let (weights, slots) = classify_pixels_timed(gpu, classifier.as_ref(), scene, kept, width, height, laps)?;
     Ok(ViewClassification {
         classifier,

@@ -39,6 +39,15 @@ struct Params {
 // faces: (prim, code, slot, 0) in an open-addressed table of `params.deep_slots` entries (slot
 // 0xffffffff: empty).
 @group(0) @binding(4) var<storage, read> deep: array<vec4<u32>>;
+// The discovery variant (`DISCOVER`, `prepare::deep_classes_on_gpu`): every branch that leaves
+// its primitive's glass (and meets no other) with more events than the primitive's listing holds
+// (`Prim.index.z`; 0: nothing looked for, a curved primitive) adds its weight, in units of 2^-16,
+// to its class's entry in `found`: primitive p's `FOUND` entries from 2 FOUND p, each the class's
+// code + 1 (0: empty) and its weight, probed linearly from the code's hash. The slots are the
+// ordinary variant's (the table is empty: every branch goes to the background).
+override DISCOVER: bool = false;
+const FOUND: u32 = 4096u;
+@group(0) @binding(6) var<storage, read_write> found: array<atomic<u32>>;
 const PARTS: u32 = 8u;
 const NONE: u32 = 0xffffffffu;
 const CODES: u32 = 28561u;
@@ -128,6 +137,29 @@ fn add(slot: u32, w: f32) {
 
 fn deep_hash(prim: u32, code: u32) -> u32 {
     return (((code ^ (prim * 0x9e3779b9u)) * 0x85ebca6bu) >> 16u) & (params.deep_slots - 1u);
+}
+
+// Adds a branch's light to its class's entry in `found` (DISCOVER), where its primitive looks
+// for classes deeper than its listing and the branch is one. A full region drops it.
+fn record(prim: u32, code: u32, len: u32, w: f32) {
+    let listed = u32(prims[prim].index.z);
+    if listed == 0u || len <= listed {
+        return;
+    }
+    let key = code + 1u;
+    var k = ((code * 0x85ebca6bu) >> 16u) & (FOUND - 1u);
+    for (var probe = 0u; probe < 2u * FOUND; probe++) {
+        let i = 2u * (prim * FOUND + k);
+        let r = atomicCompareExchangeWeak(&found[i], 0u, key);
+        if r.exchanged || r.old_value == key {
+            atomicAdd(&found[i + 1u], u32(round(w * 65536.0)));
+            return;
+        }
+        // Another class's entry: the next one (a spurious failure tries the same again).
+        if r.old_value != 0u {
+            k = (k + 1u) & (FOUND - 1u);
+        }
+    }
 }
 
 // The radix of a primitive's class codes: 13 (a digit 2 face + reflect + 1 for faces 0 to 5),
@@ -229,6 +261,9 @@ fn tree(d0: vec3<f32>) {
                 }
             }
             if ends {
+                if DISCOVER && own && hp == NONE && len > 0u && w >= params.min_weight {
+                    record(prim, code, len, w);
+                }
                 add(select(params.background, slot_of(prim, code, len), own), w);
                 break;
             }
@@ -313,6 +348,9 @@ fn leave(prim: u32, code: u32, len: u32, o: vec3<f32>, d: vec3<f32>, w: f32) {
                 break;
             }
         }
+    }
+    if DISCOVER && !met {
+        record(prim, code, len, w);
     }
     add(select(slot_of(prim, code, len), params.background, met), w);
 }
@@ -503,6 +541,11 @@ fn chain(d0: vec3<f32>) {
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if gid.x >= params.width || gid.y >= params.height {
         return;
+    }
+    // `found` is bound in every variant (a binding only DISCOVER's code used would leave the
+    // others' layouts without it); never true: `prims` is at most MAX_PRIMS.
+    if params.prims > MAX_PRIMS {
+        atomicAdd(&found[0], 0u);
     }
     base = (gid.y * params.width + gid.x) * PARTS;
     n_out = 0u;
