@@ -10,6 +10,7 @@ use vitreous::core::{FresnelModel, NoPath, SolveOptions, Status};
 const OPTS: SolveOptions = SolveOptions {
     fresnel: FresnelModel::Exact,
     max_iterations: 64,
+    vertex_only: false,
 };
 
 fn close(a: Vec3, b: Vec3, tol: f64) -> bool {

@@ -21,6 +21,7 @@ fn bench(c: &mut Criterion) {
     let opts = SolveOptions {
         fresnel: FresnelModel::Exact,
         max_iterations: 64,
+        vertex_only: false,
     };
     let eye = d::Vec3::new(0.3, -0.2, 10.0);
     let slab = d::Slab::new(d::Vec3::ZERO, d::Vec3::Z, 1.0, 1.5, 1.0).unwrap();

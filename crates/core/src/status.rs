@@ -29,6 +29,13 @@ pub struct SolveOptions {
     pub fresnel: FresnelModel,
     /// The iteration budget of the iterative solvers (safeguarded Newton, Fermat-Newton).
     pub max_iterations: u32,
+    /// Only the virtual vertex (default `false`): a ball's and a cylinder's shot answers are
+    /// checked by their eye ray traced forward as always, but get no condition estimate
+    /// (`condition` stays 0, not `fragile`) and keep the weight the solve found on the way (not
+    /// that of the polished ray): four forward traces fewer a solve. The virtual vertex, the
+    /// direction and the status are the same. For a caller that draws meshes and weighs the
+    /// image otherwise.
+    pub vertex_only: bool,
 }
 
 impl Default for SolveOptions {
@@ -36,6 +43,7 @@ impl Default for SolveOptions {
         Self {
             fresnel: FresnelModel::Exact,
             max_iterations: 64,
+            vertex_only: false,
         }
     }
 }

@@ -8,6 +8,7 @@ use vitreous_core::{ClassKey, FresnelModel, Interaction::*, SolveOptions, Status
 const OPTS: SolveOptions = SolveOptions {
     fresnel: FresnelModel::Exact,
     max_iterations: 64,
+    vertex_only: false,
 };
 
 mod common;

@@ -20,6 +20,7 @@ fn an_answer_whose_ray_leaves_the_path_is_flagged() {
     let opts = SolveOptions {
         fresnel: FresnelModel::Off,
         max_iterations: 64,
+        vertex_only: false,
     };
     let mut rng = Rng(0x5eed_2018);
     let (mut solved, mut fragile, mut left, mut compared, mut outside) = (0, 0, 0, 0, 0);

@@ -26,6 +26,7 @@ use common::Tally;
 const OPTS: SolveOptions = SolveOptions {
     fresnel: FresnelModel::Exact,
     max_iterations: 64,
+    vertex_only: false,
 };
 
 /// The bounds on the relative miss of the f64 answers' eye rays, per primitive: ten times the
@@ -954,4 +955,64 @@ fn sphere_solves_follow_their_class() {
         0.08,
     );
     t.at_most("sphere", "f32 not held: at the f32 floor", "solved", 0.005);
+}
+
+/// `SolveOptions::vertex_only` skips the condition estimate and the polished ray's weight, not
+/// the answer: on random balls and cups, every class, points inside and outside, the same status,
+/// the same virtual vertex and direction to the bit as the full solve, with no condition.
+#[test]
+fn vertex_only_solves_give_the_full_solve_s_vertex() {
+    let mut state = 0x2018_5eedu64;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let only = SolveOptions {
+        vertex_only: true,
+        ..OPTS
+    };
+    let (mut compared, mut solved) = (0, 0);
+    for _ in 0..40 {
+        let r = 0.2 + 2.0 * next();
+        let n = 1.2 + next();
+        let ball = Sphere::new(Vec3::new(0.1, -0.2, 0.3), r, n, 1.0).unwrap();
+        let axis = unit(3.0 * next(), 6.2 * next());
+        let wall = (next() < 0.5).then_some(Wall {
+            thickness: 0.3 * r,
+            bottom: 0.2 * r,
+        });
+        let cup = Cylinder::new(Vec3::new(0.1, -0.2, 0.3), axis, 2.0 * r, r, wall, n, 1.0).unwrap();
+        let eye = Vec3::new(0.1, -0.2, 0.3) + (3.0 + 5.0 * next()) * r * unit(3.0 * next(), 6.2 * next());
+        let point = Vec3::new(0.1, -0.2, 0.3) + 3.0 * r * next() * unit(3.0 * next(), 6.2 * next());
+        let mut check = |full: Solution, fast: Solution| {
+            assert_eq!(full.status, fast.status);
+            assert_eq!(full.virtual_vertex, fast.virtual_vertex);
+            assert_eq!(full.direction, fast.direction);
+            if fast.is_solved() {
+                // No estimate (0) where the answer was shot; a planar path's closed form stays.
+                let same = (fast.condition, fast.fragile) == (full.condition, full.fragile);
+                assert!(fast.condition == 0.0 || same, "{fast:?} against {full:?}");
+                solved += 1;
+            }
+            compared += 1;
+        };
+        for c in ball.classes(eye, &LISTING).unwrap().kept() {
+            check(
+                ball.solve(eye, point, &c.key, &OPTS),
+                ball.solve(eye, point, &c.key, &only),
+            );
+        }
+        for c in cup.classes(eye, &LISTING).unwrap().kept() {
+            check(
+                cup.solve(eye, point, &c.key, &OPTS),
+                cup.solve(eye, point, &c.key, &only),
+            );
+        }
+    }
+    assert!(
+        compared > 400 && solved > 100,
+        "{compared} compared, {solved} solved"
+    );
 }

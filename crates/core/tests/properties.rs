@@ -24,6 +24,7 @@ use common::Tally;
 const OPTS: SolveOptions = SolveOptions {
     fresnel: FresnelModel::Exact,
     max_iterations: 64,
+    vertex_only: false,
 };
 
 fn unit(theta: f64, phi: f64) -> Vec3 {

@@ -654,9 +654,11 @@ impl Cylinder {
             let f = super::glass::follow(&walls, key, eye, d, FresnelModel::Off).ok()?;
             Some(f.traced.miss_vector(point))
         };
-        let s = s
-            .polished(eye, miss_of)
-            .reweighed(|d| {
+        let s = s.polished(eye, miss_of);
+        let s = if opts.vertex_only {
+            s.checked(eye, point, miss_of)
+        } else {
+            s.reweighed(|d| {
                 Some(
                     super::glass::follow(&walls, key, eye, d, opts.fresnel)
                         .ok()?
@@ -664,7 +666,8 @@ impl Cylinder {
                         .weight,
                 )
             })
-            .validated(eye, point, miss_of);
+            .validated(eye, point, miss_of)
+        };
         let section = CrossSection {
             eye: Vec2::new(d, 0.0),
             hits: core::array::from_fn(|i| if i < w.events { w.hit(i) } else { Vec2::ZERO }),

@@ -132,6 +132,20 @@ impl Solution {
         }
     }
 
+    /// The first step of [`Solution::validated`] alone: a solved answer stands where its own
+    /// eye ray, traced forward (`miss_of`), passes within `min(64 sqrt(eps), 1e-3)` of the path's
+    /// length of the point; else it is `NotConverged`. No condition estimate (condition and
+    /// fragility stay as they are).
+    pub fn checked(self, eye: Vec3, point: Vec3, miss_of: impl Fn(Vec3) -> Option<(Vec3, Real)>) -> Self {
+        if !self.is_solved() {
+            return self;
+        }
+        match miss_of(self.direction) {
+            Some((m, length)) if m.length() <= (64.0 * math::sqrt(Real::EPSILON)).min(1e-3) * length => self,
+            _ => Self::failed(NoPath::NotConverged, eye, point, self.iterations),
+        }
+    }
+
     /// The answer, if its own eye ray traced forward (`miss_of`, as for [`Solution::polished`])
     /// takes the path and passes within `64 sqrt(eps)` (9.5e-7 in f64), at most 1e-3 (in f32), of
     /// the point, relative to the path's length; else no answer ([`NoPath::NotConverged`]). An iteration can settle where rounding
@@ -148,12 +162,9 @@ impl Solution {
     /// point moves the direction by at most `|dM| / sigma_min(J)`, and `V` (at its distance from
     /// the eye) across the eye ray by that times `|V - E|`: the condition is `|M - E| / sigma_min(J)`.
     pub fn validated(self, eye: Vec3, point: Vec3, miss_of: impl Fn(Vec3) -> Option<(Vec3, Real)>) -> Self {
-        if !self.is_solved() {
-            return self;
-        }
-        match miss_of(self.direction) {
-            Some((m, length)) if m.length() <= (64.0 * math::sqrt(Real::EPSILON)).min(1e-3) * length => {}
-            _ => return Self::failed(NoPath::NotConverged, eye, point, self.iterations),
+        let checked = self.checked(eye, point, &miss_of);
+        if !checked.is_solved() {
+            return checked;
         }
         let d = self.direction;
         let h = 256.0 * Real::EPSILON;

@@ -365,9 +365,11 @@ impl Sphere {
             let f = super::glass::follow(self, key, eye, d, FresnelModel::Off).ok()?;
             Some(f.traced.miss_vector(point))
         };
-        let s = s
-            .polished(eye, miss_of)
-            .reweighed(|d| {
+        let s = s.polished(eye, miss_of);
+        let s = if opts.vertex_only {
+            s.checked(eye, point, miss_of)
+        } else {
+            s.reweighed(|d| {
                 Some(
                     super::glass::follow(self, key, eye, d, opts.fresnel)
                         .ok()?
@@ -375,7 +377,8 @@ impl Sphere {
                         .weight,
                 )
             })
-            .validated(eye, point, miss_of);
+            .validated(eye, point, miss_of)
+        };
         let stands =
             s.is_solved() && s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite();
         if stands { Ok(s) } else { Err(failed()) }

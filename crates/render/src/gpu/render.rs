@@ -220,9 +220,15 @@ fn prepare(
     let ss = opts.supersample;
     let (w, h) = (opts.width * ss, opts.height * ss);
     let eye = scene.camera.eye;
-    let sopts = SolveOptions {
+    // The meshes' solves give virtual vertices only (the pixels' classification weighs the
+    // image; the per-vertex Fresnel weights, where asked for, are solved in full).
+    let weighed = SolveOptions {
         fresnel: scene.fresnel,
         ..SolveOptions::default()
+    };
+    let sopts = SolveOptions {
+        vertex_only: true,
+        ..weighed
     };
     // The classes, and which of them some (sub)pixel's eye ray takes.
     let class_start = Instant::now();
@@ -366,7 +372,12 @@ fn prepare(
     let vw: Vec<f32> = if opts.vertex_fresnel {
         let mut vw = vec![1.0; nv];
         for &ki in &slots.of_slot {
-            vw.extend(prepare::vertex_weights(scene, &slots.kept[ki], positions, &sopts));
+            vw.extend(prepare::vertex_weights(
+                scene,
+                &slots.kept[ki],
+                positions,
+                &weighed,
+            ));
         }
         vw.extend(std::iter::repeat_n(0.0, nv));
         vw
