@@ -112,6 +112,17 @@ struct TileU {
     shown: u32,
 }
 
+/// The width of the tiles texture: the most slots, or the largest power of two the adapter's
+/// textures allow (then rows of it: the slots are a power of two).
+fn tiles_width(max_dimension: u32) -> u32 {
+    let most = super::render::MAX_SLOTS as u32;
+    if max_dimension >= most {
+        most
+    } else {
+        1 << max_dimension.max(1).ilog2()
+    }
+}
+
 /// The transform of a frame's clip coordinates (frame `w x h`) onto `tile` of a `page`-sized page.
 fn to_tile(tile: &super::atlas::Tile, (w, h): (u32, u32), page: (u32, u32)) -> [f32; 4] {
     let [dx, dy] = tile.offset().map(f64::from);
@@ -634,46 +645,57 @@ impl Raster {
         let draws_b = buf("draws", bytemuck::cast_slice(&draws), wgpu::BufferUsages::VERTEX);
         // The compositing's inputs are textures (llvmpipe fetches texels in bulk, and loads a
         // storage buffer lane by lane): the tiles, one texel a slot (`TileU` is an Rgba32Sint
-        // texel), written each frame, and the pixels' packed class weights, two Rgba32Uint
-        // texels a pixel side by side (entries 0 to 3, then 4 to 7: the classification's own
-        // order, uploaded as it is). Its width is the most slots, whatever the view's: llvmpipe
-        // compiles a shader again for a texture whose size turns to or from a power of two.
+        // texel) in rows of `tiles_width`, written each frame, and the pixels' packed class
+        // weights, entries 0 to 3 of every pixel in layer 0 and 4 to 7 in layer 1 (of the
+        // image's size: they fit wherever the image does). The tiles' size is the most slots',
+        // whatever the view's: llvmpipe compiles a shader again for a texture whose size turns
+        // to or from a power of two.
+        let tiles_width = tiles_width(limits.max_texture_dimension_2d);
         let tiles_t = gpu.texture_2d(
             "tiles",
-            (super::render::MAX_SLOTS as u32, 1),
+            (tiles_width, super::render::MAX_SLOTS as u32 / tiles_width),
             wgpu::TextureFormat::Rgba32Sint,
             wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         );
         let frame_b = buf("frame", bytemuck::bytes_of(&frame_u), wgpu::BufferUsages::UNIFORM);
-        let texels = PARTS as u32 / 4;
-        if texels * w > limits.max_texture_dimension_2d {
-            return Err(GpuError::Limits(format!(
-                "the pixel weights of a {w}-wide image take a texture {} wide; this adapter has at most {}",
-                texels * w,
-                limits.max_texture_dimension_2d
-            )));
-        }
-        let parts_t = gpu.texture_2d(
+        let parts_t = gpu.texture_layers(
             "pixel weights",
-            (texels * w, h),
+            (w, h),
+            2,
             wgpu::TextureFormat::Rgba32Uint,
             wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         );
-        gpu.queue.write_texture(
-            parts_t.as_image_copy(),
-            bytemuck::cast_slice(weights),
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(16 * texels * w),
-                rows_per_image: Some(h),
-            },
-            wgpu::Extent3d {
-                width: texels * w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-        );
-        let parts_v = parts_t.create_view(&Default::default());
+        let pixels: &[[[u32; 4]; 2]] = bytemuck::cast_slice(weights);
+        for layer in 0..2 {
+            let texels: Vec<[u32; 4]> = crate::par::map(pixels, |px| px[layer]);
+            gpu.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &parts_t,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d {
+                        x: 0,
+                        y: 0,
+                        z: layer as u32,
+                    },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                bytemuck::cast_slice(&texels),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(16 * w),
+                    rows_per_image: Some(h),
+                },
+                wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
+        let parts_v = parts_t.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
         // The variant: per-vertex Fresnel weights or per-pixel ones.
         let vertex_fresnel = [("VERTEX_FRESNEL", if vw.len() > 1 { 1.0 } else { 0.0 })];
         let mesh_constants = [vertex_fresnel[0], ("STACK_ITERATIONS", iterations as f64)];
@@ -903,17 +925,21 @@ impl Raster {
                 }
             })
             .collect();
+        // Whole rows of the tiles texture, the slots' first.
+        let width = self.tiles_t.width() as usize;
+        let mut tiles = tiles;
+        tiles.resize(tiles.len().div_ceil(width).max(1) * width, TileU::default());
         queue.write_texture(
             self.tiles_t.as_image_copy(),
             bytemuck::cast_slice(&tiles),
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
-                bytes_per_row: Some((tiles.len() * std::mem::size_of::<TileU>()) as u32),
+                bytes_per_row: Some((width * std::mem::size_of::<TileU>()) as u32),
                 rows_per_image: None,
             },
             wgpu::Extent3d {
-                width: tiles.len() as u32,
-                height: 1,
+                width: width as u32,
+                height: (tiles.len() / width) as u32,
                 depth_or_array_layers: 1,
             },
         );
@@ -1105,6 +1131,17 @@ mod layouts {
                 })
                 .collect();
             assert_eq!(inputs, wanted, "{shader}");
+        }
+    }
+
+    /// The tiles texture holds every slot in rows of a power of two the adapter allows.
+    #[test]
+    fn the_tiles_texture_fits_every_adapter() {
+        let most = super::super::render::MAX_SLOTS as u32;
+        for (max, want) in [(16384, most), (2048, 2048), (1000, 512), (256, 256)] {
+            let w = tiles_width(max);
+            assert_eq!(w, want);
+            assert!(w <= max && most % w == 0 && most / w <= max);
         }
     }
 

@@ -22,12 +22,12 @@ struct Frame {
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-// The pixels' entries: 0 to 3 in texel (2x, y), 4 to 7 in (2x + 1, y) (textures, not storage
-// buffers: llvmpipe fetches texels in bulk and loads a storage buffer lane by lane).
-@group(0) @binding(1) var parts: texture_2d<u32>;
+// The pixels' entries: 0 to 3 in layer 0, 4 to 7 in layer 1 (textures, not storage buffers:
+// llvmpipe fetches texels in bulk and loads a storage buffer lane by lane).
+@group(0) @binding(1) var parts: texture_2d_array<u32>;
 @group(0) @binding(2) var atlas: texture_2d_array<f32>;
-// A texel per slot (`raster::TileU`): the offset from a frame pixel to the tile's (xy), its page
-// (z, as i32: -1 for NO_TILE), whether it is shown (w).
+// A texel per slot (`raster::TileU`), in rows of the texture's width: the offset from a frame
+// pixel to the tile's (xy), its page (z, as i32: -1 for NO_TILE), whether it is shown (w).
 @group(0) @binding(3) var tiles: texture_2d<i32>;
 
 struct Out {
@@ -54,7 +54,8 @@ const NO_TILE: u32 = 0xffffffffu;
 @fragment
 fn fs_main(in: Out) -> Targets {
     let p = vec2<u32>(in.pos.xy);
-    var entries = textureLoad(parts, vec2<u32>(2u * p.x, p.y), 0);
+    var entries = textureLoad(parts, p, 0, 0);
+    let tiles_width = textureDimensions(tiles).x;
     var color = vec3<f32>(0.0);
     var best_w = 0u;
     var best = 0xffffffffu;
@@ -65,7 +66,7 @@ fn fs_main(in: Out) -> Targets {
     // a third less on llvmpipe than reading them again for the heaviest).
     for (var k = 0u; k < frame.parts; k++) {
         if k == 4u {
-            entries = textureLoad(parts, vec2<u32>(2u * p.x + 1u, p.y), 0);
+            entries = textureLoad(parts, p, 1, 0);
         }
         let e = entries[k & 3u];
         // The entries in the order the pixel's branches ended, then none.
@@ -74,7 +75,7 @@ fn fs_main(in: Out) -> Targets {
         }
         let s = min(e >> 16u, frame.slots - 1u);
         let q = e & 0xffffu;
-        let tile = textureLoad(tiles, vec2<u32>(s, 0u), 0);
+        let tile = textureLoad(tiles, vec2<u32>(s % tiles_width, s / tiles_width), 0);
         let page = bitcast<u32>(tile.z);
         let shown = tile.w != 0;
         // What slot s's layer shows here: the background's colour for the background slot
