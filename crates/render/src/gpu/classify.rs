@@ -354,10 +354,11 @@ impl GlassClassifier {
         let found = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("deep classes found"),
             size: (entries * 8) as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let (_, index) = self.run_with(
+        // The read-back's copy is submitted after the dispatch and waited for: no wait here.
+        self.run_with(
             gpu,
             prims,
             camera,
@@ -368,7 +369,6 @@ impl GlassClassifier {
             Some(depth),
             Some(&found),
         )?;
-        gpu.wait_for(Some(index))?;
         let words = read_u32(gpu, &found)?;
         Ok(prims
             .iter()

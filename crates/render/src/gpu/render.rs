@@ -9,7 +9,8 @@
 //!   size): the class listing, the exact classification of
 //!   every sample's eye ray (a compute pass, read back to give slots only to the classes some ray
 //!   takes; kept from the last view where its camera, glass and size are the same,
-//!   `kept_classification.rs`: a scene whose objects moved is not classified again), the adaptive tessellation with the virtual vertices it solves on the CPU in f64 (a
+//!   `kept_classification.rs`: a scene whose objects moved is not classified again), the
+//!   adaptive tessellation with the virtual vertices it solves on the CPU in f64 (a
 //!   parallel-stack class's by a compute pass instead without a tolerance, and by the vertex
 //!   shader in [`Mode::Vertex`]), each class layer's tile of the atlas
 //!   (`atlas.rs`) and the triangles that can land in it. [`Renderer::prepare_stages`] times each step.

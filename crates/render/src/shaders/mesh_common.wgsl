@@ -37,7 +37,7 @@ struct Camera {
 @group(1) @binding(1) var samp: sampler;
 
 struct Draw {
-    // slot, band, own, (unused).
+    // slot, band, own, inside (the CPU's culling reads it; the shader does not).
     @location(1) which: vec4<u32>,
     // sx, ox, sy, oy.
     @location(2) to_tile: vec4<f32>,
