@@ -331,6 +331,18 @@ fn primitives(c: &mut Criterion) {
             }
         })
     });
+    // And as the renderer solves it: the vertex alone (`SolveOptions::vertex_only`).
+    let only = SolveOptions {
+        vertex_only: true,
+        ..opts
+    };
+    g.bench_function("sphere_transmission_toward_vertex_only_f64", |b| {
+        b.iter(|| {
+            for (p, h) in bpts.iter().zip(&bhints) {
+                black_box(ball.solve_toward(black_box(beye), *p, &through, &only, Some(*h)));
+            }
+        })
+    });
     let chints: Vec<_> = cpts
         .iter()
         .map(|p| cup.solve(ceye, *p + near, &four, &opts).direction)
@@ -340,6 +352,13 @@ fn primitives(c: &mut Criterion) {
         b.iter(|| {
             for (p, h) in cpts.iter().zip(&chints) {
                 black_box(cup.solve_toward(black_box(ceye), *p, &four, &opts, Some(*h)));
+            }
+        })
+    });
+    g.bench_function("cylinder_four_refractions_toward_vertex_only_f64", |b| {
+        b.iter(|| {
+            for (p, h) in cpts.iter().zip(&chints) {
+                black_box(cup.solve_toward(black_box(ceye), *p, &four, &only, Some(*h)));
             }
         })
     });

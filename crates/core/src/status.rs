@@ -29,12 +29,14 @@ pub struct SolveOptions {
     pub fresnel: FresnelModel,
     /// The iteration budget of the iterative solvers (safeguarded Newton, Fermat-Newton).
     pub max_iterations: u32,
-    /// Only the virtual vertex (default `false`): a ball's and a cylinder's shot answers are
-    /// checked by their eye ray traced forward as always, but get no condition estimate
-    /// (`condition` stays 0, not `fragile`) and keep the weight the solve found on the way (not
-    /// that of the polished ray): four forward traces fewer a solve. The virtual vertex, the
-    /// direction and the status are the same. For a caller that draws meshes and weighs the
-    /// image otherwise.
+    /// Only the virtual vertex (default `false`): a ball's and a cylinder's answers are
+    /// [`Solution::settled`](crate::f64::Solution::settled): kept as the solver's iteration left
+    /// them where their eye ray traced forward already passes within `sqrt(eps) / 64` of the point
+    /// (relative to the path's length), else polished and checked as always; they get no condition
+    /// estimate (`condition` stays 0, not `fragile`) and keep the weight the solve found on the
+    /// way: one forward trace a solve where the full solve makes six or more. The status is the
+    /// same, the virtual vertex within that miss (times the answer's condition) of the full
+    /// solve's. For a caller that draws meshes and weighs the image otherwise.
     pub vertex_only: bool,
 }
 

@@ -986,28 +986,46 @@ fn vertex_only_solves_give_the_full_solve_s_vertex() {
         let cup = Cylinder::new(Vec3::new(0.1, -0.2, 0.3), axis, 2.0 * r, r, wall, n, 1.0).unwrap();
         let eye = Vec3::new(0.1, -0.2, 0.3) + (3.0 + 5.0 * next()) * r * unit(3.0 * next(), 6.2 * next());
         let point = Vec3::new(0.1, -0.2, 0.3) + 3.0 * r * next() * unit(3.0 * next(), 6.2 * next());
-        let mut check = |full: Solution, fast: Solution| {
-            assert_eq!(full.status, fast.status);
-            assert_eq!(full.virtual_vertex, fast.virtual_vertex);
-            assert_eq!(full.direction, fast.direction);
-            if fast.is_solved() {
-                // No estimate (0) where the answer was shot; a planar path's closed form stays.
-                let same = (fast.condition, fast.fragile) == (full.condition, full.fragile);
-                assert!(fast.condition == 0.0 || same, "{fast:?} against {full:?}");
-                solved += 1;
-            }
-            compared += 1;
-        };
+        let mut check =
+            |full: Solution, fast: Solution, follow: &dyn Fn(Vec3) -> Option<vitreous_oracle::Followed>| {
+                assert_eq!(full.status, fast.status);
+                if fast.is_solved() {
+                    // The fast answer's own eye ray, traced forward by the oracle (exact Snell, on the
+                    // surfaces the solver models), passes within sqrt(eps) / 64 of the point (relative
+                    // to the path's length), and its vertex lies near the full solve's (relative to
+                    // the distance from the eye).
+                    let f = follow(fast.direction).expect("the fast answer's ray takes the path");
+                    let miss = f.miss(point, eye);
+                    assert!(miss <= f64::EPSILON.sqrt() / 64.0, "miss {miss:e}");
+                    let far = (full.virtual_vertex - eye).length();
+                    assert!(
+                        (full.virtual_vertex - fast.virtual_vertex).length() <= 1e-8 * far,
+                        "{fast:?} against {full:?}"
+                    );
+                    assert!((full.direction - fast.direction).length() <= 1e-8);
+                    // No estimate (0) where the answer was shot; a planar path's closed form stays.
+                    let same = (fast.condition, fast.fragile) == (full.condition, full.fragile);
+                    assert!(fast.condition == 0.0 || same, "{fast:?} against {full:?}");
+                    solved += 1;
+                }
+                compared += 1;
+            };
         for c in ball.classes(eye, &LISTING).unwrap().kept() {
+            let model = ball.extended(&c.key).unwrap();
+            let follow = |d: Vec3| model.follow(&steps(&c.key), eye, d, Fresnel::Off).ok();
             check(
                 ball.solve(eye, point, &c.key, &OPTS),
                 ball.solve(eye, point, &c.key, &only),
+                &follow,
             );
         }
         for c in cup.classes(eye, &LISTING).unwrap().kept() {
+            let model = cup.extended(&c.key).unwrap();
+            let follow = |d: Vec3| model.follow(&steps(&c.key), eye, d, Fresnel::Off).ok();
             check(
                 cup.solve(eye, point, &c.key, &OPTS),
                 cup.solve(eye, point, &c.key, &only),
+                &follow,
             );
         }
     }

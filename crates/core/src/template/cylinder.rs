@@ -654,19 +654,19 @@ impl Cylinder {
             let f = super::glass::follow(&walls, key, eye, d, FresnelModel::Off).ok()?;
             Some(f.traced.miss_vector(point))
         };
-        let s = s.polished(eye, miss_of);
         let s = if opts.vertex_only {
-            s.checked(eye, point, miss_of)
+            s.settled(eye, point, miss_of)
         } else {
-            s.reweighed(|d| {
-                Some(
-                    super::glass::follow(&walls, key, eye, d, opts.fresnel)
-                        .ok()?
-                        .traced
-                        .weight,
-                )
-            })
-            .validated(eye, point, miss_of)
+            s.polished(eye, miss_of)
+                .reweighed(|d| {
+                    Some(
+                        super::glass::follow(&walls, key, eye, d, opts.fresnel)
+                            .ok()?
+                            .traced
+                            .weight,
+                    )
+                })
+                .validated(eye, point, miss_of)
         };
         let section = CrossSection {
             eye: Vec2::new(d, 0.0),

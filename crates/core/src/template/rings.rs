@@ -159,13 +159,14 @@ impl Rings {
                     ),
                     _ => {
                         let ro = self.outer_of(w.layer)?;
-                        (
-                            w.layer - 1,
-                            ro,
-                            sweep(w.r, w.p) + sweep(ro, w.p),
-                            chord(w.r, w.p) + chord(ro, w.p),
-                            false,
-                        )
+                        // A chord from the ring back to the same ring (every path inside a
+                        // ball): its two halves are one (`x + x` is `2 x` exactly).
+                        let (dtheta, len) = if w.r == ro {
+                            (2.0 * sweep(ro, w.p), 2.0 * chord(ro, w.p))
+                        } else {
+                            (sweep(w.r, w.p) + sweep(ro, w.p), chord(w.r, w.p) + chord(ro, w.p))
+                        };
+                        (w.layer - 1, ro, dtheta, len, false)
                     }
                 }
             } else {
@@ -278,6 +279,25 @@ impl Rings {
         if !(lo < hi) {
             return roots;
         }
+        // Where the class's range can end: where a ray grazes a circle (meets it or misses it,
+        // or is totally reflected at it) or the target's circle. Every refraction keeps the
+        // ray's impact parameter times the index (Bouguer's invariant `|p| n`), so in layer `L`
+        // that is at `|b| = r n_L / n_0` for a radius `r`: the edges' bisections start there.
+        let mut ends = [0.0 as Real; 2 * 3 * 3];
+        let mut n_ends = 0;
+        let n0 = self.indices[self.layer_of(d)];
+        for &nl in &self.indices[..=self.count] {
+            for r in self.radii[..self.count].iter().copied().chain([rho]) {
+                let b = r * nl / n0;
+                if b > 0.0 && b < r0 {
+                    let s = math::atan2(b, chord(r0, b));
+                    ends[n_ends] = s;
+                    ends[n_ends + 1] = -s;
+                    n_ends += 2;
+                }
+            }
+        }
+        let ends = &ends[..n_ends];
         // One walk per sample serves both branches of the last segment.
         let mut pts2: [[(Real, Option<Real>); 3 * MAX_SAMPLES + 3]; 2] =
             [[(0.0, None); 3 * MAX_SAMPLES + 3]; 2];
@@ -302,6 +322,7 @@ impl Rings {
                                 self.arrive(&w, rho, psi, branch).map(|a| a.residual)
                             };
                             let (mut good, mut bad) = if vp.is_some() { (sp, s) } else { (s, sp) };
+                            (good, bad) = narrowed(&mut f, good, bad, ends);
                             for _ in 0..60 {
                                 let mid = 0.5 * (good + bad);
                                 if mid == good || mid == bad {
@@ -449,6 +470,42 @@ impl Roots {
 
 /// Golden-section search for the minimum of `sign * f` on `[a, c]`: the point nearest to a sign
 /// change in a dip of `|f|`.
+/// The bracket `good` (the class exists) .. `bad` (it does not) of an edge of a class's range,
+/// narrowed to a few ulps around the first of the possible `ends` between them (nearest `good`)
+/// where the class ends, each tested by a walk on either side; as it is where no end between them
+/// is where the class ends (then the bisection has the whole bracket). The bracket keeps its
+/// meaning whatever the walks say: a narrowed one holds an edge as the given one did.
+fn narrowed(f: &mut impl FnMut(Real) -> Option<Real>, good: Real, bad: Real, ends: &[Real]) -> (Real, Real) {
+    let dir: Real = if bad > good { 1.0 } else { -1.0 };
+    let (mut good, mut bad) = (good, bad);
+    let mut inside = [0.0 as Real; 18];
+    let mut n = 0;
+    for &c in ends {
+        if (c - good) * dir > 0.0 && (bad - c) * dir > 0.0 && n < inside.len() {
+            inside[n] = c;
+            n += 1;
+        }
+    }
+    let inside = &mut inside[..n];
+    inside.sort_unstable_by(|a, b| ((a - good) * dir).total_cmp(&((b - good) * dir)));
+    for &c in inside.iter() {
+        let delta = 16.0 * Real::EPSILON * (1.0 + math::abs(c));
+        let (lo, hi) = (c - dir * delta, c + dir * delta);
+        if !((lo - good) * dir > 0.0 && (bad - hi) * dir > 0.0) {
+            continue;
+        }
+        match (f(lo).is_some(), f(hi).is_some()) {
+            (true, false) => return (lo, hi),
+            (true, true) => good = hi,
+            (false, _) => {
+                bad = lo;
+                break;
+            }
+        }
+    }
+    (good, bad)
+}
+
 fn golden(f: &mut impl FnMut(Real) -> Option<Real>, a: Real, c: Real, sign: Real) -> Option<(Real, Real)> {
     let g: Real = 0.618_034;
     let (mut a, mut c) = (a, c);
@@ -643,4 +700,44 @@ pub fn line_construction(eye: Vec2, hits: &[Vec2], center: Vec2, q: Vec2) -> Opt
         x = a + s * u;
     }
     Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A class that exists for `s < edge`: the residual `s - 0.1`, else no path.
+    fn until(edge: Real) -> impl FnMut(Real) -> Option<Real> {
+        move |s| (s < edge).then_some(s - 0.1)
+    }
+
+    #[test]
+    fn an_edge_at_one_of_the_possible_ends_is_bracketed_within_ulps() {
+        let edge = 0.3 as Real;
+        // Ends that are not where the class ends (0.2, 0.35 beyond the bracket, -0.3) are passed.
+        let (good, bad) = narrowed(&mut until(edge), 0.0, 0.5, &[0.2, -0.3, 0.35, edge]);
+        assert!(good < edge && bad >= edge, "{good} .. {bad}");
+        assert!(
+            bad - good <= 64.0 * Real::EPSILON,
+            "{good} .. {bad} is not narrow"
+        );
+        // And from the other side (the bracket's `good` above its `bad`).
+        let mut above = |s: Real| (s > edge).then_some(s);
+        let (good, bad) = narrowed(&mut above, 0.5, 0.0, &[edge, 0.2]);
+        assert!(
+            good > edge && bad <= edge && good - bad <= 64.0 * Real::EPSILON,
+            "{good} .. {bad}"
+        );
+    }
+
+    #[test]
+    fn an_edge_at_none_of_the_ends_keeps_a_bracket_that_holds_it() {
+        let edge = 0.3 as Real;
+        for ends in [&[][..], &[0.1, 0.4], &[0.2, 0.25]] {
+            let mut f = until(edge);
+            let (good, bad) = narrowed(&mut f, 0.0, 0.5, ends);
+            assert!(f(good).is_some() && f(bad).is_none(), "{ends:?}: {good} .. {bad}");
+            assert!(good < edge && bad >= edge, "{ends:?}: {good} .. {bad}");
+        }
+    }
 }

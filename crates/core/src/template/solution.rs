@@ -146,6 +146,22 @@ impl Solution {
         }
     }
 
+    /// The answer as it stands when its own eye ray traced forward (`miss_of`, as for
+    /// [`Solution::polished`]) passes within `sqrt(eps) / 64` of the point relative to the path's
+    /// length (2.3e-10 in f64, 5.4e-5 in f32: far below a pixel at any distance the path is
+    /// drawn at), at the cost of that one trace; else [`Solution::polished`] and then
+    /// [`Solution::checked`]. For a caller that needs only the virtual vertex: a solver's own
+    /// iteration usually ends there already, and a polish would cost three traces a step.
+    pub fn settled(self, eye: Vec3, point: Vec3, miss_of: impl Fn(Vec3) -> Option<(Vec3, Real)>) -> Self {
+        if !self.is_solved() {
+            return self;
+        }
+        match miss_of(self.direction) {
+            Some((m, length)) if m.length() <= math::sqrt(Real::EPSILON) / 64.0 * length => self,
+            _ => self.polished(eye, &miss_of).checked(eye, point, &miss_of),
+        }
+    }
+
     /// The answer, if its own eye ray traced forward (`miss_of`, as for [`Solution::polished`])
     /// takes the path and passes within `64 sqrt(eps)` (9.5e-7 in f64), at most 1e-3 (in f32), of
     /// the point, relative to the path's length; else no answer ([`NoPath::NotConverged`]). An iteration can settle where rounding

@@ -365,19 +365,19 @@ impl Sphere {
             let f = super::glass::follow(self, key, eye, d, FresnelModel::Off).ok()?;
             Some(f.traced.miss_vector(point))
         };
-        let s = s.polished(eye, miss_of);
         let s = if opts.vertex_only {
-            s.checked(eye, point, miss_of)
+            s.settled(eye, point, miss_of)
         } else {
-            s.reweighed(|d| {
-                Some(
-                    super::glass::follow(self, key, eye, d, opts.fresnel)
-                        .ok()?
-                        .traced
-                        .weight,
-                )
-            })
-            .validated(eye, point, miss_of)
+            s.polished(eye, miss_of)
+                .reweighed(|d| {
+                    Some(
+                        super::glass::follow(self, key, eye, d, opts.fresnel)
+                            .ok()?
+                            .traced
+                            .weight,
+                    )
+                })
+                .validated(eye, point, miss_of)
         };
         let stands =
             s.is_solved() && s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite();
@@ -402,18 +402,27 @@ impl Sphere {
         let s0 = self.angle_of(b0).clamp(-edge, edge);
         let mut evaluations = 0u32;
         let mut best: Option<(Real, u8)> = None;
+        // The two first walks (at `s0` and a step beside it) are the same for both branches: only
+        // the arrival on the last segment differs.
+        let h = 1e-6 * (1.0 + math::abs(s0));
+        let s1 = if s0 + h < edge { s0 + h } else { s0 - h };
+        let (w0, w1) = (
+            ring.walk(d, r0 * math::sin(s0), steps),
+            ring.walk(d, r0 * math::sin(s1), steps),
+        );
+        evaluations += 2;
         for branch in 0..2usize {
             let mut f = |s: Real| -> Option<Real> {
                 evaluations += 1;
                 let w = ring.walk(d, r0 * math::sin(s), steps)?;
                 ring.arrive(&w, rho, psi, branch).map(|a| a.residual)
             };
-            let (mut a, Some(mut fa)) = (s0, f(s0)) else {
+            let first = |w: &Option<rings::Walk>| Some(ring.arrive(w.as_ref()?, rho, psi, branch)?.residual);
+            let (mut a, Some(mut fa)) = (s0, first(&w0)) else {
                 continue;
             };
-            let h = 1e-6 * (1.0 + math::abs(s0));
-            let mut b = if s0 + h < edge { s0 + h } else { s0 - h };
-            let Some(mut fb) = f(b) else {
+            let mut b = s1;
+            let Some(mut fb) = first(&w1) else {
                 continue;
             };
             let mut root = None;
