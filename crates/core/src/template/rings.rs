@@ -299,9 +299,12 @@ impl Rings {
         }
         let ends = &ends[..n_ends];
         // One walk per sample serves both branches of the last segment.
-        let mut pts2: [[(Real, Option<Real>); 3 * MAX_SAMPLES + 3]; 2] =
-            [[(0.0, None); 3 * MAX_SAMPLES + 3]; 2];
-        let mut lens = [0usize; 2];
+        // (The samples and edges as many as they are: a fixed array of the most samples' size,
+        // zeroed on every call, cost a short window's search more than its walks.)
+        let mut pts2: [alloc::vec::Vec<(Real, Option<Real>)>; 2] = [
+            alloc::vec::Vec::with_capacity(2 * n + 2),
+            alloc::vec::Vec::with_capacity(2 * n + 2),
+        ];
         {
             let mut prev: [Option<(Real, Option<Real>)>; 2] = [None, None];
             for i in 0..=n {
@@ -334,12 +337,10 @@ impl Rings {
                                     bad = mid;
                                 }
                             }
-                            pts2[branch][lens[branch]] = (good, f(good));
-                            lens[branch] += 1;
+                            pts2[branch].push((good, f(good)));
                         }
                     }
-                    pts2[branch][lens[branch]] = (s, v);
-                    lens[branch] += 1;
+                    pts2[branch].push((s, v));
                     prev[branch] = Some((s, v));
                 }
             }
@@ -351,9 +352,8 @@ impl Rings {
                 let w = self.walk(d, r0 * math::sin(s), steps)?;
                 self.arrive(&w, rho, psi, branch).map(|a| a.residual)
             };
-            let len = lens[branch];
-            let pts = &pts2[branch];
-            let pts = &pts[..len];
+            let pts = &pts2[branch][..];
+            let len = pts.len();
             for k in 0..len {
                 let (s1, Some(v1)) = pts[k] else {
                     continue;
