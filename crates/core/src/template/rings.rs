@@ -345,14 +345,14 @@ impl Rings {
                 }
             }
         }
-        for branch in 0..2 {
+        for (branch, pts) in pts2.iter().enumerate() {
             let mut evals = 0u32;
             let mut f = |s: Real| -> Option<Real> {
                 evals += 1;
                 let w = self.walk(d, r0 * math::sin(s), steps)?;
                 self.arrive(&w, rho, psi, branch).map(|a| a.residual)
             };
-            let pts = &pts2[branch][..];
+            let pts = &pts[..];
             let len = pts.len();
             for k in 0..len {
                 let (s1, Some(v1)) = pts[k] else {
