@@ -447,8 +447,8 @@ impl Cylinder {
         let residual = |s: Real, g: Real, branch: usize, evaluations: &mut u32| -> Option<[Real; 2]> {
             *evaluations += 1;
             let ring = self.rings(c_of(g));
-            let w = ring.walk(d, r0 * math::sin(s), steps)?;
-            let arr = ring.arrive(&w, rho, psi, branch)?;
+            let w = ring.walk_head(d, r0 * math::sin(s), steps)?;
+            let arr = ring.arrive_head(&w, rho, psi, branch)?;
             let climb: Real = (0..3)
                 .map(|j| {
                     if ring.indices[j] > 0.0 {

@@ -44,7 +44,40 @@ pub struct Walk {
     pub radii: [Real; MAX_EVENTS],
 }
 
+/// Where a [`Walk`] has got to, without its record of the events: what the arrival of its last
+/// segment needs ([`Rings::walk_head`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Head {
+    /// The radius where the ray is (the last event's circle).
+    pub r: Real,
+    /// Its polar angle there.
+    pub theta: Real,
+    /// The impact parameter in the current layer.
+    pub p: Real,
+    /// `true` while moving toward the centre.
+    pub inward: bool,
+    /// The current layer.
+    pub layer: usize,
+    /// The length travelled in each layer.
+    pub lens: [Real; 3],
+    /// The number of events.
+    pub events: usize,
+}
+
 impl Walk {
+    /// Where the walk has got to.
+    pub fn head(&self) -> Head {
+        Head {
+            r: self.r,
+            theta: self.theta,
+            p: self.p,
+            inward: self.inward,
+            layer: self.layer,
+            lens: self.lens,
+            events: self.events,
+        }
+    }
+
     /// Hit `i` as a point of the plane.
     pub fn hit(&self, i: usize) -> Vec2 {
         Vec2::new(
@@ -130,11 +163,67 @@ impl Rings {
     /// Traces the ray of impact parameter `b` from the eye at distance `d` through `steps`; `None`
     /// when it does not follow them (another circle first, total reflection where it must refract).
     pub fn walk(&self, d: Real, b: Real, steps: &[Step]) -> Option<Walk> {
+        let mut w = Walk {
+            r: d,
+            theta: 0.0,
+            p: b,
+            inward: true,
+            layer: 0,
+            lens: [0.0; 3],
+            events: 0,
+            layer_before: [0; MAX_EVENTS],
+            cos: [0.0; MAX_EVENTS],
+            thetas: [0.0; MAX_EVENTS],
+            radii: [0.0; MAX_EVENTS],
+        };
+        let head = self.walk_by(d, b, steps, |i, layer, cos, theta, r| {
+            w.layer_before[i] = layer;
+            w.cos[i] = cos;
+            w.thetas[i] = theta;
+            w.radii[i] = r;
+        })?;
+        let Head {
+            r,
+            theta,
+            p,
+            inward,
+            layer,
+            lens,
+            events,
+        } = head;
+        Some(Walk {
+            r,
+            theta,
+            p,
+            inward,
+            layer,
+            lens,
+            events,
+            ..w
+        })
+    }
+
+    /// [`Rings::walk`] without the events' record: where the ray ends up, all that
+    /// [`Rings::arrive_head`] needs (a search's many walks copy no arrays of events).
+    pub fn walk_head(&self, d: Real, b: Real, steps: &[Step]) -> Option<Head> {
+        self.walk_by(d, b, steps, |_, _, _, _, _| {})
+    }
+
+    /// The walk, each event given to `record(i, layer before, cos of incidence, polar angle,
+    /// radius)` as it is met.
+    #[inline(always)]
+    fn walk_by(
+        &self,
+        d: Real,
+        b: Real,
+        steps: &[Step],
+        mut record: impl FnMut(usize, u8, Real, Real, Real),
+    ) -> Option<Head> {
         if steps.len() > MAX_EVENTS || !(math::abs(b) < d) {
             return None;
         }
         let sigma: Real = if b < 0.0 { -1.0 } else { 1.0 };
-        let mut w = Walk {
+        let mut w = Head {
             r: d,
             theta: 0.0,
             p: b,
@@ -142,10 +231,6 @@ impl Rings {
             layer: self.layer_of(d),
             lens: [0.0; 3],
             events: 0,
-            layer_before: [0; MAX_EVENTS],
-            cos: [0.0; MAX_EVENTS],
-            thetas: [0.0; MAX_EVENTS],
-            radii: [0.0; MAX_EVENTS],
         };
         for (i, &(ring, interaction)) in steps.iter().enumerate() {
             let (hit_ring, r_next, dtheta, len, inward_after) = if w.inward {
@@ -186,10 +271,7 @@ impl Rings {
             w.theta += sigma * dtheta;
             w.r = r_next;
             w.inward = inward_after;
-            w.layer_before[i] = w.layer as u8;
-            w.cos[i] = chord(r_next, w.p) / r_next;
-            w.thetas[i] = w.theta;
-            w.radii[i] = r_next;
+            record(i, w.layer as u8, chord(r_next, w.p) / r_next, w.theta, r_next);
             match interaction {
                 Interaction::Refract => {
                     let next = if hit_ring == w.layer {
@@ -215,6 +297,11 @@ impl Rings {
     /// (`branch` 0: the first crossing, 1: the second, after the closest approach), relative to the
     /// target's polar angle `psi`.
     pub fn arrive(&self, w: &Walk, rho: Real, psi: Real, branch: usize) -> Option<Arrival> {
+        self.arrive_head(&w.head(), rho, psi, branch)
+    }
+
+    /// [`Rings::arrive`] from where a walk has got to.
+    pub fn arrive_head(&self, w: &Head, rho: Real, psi: Real, branch: usize) -> Option<Arrival> {
         let sigma: Real = if w.p < 0.0 { -1.0 } else { 1.0 };
         let r_in = self.inner_of(w.layer).unwrap_or(0.0);
         let r_out = self.outer_of(w.layer).unwrap_or(Real::INFINITY);
@@ -310,19 +397,19 @@ impl Rings {
             for i in 0..=n {
                 let s = lo + (hi - lo) * (i as Real) / (n as Real);
                 roots.evaluations += 1;
-                let w = self.walk(d, r0 * math::sin(s), steps);
+                let w = self.walk_head(d, r0 * math::sin(s), steps);
                 for branch in 0..2 {
                     let v = w
                         .as_ref()
-                        .and_then(|w| self.arrive(w, rho, psi, branch))
+                        .and_then(|w| self.arrive_head(w, rho, psi, branch))
                         .map(|a| a.residual);
                     if let Some((sp, vp)) = prev[branch] {
                         if vp.is_some() != v.is_some() {
                             // The edge of the class's range (grazing or critical), by bisection.
                             let mut f = |s: Real| -> Option<Real> {
                                 roots.evaluations += 1;
-                                let w = self.walk(d, r0 * math::sin(s), steps)?;
-                                self.arrive(&w, rho, psi, branch).map(|a| a.residual)
+                                let w = self.walk_head(d, r0 * math::sin(s), steps)?;
+                                self.arrive_head(&w, rho, psi, branch).map(|a| a.residual)
                             };
                             let (mut good, mut bad) = if vp.is_some() { (sp, s) } else { (s, sp) };
                             (good, bad) = narrowed(&mut f, good, bad, ends);
@@ -349,8 +436,8 @@ impl Rings {
             let mut evals = 0u32;
             let mut f = |s: Real| -> Option<Real> {
                 evals += 1;
-                let w = self.walk(d, r0 * math::sin(s), steps)?;
-                self.arrive(&w, rho, psi, branch).map(|a| a.residual)
+                let w = self.walk_head(d, r0 * math::sin(s), steps)?;
+                self.arrive_head(&w, rho, psi, branch).map(|a| a.residual)
             };
             let pts = &pts[..];
             let len = pts.len();

@@ -407,17 +407,18 @@ impl Sphere {
         let h = 1e-6 * (1.0 + math::abs(s0));
         let s1 = if s0 + h < edge { s0 + h } else { s0 - h };
         let (w0, w1) = (
-            ring.walk(d, r0 * math::sin(s0), steps),
-            ring.walk(d, r0 * math::sin(s1), steps),
+            ring.walk_head(d, r0 * math::sin(s0), steps),
+            ring.walk_head(d, r0 * math::sin(s1), steps),
         );
         evaluations += 2;
         for branch in 0..2usize {
             let mut f = |s: Real| -> Option<Real> {
                 evaluations += 1;
-                let w = ring.walk(d, r0 * math::sin(s), steps)?;
-                ring.arrive(&w, rho, psi, branch).map(|a| a.residual)
+                let w = ring.walk_head(d, r0 * math::sin(s), steps)?;
+                ring.arrive_head(&w, rho, psi, branch).map(|a| a.residual)
             };
-            let first = |w: &Option<rings::Walk>| Some(ring.arrive(w.as_ref()?, rho, psi, branch)?.residual);
+            let first =
+                |w: &Option<rings::Head>| Some(ring.arrive_head(w.as_ref()?, rho, psi, branch)?.residual);
             let (mut a, Some(mut fa)) = (s0, first(&w0)) else {
                 continue;
             };
