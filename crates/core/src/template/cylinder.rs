@@ -553,12 +553,15 @@ impl Cylinder {
         for (i, st) in starts.iter_mut().enumerate().skip(2) {
             *st = -g_max + 2.0 * g_max * (i as Real - 1.5) / 48.0;
         }
-        starts[2..].sort_by(|a, b| {
-            math::abs(a - g0)
-                .partial_cmp(&math::abs(b - g0))
-                .unwrap_or(core::cmp::Ordering::Equal)
-        });
+        // (A warm start searches the first two alone: the 48 are not sorted for it.)
         let searched = if fast.is_some() { 2 } else { starts.len() };
+        if searched > 2 {
+            starts[2..].sort_by(|a, b| {
+                math::abs(a - g0)
+                    .partial_cmp(&math::abs(b - g0))
+                    .unwrap_or(core::cmp::Ordering::Equal)
+            });
+        }
         'starts: for gs in starts.into_iter().take(searched) {
             if found.is_some() {
                 break;
