@@ -673,8 +673,8 @@ impl Cylinder {
         };
         let section = CrossSection {
             eye: Vec2::new(d, 0.0),
-            hits: core::array::from_fn(|i| if i < w.events { w.hit(i) } else { Vec2::ZERO }),
-            count: w.events,
+            hits: core::array::from_fn(|i| if i < w.head.events { w.hit(i) } else { Vec2::ZERO }),
+            count: w.head.events,
             point: Vec2::new(mh.dot(ex), mh.dot(ey)),
             direction: Vec2::new(hx, hy),
         };

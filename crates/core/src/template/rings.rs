@@ -17,9 +17,26 @@ pub struct Rings {
 pub type Step = (u8, Interaction);
 
 /// A ray of the cross-section traced through a class from the eye at `(D, 0)` with impact parameter
-/// `b` (its signed distance from the centre, positive counter-clockwise).
+/// `b` (its signed distance from the centre, positive counter-clockwise): where it has got to,
+/// and its record of the events.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Walk {
+    /// Where the ray is and how far it came.
+    pub head: Head,
+    /// The layer before each event.
+    pub layer_before: [u8; MAX_EVENTS],
+    /// The cosine of the incidence angle at each event, in the plane.
+    pub cos: [Real; MAX_EVENTS],
+    /// The polar angle of each hit (its radius is its circle's).
+    pub thetas: [Real; MAX_EVENTS],
+    /// The radius of each hit.
+    pub radii: [Real; MAX_EVENTS],
+}
+
+/// Where a walk has got to, without its record of the events: what the arrival of its last
+/// segment needs ([`Rings::walk_head`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Head {
     /// The radius where the ray is (the last event's circle).
     pub r: Real,
     /// Its polar angle there.
@@ -34,50 +51,9 @@ pub struct Walk {
     pub lens: [Real; 3],
     /// The number of events.
     pub events: usize,
-    /// The layer before each event.
-    pub layer_before: [u8; MAX_EVENTS],
-    /// The cosine of the incidence angle at each event, in the plane.
-    pub cos: [Real; MAX_EVENTS],
-    /// The polar angle of each hit (its radius is its circle's).
-    pub thetas: [Real; MAX_EVENTS],
-    /// The radius of each hit.
-    pub radii: [Real; MAX_EVENTS],
-}
-
-/// Where a [`Walk`] has got to, without its record of the events: what the arrival of its last
-/// segment needs ([`Rings::walk_head`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Head {
-    /// The radius where the ray is (the last event's circle).
-    pub r: Real,
-    /// Its polar angle there.
-    pub theta: Real,
-    /// The impact parameter in the current layer.
-    pub p: Real,
-    /// `true` while moving toward the centre.
-    pub inward: bool,
-    /// The current layer.
-    pub layer: usize,
-    /// The length travelled in each layer.
-    pub lens: [Real; 3],
-    /// The number of events.
-    pub events: usize,
 }
 
 impl Walk {
-    /// Where the walk has got to.
-    pub fn head(&self) -> Head {
-        Head {
-            r: self.r,
-            theta: self.theta,
-            p: self.p,
-            inward: self.inward,
-            layer: self.layer,
-            lens: self.lens,
-            events: self.events,
-        }
-    }
-
     /// Hit `i` as a point of the plane.
     pub fn hit(&self, i: usize) -> Vec2 {
         Vec2::new(
@@ -163,43 +139,22 @@ impl Rings {
     /// Traces the ray of impact parameter `b` from the eye at distance `d` through `steps`; `None`
     /// when it does not follow them (another circle first, total reflection where it must refract).
     pub fn walk(&self, d: Real, b: Real, steps: &[Step]) -> Option<Walk> {
-        let mut w = Walk {
-            r: d,
-            theta: 0.0,
-            p: b,
-            inward: true,
-            layer: 0,
-            lens: [0.0; 3],
-            events: 0,
-            layer_before: [0; MAX_EVENTS],
-            cos: [0.0; MAX_EVENTS],
-            thetas: [0.0; MAX_EVENTS],
-            radii: [0.0; MAX_EVENTS],
-        };
-        let head = self.walk_by(d, b, steps, |i, layer, cos, theta, r| {
-            w.layer_before[i] = layer;
-            w.cos[i] = cos;
-            w.thetas[i] = theta;
-            w.radii[i] = r;
+        let mut layer_before = [0; MAX_EVENTS];
+        let mut cos = [0.0; MAX_EVENTS];
+        let mut thetas = [0.0; MAX_EVENTS];
+        let mut radii = [0.0; MAX_EVENTS];
+        let head = self.walk_by(d, b, steps, |i, layer, c, theta, r| {
+            layer_before[i] = layer;
+            cos[i] = c;
+            thetas[i] = theta;
+            radii[i] = r;
         })?;
-        let Head {
-            r,
-            theta,
-            p,
-            inward,
-            layer,
-            lens,
-            events,
-        } = head;
         Some(Walk {
-            r,
-            theta,
-            p,
-            inward,
-            layer,
-            lens,
-            events,
-            ..w
+            head,
+            layer_before,
+            cos,
+            thetas,
+            radii,
         })
     }
 
@@ -297,7 +252,7 @@ impl Rings {
     /// (`branch` 0: the first crossing, 1: the second, after the closest approach), relative to the
     /// target's polar angle `psi`.
     pub fn arrive(&self, w: &Walk, rho: Real, psi: Real, branch: usize) -> Option<Arrival> {
-        self.arrive_head(&w.head(), rho, psi, branch)
+        self.arrive_head(&w.head, rho, psi, branch)
     }
 
     /// [`Rings::arrive`] from where a walk has got to.
@@ -746,7 +701,7 @@ pub fn weigh(
 ) -> (Real, Real, Real) {
     let mut weight: Real = 1.0;
     let (mut theta, mut phi) = (0.0, 0.0);
-    for (i, &(ring, interaction)) in steps.iter().enumerate().take(w.events) {
+    for (i, &(ring, interaction)) in steps.iter().enumerate().take(w.head.events) {
         let l = w.layer_before[i] as usize;
         let across = if ring as usize == l { l + 1 } else { l - 1 };
         let cos = (scale[l] * w.cos[i]).clamp(0.0, 1.0);
