@@ -957,9 +957,11 @@ fn sphere_solves_follow_their_class() {
     t.at_most("sphere", "f32 not held: at the f32 floor", "solved", 0.005);
 }
 
-/// `SolveOptions::vertex_only` skips the condition estimate and the polished ray's weight, not
-/// the answer: on random balls and cups, every class, points inside and outside, the same status,
-/// the same virtual vertex and direction to the bit as the full solve, with no condition.
+/// `SolveOptions::vertex_only` skips the condition estimate, the polished ray's weight and, where
+/// the iteration's answer already stands, the polish, not the answer: on random balls and cups,
+/// every class, points inside and outside, the same status as the full solve, an eye ray that the
+/// oracle traces to within `sqrt(eps) / 64` of the point, the virtual vertex and direction within
+/// 1e-8 of the full solve's, and no condition.
 #[test]
 fn vertex_only_solves_give_the_full_solve_s_vertex() {
     let mut state = 0x2018_5eedu64;

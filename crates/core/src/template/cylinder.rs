@@ -657,20 +657,15 @@ impl Cylinder {
             let f = super::glass::follow(&walls, key, eye, d, FresnelModel::Off).ok()?;
             Some(f.traced.miss_vector(point))
         };
-        let s = if opts.vertex_only {
-            s.settled(eye, point, miss_of)
-        } else {
-            s.polished(eye, miss_of)
-                .reweighed(|d| {
-                    Some(
-                        super::glass::follow(&walls, key, eye, d, opts.fresnel)
-                            .ok()?
-                            .traced
-                            .weight,
-                    )
-                })
-                .validated(eye, point, miss_of)
+        let weight_of = |d| {
+            Some(
+                super::glass::follow(&walls, key, eye, d, opts.fresnel)
+                    .ok()?
+                    .traced
+                    .weight,
+            )
         };
+        let s = s.finished(eye, point, opts.vertex_only, miss_of, weight_of);
         let section = CrossSection {
             eye: Vec2::new(d, 0.0),
             hits: core::array::from_fn(|i| if i < w.head.events { w.hit(i) } else { Vec2::ZERO }),

@@ -162,6 +162,27 @@ impl Solution {
         }
     }
 
+    /// A shot answer (a ball's, a cylinder's) made final: with `vertex_only`
+    /// ([`crate::SolveOptions::vertex_only`]) [`Solution::settled`]; else [`Solution::polished`],
+    /// [`Solution::reweighed`] by `weight_of` (the weight of a direction's path traced forward) and
+    /// [`Solution::validated`].
+    pub fn finished(
+        self,
+        eye: Vec3,
+        point: Vec3,
+        vertex_only: bool,
+        miss_of: impl Fn(Vec3) -> Option<(Vec3, Real)>,
+        weight_of: impl Fn(Vec3) -> Option<Real>,
+    ) -> Self {
+        if vertex_only {
+            self.settled(eye, point, miss_of)
+        } else {
+            self.polished(eye, &miss_of)
+                .reweighed(weight_of)
+                .validated(eye, point, &miss_of)
+        }
+    }
+
     /// The answer, if its own eye ray traced forward (`miss_of`, as for [`Solution::polished`])
     /// takes the path and passes within `64 sqrt(eps)` (9.5e-7 in f64), at most 1e-3 (in f32), of
     /// the point, relative to the path's length; else no answer ([`NoPath::NotConverged`]). An iteration can settle where rounding

@@ -365,20 +365,15 @@ impl Sphere {
             let f = super::glass::follow(self, key, eye, d, FresnelModel::Off).ok()?;
             Some(f.traced.miss_vector(point))
         };
-        let s = if opts.vertex_only {
-            s.settled(eye, point, miss_of)
-        } else {
-            s.polished(eye, miss_of)
-                .reweighed(|d| {
-                    Some(
-                        super::glass::follow(self, key, eye, d, opts.fresnel)
-                            .ok()?
-                            .traced
-                            .weight,
-                    )
-                })
-                .validated(eye, point, miss_of)
+        let weight_of = |d| {
+            Some(
+                super::glass::follow(self, key, eye, d, opts.fresnel)
+                    .ok()?
+                    .traced
+                    .weight,
+            )
         };
+        let s = s.finished(eye, point, opts.vertex_only, miss_of, weight_of);
         let stands =
             s.is_solved() && s.virtual_vertex.is_finite() && s.direction.is_finite() && s.weight.is_finite();
         if stands { Ok(s) } else { Err(failed()) }
