@@ -287,6 +287,32 @@ impl Rings {
         })
     }
 
+    /// Where a class's range of rays from the eye at distance `d`, to a target at radius `rho`,
+    /// can begin or end, as `s` (`b = R sin(s)`, `R` the outer radius): where a ray grazes a
+    /// circle (meets it or misses it, or is totally reflected at it) or the target's circle.
+    /// Every refraction keeps the ray's impact parameter times the index (Bouguer's invariant
+    /// `|p| n`), so in layer `L` that is at `|b| = r n_L / n_0` for a radius `r`.
+    fn range_ends(&self, d: Real, rho: Real) -> RangeEnds {
+        let mut ends = RangeEnds {
+            s: [0.0; MAX_ENDS],
+            count: 0,
+        };
+        let r0 = self.radii[0];
+        let n0 = self.indices[self.layer_of(d)];
+        for &nl in &self.indices[..=self.count] {
+            for r in self.radii[..self.count].iter().copied().chain([rho]) {
+                let b = r * nl / n0;
+                if b > 0.0 && b < r0 {
+                    let s = math::atan2(b, chord(r0, b));
+                    ends.s[ends.count] = s;
+                    ends.s[ends.count + 1] = -s;
+                    ends.count += 2;
+                }
+            }
+        }
+        ends
+    }
+
     /// Every impact parameter `b` from the eye at distance `d > radii[0]` whose ray follows `steps`
     /// and crosses the target `(rho, psi)` (polar) on its last segment, with the branch of that
     /// crossing. The search samples `b = R sin(s)` (dense near the silhouette, where the rays graze
@@ -321,25 +347,9 @@ impl Rings {
         if !(lo < hi) {
             return roots;
         }
-        // Where the class's range can end: where a ray grazes a circle (meets it or misses it,
-        // or is totally reflected at it) or the target's circle. Every refraction keeps the
-        // ray's impact parameter times the index (Bouguer's invariant `|p| n`), so in layer `L`
-        // that is at `|b| = r n_L / n_0` for a radius `r`: the edges' bisections start there.
-        let mut ends = [0.0 as Real; 2 * 3 * 3];
-        let mut n_ends = 0;
-        let n0 = self.indices[self.layer_of(d)];
-        for &nl in &self.indices[..=self.count] {
-            for r in self.radii[..self.count].iter().copied().chain([rho]) {
-                let b = r * nl / n0;
-                if b > 0.0 && b < r0 {
-                    let s = math::atan2(b, chord(r0, b));
-                    ends[n_ends] = s;
-                    ends[n_ends + 1] = -s;
-                    n_ends += 2;
-                }
-            }
-        }
-        let ends = &ends[..n_ends];
+        // Where the class's range can end, worked out at the first edge met (most searches meet
+        // none).
+        let mut ends: Option<RangeEnds> = None;
         // One walk per sample serves both branches of the last segment.
         // (The samples and edges as many as they are: a fixed array of the most samples' size,
         // zeroed on every call, cost a short window's search more than its walks.)
@@ -367,7 +377,8 @@ impl Rings {
                                 self.arrive_head(&w, rho, psi, branch).map(|a| a.residual)
                             };
                             let (mut good, mut bad) = if vp.is_some() { (sp, s) } else { (s, sp) };
-                            (good, bad) = narrowed(&mut f, good, bad, ends);
+                            let ends = ends.get_or_insert_with(|| self.range_ends(d, rho));
+                            (good, bad) = narrowed(&mut f, good, bad, ends.as_slice());
                             for _ in 0..60 {
                                 let mid = 0.5 * (good + bad);
                                 if mid == good || mid == bad {
@@ -512,6 +523,22 @@ impl Roots {
 
 /// Golden-section search for the minimum of `sign * f` on `[a, c]`: the point nearest to a sign
 /// change in a dip of `|f|`.
+/// The most places a class's range can end ([`Rings::range_ends`]): each of 3 layers against
+/// each of 2 circles and the target's, on either side of the centre.
+const MAX_ENDS: usize = 2 * 3 * 3;
+
+/// The places a class's range can end, `s[..count]`.
+struct RangeEnds {
+    s: [Real; MAX_ENDS],
+    count: usize,
+}
+
+impl RangeEnds {
+    fn as_slice(&self) -> &[Real] {
+        &self.s[..self.count]
+    }
+}
+
 /// The bracket `good` (the class exists) .. `bad` (it does not) of an edge of a class's range,
 /// narrowed to a few ulps around the first of the possible `ends` between them (nearest `good`)
 /// where the class ends, each tested by a walk on either side; as it is where no end between them
@@ -520,7 +547,7 @@ impl Roots {
 fn narrowed(f: &mut impl FnMut(Real) -> Option<Real>, good: Real, bad: Real, ends: &[Real]) -> (Real, Real) {
     let dir: Real = if bad > good { 1.0 } else { -1.0 };
     let (mut good, mut bad) = (good, bad);
-    let mut inside = [0.0 as Real; 18];
+    let mut inside = [0.0 as Real; MAX_ENDS];
     let mut n = 0;
     for &c in ends {
         if (c - good) * dir > 0.0 && (bad - c) * dir > 0.0 && n < inside.len() {
