@@ -14,8 +14,9 @@ use vitreous::render::reference::{TraceOptions, Tracer};
 
 /// Per scene: the most mean FLIP over the image and inside the glass, for any view of the orbit
 /// (measured on lavapipe at 128 x 96, 2 x 2 samples, worst of the three views: cube-graphics
-/// 0.0157 and 0.0548, cylinder-eraser 0.0410 and 0.1159; the bounds are about 1.25 times that).
-const BOUNDS: &[(&str, f64, f64)] = &[("cube-graphics", 0.02, 0.07), ("cylinder-eraser", 0.05, 0.14)];
+/// 0.0157 and 0.0548, cylinder-eraser 0.0241 and 0.0684 with its classes of walls and flat faces
+/// drawn, 0.0410 and 0.1159 before; the bounds are about 1.25 times that).
+const BOUNDS: &[(&str, f64, f64)] = &[("cube-graphics", 0.02, 0.07), ("cylinder-eraser", 0.03, 0.086)];
 
 #[test]
 fn every_view_of_an_orbit_matches_the_tracer_and_a_fresh_device() {

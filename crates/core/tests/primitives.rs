@@ -796,7 +796,8 @@ fn cylinder_solves_follow_their_class() {
     });
     assert!(t.get("solved") >= cases as usize, "{} solved", t.get("solved"));
     // Paths that mix the walls and the caps are not enumerated (the classifier calls them
-    // `other`: 9.8 % of the branches, measured 2026-12-16); the wall solver models infinite
+    // `other`: 9.8 % of the branches, measured 2026-12-16; they are shot from a grid of rays,
+    // `cylinder_mixed_classes_solve_to_their_ray`); the wall solver models infinite
     // walls, which a finite glass's ray leaves (1.1 %).
     t.at_most("cylinder", "branches of unlisted classes", "branches", 0.12);
     t.at_most(
@@ -955,6 +956,113 @@ fn sphere_solves_follow_their_class() {
         0.08,
     );
     t.at_most("sphere", "f32 not held: at the f32 floor", "solved", 0.005);
+}
+
+/// A drinking glass's and a solid cylinder's classes that mix walls and flat faces (in through
+/// the wall, out through the bottom; the floor's mirror image seen through the walls), which
+/// have no cross-section solver: random cups and cylinders, random eye rays split by the oracle to
+/// 6 events, a point on each escaped branch of such a class. The core's shot answer, followed by
+/// the oracle through the finite glass, must take the class and pass within 1e-9 of the point
+/// (relative to the path's length), with the oracle's weight; the fast form (`solve_seeded` from
+/// the branch's own eye ray turned by 1e-3, as a mesh's neighbour gives it, vertex only) too.
+#[test]
+fn cylinder_mixed_classes_solve_to_their_ray() {
+    let mut state = 0x6d69_7865u64;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let only = SolveOptions {
+        vertex_only: true,
+        ..OPTS
+    };
+    let (mut branches_seen, mut solved, mut fast_solved, mut other_image) = (0usize, 0usize, 0usize, 0usize);
+    let mut worst: f64 = 0.0;
+    for case in 0..60 {
+        let r = 0.3 + 2.0 * next();
+        let height = r * (1.0 + 3.0 * next());
+        let n = 1.2 + 0.8 * next();
+        let wall = (case % 3 != 0).then_some(Wall {
+            thickness: r * (0.05 + 0.4 * next()),
+            bottom: height * (0.05 + 0.3 * next()),
+        });
+        let axis = unit(3.0 * next(), 6.2 * next());
+        let cyl = Cylinder::new(Vec3::new(0.2, 0.1, -0.3), axis, height, r, wall, n, 1.0).unwrap();
+        let oracle = cyl.oracle();
+        let (u, v) = axis.any_orthonormal_pair();
+        let around = 6.2 * next();
+        let side = u * around.cos() + v * around.sin();
+        let eye = cyl.base + axis * (height * (2.0 * next() - 0.5)) + side * (r * (1.5 + 6.0 * next()));
+        let mid = cyl.base + axis * (0.5 * height);
+        for _ in 0..12 {
+            let target =
+                mid + axis * (height * (next() - 0.5)) + axis.cross(side) * (r * (2.0 * next() - 1.0));
+            let dir = (target - eye).normalize();
+            for b in branches(&oracle, eye, dir, 6, 1e-4, Fresnel::Exact) {
+                let Some(key) = key_of(&b.steps) else { continue };
+                if !b.escaped || !vitreous_core::f64::cylinder::is_mixed(&key) {
+                    continue;
+                }
+                branches_seen += 1;
+                let point = b.origin + (0.2 + 2.0 * next()) * r * b.direction;
+                let judge = |s: &Solution, what: &str| -> bool {
+                    let f = follow(&oracle, &b.steps, eye, s.direction, Fresnel::Exact);
+                    match f {
+                        Ok(f) if f.reaches(point, eye, 1e-9) => {
+                            if !s.weight.is_nan() && what == "full" {
+                                assert!(
+                                    (s.weight - f.weight).abs() <= 1e-9,
+                                    "{}: weight {} against the oracle's {}",
+                                    cyl.label(&key),
+                                    s.weight,
+                                    f.weight
+                                );
+                            }
+                            true
+                        }
+                        _ => false,
+                    }
+                };
+                let full = cyl.solve(eye, point, &key, &OPTS);
+                if full.is_solved() {
+                    if judge(&full, "full") {
+                        solved += 1;
+                        let f = follow(&oracle, &b.steps, eye, full.direction, Fresnel::Off).unwrap();
+                        worst = worst.max(f.miss(point, eye));
+                    } else {
+                        // Another image through the extended surfaces: it must still be one there.
+                        let e = cyl
+                            .follow_extended(&key, eye, full.direction, FresnelModel::Off)
+                            .unwrap();
+                        assert!(e.traced.relative_miss(point, eye) <= 1e-9, "{}", cyl.label(&key));
+                        other_image += 1;
+                    }
+                }
+                let (a, c) = dir.any_orthonormal_pair();
+                let near = (dir + 1e-3 * (a * (next() - 0.5) + c * (next() - 0.5))).normalize();
+                let seeds = vitreous_core::f64::shoot::Seeds::default();
+                let fast = cyl.solve_seeded(eye, point, &key, &only, Some(near), &seeds);
+                if fast.is_solved() && judge(&fast, "fast") {
+                    fast_solved += 1;
+                }
+            }
+        }
+    }
+    eprintln!(
+        "mixed classes: {branches_seen} branches, {solved} solved to their ray (worst miss {worst:.1e}), \
+         {other_image} to another image, {fast_solved} from a neighbour's ray"
+    );
+    assert!(branches_seen > 300, "{branches_seen} branches of mixed classes");
+    assert!(
+        solved as f64 >= 0.97 * branches_seen as f64,
+        "{solved} of {branches_seen}"
+    );
+    assert!(
+        fast_solved as f64 >= 0.97 * branches_seen as f64,
+        "{fast_solved} of {branches_seen}"
+    );
 }
 
 /// `SolveOptions::vertex_only` skips the condition estimate, the polished ray's weight and, where

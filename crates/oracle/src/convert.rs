@@ -31,13 +31,19 @@ impl Extended for Cuboid {
     }
 }
 
+/// A cylinder's wall classes on its walls without end, its cap classes on the caps' planes, and a
+/// class that mixes walls and flat faces on the finite glass: the core answers those on every
+/// surface extended, which the oracle does not model, so an answer is judged where its ray stays
+/// on the finite glass (both agree there; the GPU's shooting follows the finite glass).
 impl Extended for Cylinder {
     fn extended(&self, key: &ClassKey) -> Option<Model> {
         if key.events().all(|e| e.0 <= 1) {
             Some(Model::Glass(Box::new(walls(self))))
-        } else {
+        } else if key.events().all(|e| e.0 > 1) {
             let (p, n) = planes(&self.cap_path(key).ok()?);
             Some(Model::Planes(p, n))
+        } else {
+            Some(Model::Glass(Box::new(self.oracle())))
         }
     }
 }

@@ -242,8 +242,9 @@ const FIDELITY: &[(&str, f64, f64, f64)] = &[
     ("cube-eraser", 0.012, 0.020, 0.994),
     // 0.0051 0.0074 99.76 %.
     ("cube-three-faces", 0.007, 0.010, 0.996),
-    // 0.0442 0.0988 99.73 %.
-    ("cylinder-eraser", 0.058, 0.130, 0.995),
+    // 0.0255 0.0568 99.64 % with the classes that mix walls and flat faces (2026-12-23; 0.0442
+    // 0.0988 99.73 % without them).
+    ("cylinder-eraser", 0.034, 0.074, 0.995),
     // 0.0289 0.0366 99.88 % against the tracer ending paths on weight (0.0228 0.0269 against its
     // old fixed depth of 10, which cut the light trapped by total reflection that the renderer's
     // 8 events cut too).
@@ -840,9 +841,17 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
             .map(f32::from_bits)
             .collect();
         let (mut n, mut moved, mut off_path, mut unconverged) = (0, 0, 0, 0);
+        // A cylinder's classes of walls and flat faces apart: the core answers them on every
+        // surface extended, the GPU follows the finite glass.
+        let mixed = |j: usize| {
+            let c = &kept[j / nv];
+            matches!(prims[c.prim], Primitive::Cylinder(_)) && vitreous_core::f64::cylinder::is_mixed(&c.key)
+        };
+        let (mut n_mixed, mut valid_mixed) = (0, 0);
         let valid = answers.iter().flatten().count();
         for (j, a) in answers.iter().enumerate() {
             let Some(v) = a else { continue };
+            valid_mixed += usize::from(mixed(j));
             let (c, p) = (&kept[j / nv], points[j % nv]);
             let g = Vec3::new(out[4 * j] as f64, out[4 * j + 1] as f64, out[4 * j + 2] as f64);
             let s = Vec3::new(starts[j][0] as f64, starts[j][1] as f64, starts[j][2] as f64);
@@ -879,6 +888,7 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
                 );
                 worst = worst.max(dev);
                 n += 1;
+                n_mixed += usize::from(mixed(j));
             }
         }
         eprintln!(
@@ -887,12 +897,31 @@ fn gpu_shooting_solver_matches_the_core_from_a_moved_start() {
         // Each scene's share solved, not kept, at its measure of 2026-12-16 on lavapipe (a
         // mirror's virtual image behind its plane, and a convex mirror's reflection whose f32 miss
         // cannot fall under the bound, keep theirs): cylinder-eraser 67 of 70, paperweight 256 of
-        // 257, display-case 170 of 216 (44 starts off the path in f32).
-        assert!(valid >= min_valid, "{name}: only {valid} answers to start from");
-        assert!(
-            n as f64 >= min_share * valid as f64,
-            "{name}: {n} of {valid} solved"
+        // 257, display-case 170 of 216 (44 starts off the path in f32). The drinking glass's
+        // classes of walls and flat faces, measured 2026-12-23: 54 of 68 (the rest are answers on
+        // the extended surfaces, where the finite glass's path misses a face and the start stays).
+        let (n_other, valid_other) = (n - n_mixed, valid - valid_mixed);
+        eprintln!(
+            "{name}: {n_mixed} of {valid_mixed} of the mixed classes, {n_other} of {valid_other} of the others"
         );
+        assert!(
+            valid_other >= min_valid,
+            "{name}: only {valid_other} answers to start from"
+        );
+        assert!(
+            n_other as f64 >= min_share * valid_other as f64,
+            "{name}: {n_other} of {valid_other} solved"
+        );
+        if name == "cylinder-eraser" {
+            assert!(
+                valid_mixed >= 50,
+                "{name}: only {valid_mixed} answers of mixed classes"
+            );
+            assert!(
+                n_mixed as f64 >= 0.75 * valid_mixed as f64,
+                "{name}: {n_mixed} of {valid_mixed} of the mixed classes solved"
+            );
+        }
     }
 }
 
@@ -1044,7 +1073,7 @@ fn moving_an_object_keeps_the_classification_and_draws_what_a_new_view_draws() {
 
 /// The deep classes a grid of rays finds on the GPU (f32, in the renderer's view) are the ones
 /// the CPU's exact f64 classification of the same grid finds: on every single-primitive asset
-/// scene with a box or a polyhedron, the same classes, at most one swapped at the light
+/// scene with a box, a polyhedron or a cylinder (its classes of walls and flat faces), the same classes, at most one swapped at the light
 /// threshold; and the scene's listing and deep classes together are what `kept_classes` keeps.
 #[test]
 fn deep_classes_found_on_the_gpu_are_the_cpu_s() {

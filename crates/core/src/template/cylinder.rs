@@ -4,8 +4,11 @@ use super::glass::{Glass, SurfaceHit, planar_path};
 use super::path::Path;
 use super::plane::Plane;
 use super::rings::{self, Rings, Step};
+use super::shoot::{SEED_GRID, Seeds, shoot};
+use super::snell::{reflect, refract};
 use super::solution::Solution;
-use super::sphere::quadric_roots;
+use super::sphere::{quadric_hit, quadric_roots};
+use super::trace::Traced;
 use crate::classes::{ClassKey, ClassOptions, ClassSet, Pruned};
 use crate::{FresnelModel, Interaction, InvalidInput, MAX_EVENTS, NoPath, SolveOptions, Status};
 
@@ -166,8 +169,10 @@ impl Cylinder {
     /// Every class up to `max_events`, in the stable order that gives their ids, with `true` for
     /// those that end inside the outer wall: first the wall classes ([`rings::enumerate`]), then the
     /// cap classes, which stay between two parallel flat faces (top and bottom; floor and bottom
-    /// for a drinking glass). Paths that mix walls and caps are not enumerated (the classifier
-    /// reports them as [`crate::classes::OTHER`]).
+    /// for a drinking glass). Paths that mix walls and caps ([`is_mixed`]) are not enumerated:
+    /// there are too many of them to list (the classifier reports them as
+    /// [`crate::classes::OTHER`]); a program finds the ones a view shows by classifying its eye
+    /// rays, and solves them with [`Cylinder::solve_seeded`] (the renderer's deep-class search).
     pub fn enumerate(&self, max_events: usize) -> Vec<(ClassKey, bool)> {
         let max_events = max_events.min(MAX_EVENTS);
         let mut out = rings::enumerate(if self.wall.is_some() { 2 } else { 1 }, max_events);
@@ -329,8 +334,9 @@ impl Cylinder {
     /// finds in the cross-section at the straight line's elevation, then at the horizontal, then at
     /// 48 others (a class can exist in a narrow window of elevations only). The last digits come
     /// from a shooting polish through the infinite walls. Cap classes are parallel-plane paths
-    /// solved by [`Path::solve`]. The walls and caps
-    /// are extended beyond their finite extent; [`super::glass::follow`] tells whether the ray
+    /// solved by [`Path::solve`]. Classes that mix walls and flat faces ([`is_mixed`]) are shot
+    /// from the nearest rays of a fresh 64 x 64 grid ([`Cylinder::solve_seeded`], which takes a
+    /// grid made once for many points). The walls and caps are extended beyond their finite extent; [`super::glass::follow`] tells whether the ray
     /// stays on them. `V` is on the eye ray at the path's length.
     pub fn solve_detailed(
         &self,
@@ -388,6 +394,17 @@ impl Cylinder {
         }
         if self.encloses(eye) {
             return fail(NoPath::EyeInsideGlass, 0);
+        }
+        if is_mixed(key) {
+            let seeds = if fast.is_some() {
+                None
+            } else {
+                Some(self.seeds(eye, key, SEED_GRID))
+            };
+            return (
+                self.solve_mixed(eye, point, key, opts, hint, seeds.as_ref()),
+                None,
+            );
         }
         let mut steps: [Step; MAX_EVENTS] = [(0, Interaction::Refract); MAX_EVENTS];
         let Some(k) = rings::steps_of(key, &mut steps) else {
@@ -674,6 +691,205 @@ impl Cylinder {
             direction: Vec2::new(hx, hy),
         };
         (s, Some(section))
+    }
+}
+
+/// `true` for a class that meets a wall and a flat face (in through the wall and out through the
+/// bottom, a reflection in a drinking glass's floor seen through its walls): [`Cylinder::solve`]
+/// shoots these ([`Cylinder::solve_seeded`]); the wall classes and the cap classes have solvers
+/// of their own.
+pub fn is_mixed(key: &ClassKey) -> bool {
+    key.events().any(|e| e.0 <= INNER) && key.events().any(|e| e.0 > INNER)
+}
+
+/// An eye ray followed through a class on the extended surfaces ([`Cylinder::follow_extended`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExtendedRay {
+    /// The ray after the last event, with the product of the events' weights.
+    pub traced: Traced,
+    /// The cosine of the incidence angle at the first event.
+    pub cos_theta: Real,
+    /// The cosine of the angle just after the first event (`cos_theta` for a reflection).
+    pub cos_phi: Real,
+}
+
+impl Cylinder {
+    /// Follows the eye ray `eye + t dir` through the events of `key` with each surface extended:
+    /// a wall is its infinite cylinder, a flat face its plane, and event `i` is the nearest
+    /// crossing ahead of the surface it names, whatever else the ray meets on the way (as a
+    /// parallel-plane path is unfolded). Exact Snell refraction, reflection and Fresnel weights;
+    /// `None` where the ray misses a named surface or is totally reflected where it must refract.
+    /// Where the finite glass takes the class ([`super::glass::follow`]) both give the same ray;
+    /// the extension carries a class's images on across its edges, so that a mesh drawn through
+    /// it stays whole up to where the pixels' own classes cut it.
+    pub fn follow_extended(
+        &self,
+        key: &ClassKey,
+        eye: Vec3,
+        dir: Vec3,
+        model: FresnelModel,
+    ) -> Option<ExtendedRay> {
+        let mut d = dir.normalize_or_zero();
+        if d == Vec3::ZERO || !d.is_finite() || !eye.is_finite() {
+            return None;
+        }
+        let (ng, nm) = (self.n_glass, self.n_medium);
+        let (mut o, mut from, mut in_glass) = (eye, None::<u8>, false);
+        let (mut weight, mut length): (Real, Real) = (1.0, 0.0);
+        let (mut cos_theta, mut cos_phi): (Real, Real) = (1.0, 1.0);
+        for (i, (surface, interaction)) in key.events().enumerate() {
+            let (t, normal) = match surface {
+                OUTER | INNER => {
+                    let r = if surface == OUTER {
+                        self.radius
+                    } else if self.wall.is_some() {
+                        self.inner_radius()
+                    } else {
+                        return None;
+                    };
+                    let (oh, _) = self.local(o);
+                    let dh = d - d.dot(self.axis) * self.axis;
+                    let t = quadric_hit(oh, dh, r, from == Some(surface))?;
+                    let radial = (oh + t * dh).normalize_or_zero();
+                    (t, if surface == OUTER { radial } else { -radial })
+                }
+                _ => {
+                    let plane = self.cap(surface)?;
+                    let along = d.dot(plane.normal);
+                    if from == Some(surface) || along == 0.0 {
+                        return None;
+                    }
+                    let t = (plane.point - o).dot(plane.normal) / along;
+                    (t, plane.normal)
+                }
+            };
+            if !(t > 0.0) || !t.is_finite() {
+                return None;
+            }
+            o += t * d;
+            length += t;
+            from = Some(surface);
+            let (n1, n2) = if in_glass { (ng, nm) } else { (nm, ng) };
+            let cos = math::abs(d.dot(normal)).min(1.0);
+            weight *= super::fresnel::event_weight(model, interaction, cos, n1, n2);
+            d = match interaction {
+                Interaction::Refract => {
+                    in_glass = !in_glass;
+                    refract(d, normal, n1, n2)?.normalize()
+                }
+                Interaction::Reflect => reflect(d, normal).normalize(),
+            };
+            if i == 0 {
+                cos_theta = cos;
+                cos_phi = math::abs(d.dot(normal)).min(1.0);
+            }
+        }
+        Some(ExtendedRay {
+            traced: Traced {
+                origin: o,
+                direction: d,
+                weight,
+                length,
+            },
+            cos_theta,
+            cos_phi,
+        })
+    }
+
+    /// The eye rays of a `grid x grid` square over the cylinder's bounding sphere that take the
+    /// class `key` on the finite glass ([`super::glass::follow`]): where
+    /// [`Cylinder::solve_seeded`] starts a point that has no neighbour's ray to start from.
+    pub fn seeds(&self, eye: Vec3, key: &ClassKey, grid: usize) -> Seeds {
+        let center = self.base + 0.5 * self.height * self.axis;
+        let radius = math::sqrt(self.radius * self.radius + 0.25 * self.height * self.height);
+        Seeds::shot(eye, center, radius, grid, |d| {
+            super::glass::follow(self, key, eye, d, FresnelModel::Off)
+                .ok()
+                .map(|f| f.traced)
+        })
+    }
+
+    /// The virtual vertex of `point` through a class that mixes walls and flat faces
+    /// ([`is_mixed`]), on the extended surfaces ([`Cylinder::follow_extended`]): [`shoot`] from
+    /// `toward` (a nearby point's eye direction), else from the `seeds`' rays that pass nearest
+    /// the point (two of them; one where `toward` was tried first), then made final as every
+    /// shot answer is ([`Solution::finished`]). Such a path has no symmetry to reduce it: in the
+    /// cross-section a flat face does not bend the ray, but it changes the axial invariant that
+    /// the walls' effective indices depend on. Without a start, or where no start reaches the
+    /// point, [`NoPath::Unreachable`].
+    pub fn solve_seeded(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        key: &ClassKey,
+        opts: &SolveOptions,
+        toward: Option<Vec3>,
+        seeds: &Seeds,
+    ) -> Solution {
+        self.solve_mixed(eye, point, key, opts, toward, Some(seeds))
+    }
+
+    fn solve_mixed(
+        &self,
+        eye: Vec3,
+        point: Vec3,
+        key: &ClassKey,
+        opts: &SolveOptions,
+        toward: Option<Vec3>,
+        seeds: Option<&Seeds>,
+    ) -> Solution {
+        if !eye.is_finite() || !point.is_finite() {
+            return Solution::failed(InvalidInput::NonFinite.into(), eye, point, 0);
+        }
+        if self.encloses(eye) {
+            return Solution::failed(NoPath::EyeInsideGlass, eye, point, 0);
+        }
+        if !is_mixed(key) || (self.wall.is_none() && key.events().any(|e| e.0 == INNER || e.0 == FLOOR)) {
+            return Solution::failed(InvalidInput::ForeignClass.into(), eye, point, 0);
+        }
+        let miss_of = |d: Vec3| {
+            let f = self.follow_extended(key, eye, d, FresnelModel::Off)?.traced;
+            ((point - f.origin).dot(f.direction) > 0.0).then(|| f.miss_vector(point))
+        };
+        let budget = opts.max_iterations.max(8);
+        let mut shot = toward.and_then(|t| shoot(t, budget, miss_of));
+        if shot.is_none() {
+            let tries = if toward.is_some() { 1 } else { 2 };
+            for (_, d) in seeds
+                .map(|s| s.nearest::<2>(point))
+                .unwrap_or_default()
+                .into_iter()
+                .flatten()
+                .take(tries)
+            {
+                shot = shoot(d, budget, miss_of);
+                if shot.is_some() {
+                    break;
+                }
+            }
+        }
+        let Some(shot) = shot else {
+            return Solution::failed(NoPath::Unreachable, eye, point, 0);
+        };
+        let Some(ray) = self.follow_extended(key, eye, shot.direction, opts.fresnel) else {
+            return Solution::failed(NoPath::NotConverged, eye, point, shot.iterations);
+        };
+        let length = ray.traced.length + (point - ray.traced.origin).length();
+        let angle = |c: Real| math::atan2(math::sqrt((1.0 - c * c).max(0.0)), c);
+        let s = Solution {
+            status: Status::Solved,
+            virtual_vertex: eye + length * shot.direction,
+            direction: shot.direction,
+            theta: angle(ray.cos_theta),
+            phi: angle(ray.cos_phi),
+            weight: ray.traced.weight,
+            iterations: shot.iterations,
+            images: 1,
+            condition: 0.0,
+            fragile: false,
+        };
+        let weight_of = |d| Some(self.follow_extended(key, eye, d, opts.fresnel)?.traced.weight);
+        s.finished(eye, point, opts.vertex_only, miss_of, weight_of)
     }
 }
 

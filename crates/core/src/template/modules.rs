@@ -83,6 +83,13 @@ pub mod trace {
     include!("trace.rs");
 }
 
+pub mod shoot {
+    //! Shooting: Gauss-Newton on the eye direction of a path traced forward, and the grid of eye
+    //! rays a cold solve starts from.
+    use super::*;
+    include!("shoot.rs");
+}
+
 pub mod glass {
     //! A closed glass primitive as the exact tracer sees it: following an eye ray through one path
     //! class, and classifying an eye ray into all its branches (exact Snell, Fresnel, total reflection).

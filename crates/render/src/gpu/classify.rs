@@ -155,13 +155,16 @@ impl PrimsU {
 
 /// The events of a primitive's listing past which the discovery looks for deeper classes
 /// (`Prim.index.z` of `classify.wgsl`): a box's listing depth, a polyhedron's own
-/// ([`vitreous_core::f64::Polyhedron::listing_depth`]); 0 for curved glass (nothing looked for).
+/// ([`vitreous_core::f64::Polyhedron::listing_depth`]); a cylinder's 1 (its listing has no class
+/// that mixes walls and flat faces, of any length: every class of two events or more is looked
+/// at, and the mixed ones kept, `prepare::DeepSearch`); 0 for a ball (nothing looked for).
 pub fn listed_depth(p: &Primitive) -> usize {
     let listing = vitreous_core::ClassOptions::default().max_events;
     match p {
         Primitive::Cuboid(_) => listing,
         Primitive::Polyhedron(q) => vitreous_core::f64::Polyhedron::listing_depth(q.faces(), listing),
-        _ => 0,
+        Primitive::Cylinder(_) => 1,
+        Primitive::Sphere(_) => 0,
     }
 }
 
@@ -192,7 +195,7 @@ fn prim_u(p: &Primitive, eye: DVec3, first_plane: u32) -> PrimU {
             axis1: [0.0; 4],
             axis2: [0.0; 4],
             shape: [1, u32::from(c.wall.is_some()), 0, 0],
-            index: [c.n_glass as f32, c.n_medium as f32, 0.0, 0.0],
+            index: [c.n_glass as f32, c.n_medium as f32, listed, 0.0],
         },
         Primitive::Sphere(b) => PrimU {
             center: v4(b.center - eye),

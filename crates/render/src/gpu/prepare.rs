@@ -266,6 +266,14 @@ pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
     out
 }
 
+/// The most events of a cylinder's class of walls and flat faces the renderer draws (the
+/// drinking glass's brightest: in through the wall, out of the inner wall, through the floor and
+/// out of the bottom; and the bottom's reflections seen through the walls). Measured on
+/// cylinder-eraser at 256 x 256 (`vitreous fidelity cylinder-eraser`): 4 events leave the glass at
+/// mean FLIP 0.076, 5 at 0.057 and 6 at 0.056, and 6 cost about twice the frame of 5 (186,012
+/// solves against 48,784 at 512 x 512), so 5 it is.
+pub const MIXED_EVENTS: usize = 5;
+
 /// The grid of eye rays that finds the deep classes.
 pub const DEEP_GRID: (u32, u32) = (160, 120);
 
@@ -305,7 +313,14 @@ impl DeepSearch {
                 max_deep: MAX_DEEP_POLYHEDRON,
                 light: DEEP_LIGHT_POLYHEDRON,
             },
-            _ => return None,
+            Primitive::Cylinder(_) => DeepSearch {
+                listed,
+                max_events: max_events.min(MIXED_EVENTS),
+                stacks_only: false,
+                max_deep: MAX_DEEP,
+                light: DEEP_LIGHT,
+            },
+            Primitive::Sphere(_) => return None,
         };
         (search.max_events > search.listed).then_some(search)
     }
@@ -338,10 +353,10 @@ fn choose_deep(
             inside: false,
             slot: None,
         };
-        let drawable = if search.stacks_only {
-            stack_path(scene, &class).is_some()
-        } else {
-            planar_path(scene, &class).is_some_and(|p| p.is_ok())
+        let drawable = match g.primitive {
+            Primitive::Cylinder(_) => vitreous_core::f64::cylinder::is_mixed(&key),
+            _ if search.stacks_only => stack_path(scene, &class).is_some(),
+            _ => planar_path(scene, &class).is_some_and(|p| p.is_ok()),
         };
         if drawable {
             out.push(class);
@@ -638,7 +653,7 @@ pub struct Meshes {
 pub fn virtual_vertex(
     scene: &Scene,
     class: &KeptClass,
-    unfolded: Option<&vitreous_core::f64::Unfolded>,
+    start: &ClassStart,
     p: DVec3,
     opts: &SolveOptions,
     near: Hint,
@@ -648,7 +663,7 @@ pub fn virtual_vertex(
     if !on_side(scene, class, p) {
         return None;
     }
-    if let Some(u) = unfolded {
+    if let Some(u) = &start.unfolded {
         return vitreous_core::f64::stack::solve_vertex(
             eye,
             &u.planes[..u.refractions],
@@ -659,7 +674,14 @@ pub fn virtual_vertex(
         .ok();
     }
     let toward = |v: DVec3| Some((v - eye).normalize()).filter(|t| t.is_finite());
+    let hint = match near {
+        Hint::Cold => None,
+        Hint::Earlier(v) | Hint::EdgeEnd(v) => toward(v),
+    };
     let s = match (&g.primitive, near) {
+        (Primitive::Cylinder(c), _) if start.seeds.is_some() => {
+            c.solve_seeded(eye, p, &class.key, opts, hint, start.seeds.as_ref()?)
+        }
         (Primitive::Cuboid(c), _) => c.solve(eye, p, &class.key, opts),
         (Primitive::Polyhedron(q), _) => q.solve(eye, p, &class.key, opts),
         (Primitive::Cylinder(c), Hint::Cold) => c.solve_toward(eye, p, &class.key, opts, None),
@@ -674,6 +696,35 @@ pub fn virtual_vertex(
         },
     };
     s.is_solved().then_some(s.virtual_vertex)
+}
+
+/// Where a class's vertex solves start, worked out once a view: a box's or a polyhedron's
+/// parallel stack unfolded (the GPU's extended solve takes it for any point), or the eye rays
+/// that take a cylinder's class of walls and flat faces (`Cylinder::seeds`, a 64 x 64 grid: a
+/// vertex without a neighbour's ray shoots from the one that passes nearest it).
+#[derive(Clone, Debug, Default)]
+pub struct ClassStart {
+    /// The unfolded stack.
+    pub unfolded: Option<vitreous_core::f64::Unfolded>,
+    /// The seed rays.
+    pub seeds: Option<vitreous_core::f64::shoot::Seeds>,
+}
+
+impl ClassStart {
+    /// The start of a class's solves for the scene's eye.
+    pub fn of(scene: &Scene, class: &KeptClass) -> Self {
+        let eye = scene.camera.eye;
+        let seeds = match scene.glass.get(class.prim).map(|g| g.primitive) {
+            Some(Primitive::Cylinder(c)) if vitreous_core::f64::cylinder::is_mixed(&class.key) => {
+                Some(c.seeds(eye, &class.key, vitreous_core::f64::shoot::SEED_GRID))
+            }
+            _ => None,
+        };
+        Self {
+            unfolded: stack_path(scene, class).map(|p| p.unfold(eye)),
+            seeds,
+        }
+    }
 }
 
 /// Whether a point is where a class can show it: inside its (solid) primitive for a class that
@@ -744,12 +795,9 @@ pub fn tessellate_meshes(
         Some([(x + 1.0) * 0.5 * width as f64, (1.0 - y) * 0.5 * height as f64])
     };
     let drawn: Vec<&KeptClass> = slots.of_slot.iter().map(|&k| &slots.kept[k]).collect();
-    let unfolded: Vec<Option<vitreous_core::f64::Unfolded>> = drawn
-        .iter()
-        .map(|c| stack_path(scene, c).map(|p| p.unfold(eye)))
-        .collect();
+    let starts: Vec<ClassStart> = drawn.iter().map(|c| ClassStart::of(scene, c)).collect();
     let virtual_pos =
-        |c: usize, p: DVec3, near: Hint| virtual_vertex(scene, drawn[c], unfolded[c].as_ref(), p, opts, near);
+        |c: usize, p: DVec3, near: Hint| virtual_vertex(scene, drawn[c], &starts[c], p, opts, near);
     // Where each drawn class has weight, on a grid of cells of CELL pixels, grown by a cell: the
     // adaptive tessellation refines a class's image only where some pixel shows it.
     const CELL: u32 = 4;
@@ -863,6 +911,7 @@ pub fn solve_on_cpu(
             None => [0.0, 0.0, 0.0, 1.0],
         });
     }
+    let start = ClassStart::of(scene, class);
     crate::par::flat_map_chunks(positions, 64, |_, chunk| {
         let mut last: Option<vitreous_core::f64::Solution> = None;
         chunk
@@ -871,7 +920,7 @@ pub fn solve_on_cpu(
                 if !on_side(scene, class, *p) {
                     return [0.0, 0.0, 0.0, 1.0];
                 }
-                let s = core_solve(&g.primitive, eye, *p, &class.key, opts, last.as_ref());
+                let s = core_solve(&g.primitive, eye, *p, &class.key, opts, last.as_ref(), &start);
                 if s.is_solved() {
                     last = Some(s);
                 }
@@ -914,7 +963,7 @@ fn traced_weights(
         return vec![Some(0.0); positions.len()];
     };
     let path = planar_path(scene, class).and_then(Result::ok);
-    let stack = stack_path(scene, class).map(|p| p.unfold(eye));
+    let start = ClassStart::of(scene, class);
     crate::par::flat_map_chunks(positions, 64, |_, chunk| {
         let mut last: Option<vitreous_core::f64::Solution> = None;
         chunk
@@ -924,14 +973,14 @@ fn traced_weights(
                     return Some(0.0);
                 }
                 if let Some(path) = &path {
-                    let Some(v) = virtual_vertex(scene, class, stack.as_ref(), *p, opts, Hint::Cold) else {
+                    let Some(v) = virtual_vertex(scene, class, &start, *p, opts, Hint::Cold) else {
                         return Some(0.0);
                     };
                     return vitreous_core::f64::trace(path, eye, (v - eye).normalize(), opts.fresnel)
                         .ok()
                         .map(|t| t.weight as f32);
                 }
-                let s = core_solve(&g.primitive, eye, *p, &class.key, opts, last.as_ref());
+                let s = core_solve(&g.primitive, eye, *p, &class.key, opts, last.as_ref(), &start);
                 if s.is_solved() {
                     last = Some(s);
                     Some(s.weight as f32)
@@ -944,7 +993,7 @@ fn traced_weights(
 }
 
 /// The core's solve of a class at a point (f64); a cylinder's warm-started from `last`, the
-/// answer at a neighbouring vertex.
+/// answer at a neighbouring vertex (a class of walls and flat faces, else from `start`'s seeds).
 fn core_solve(
     prim: &Primitive,
     eye: DVec3,
@@ -952,9 +1001,16 @@ fn core_solve(
     key: &ClassKey,
     opts: &SolveOptions,
     last: Option<&vitreous_core::f64::Solution>,
+    start: &ClassStart,
 ) -> vitreous_core::f64::Solution {
     match prim {
-        Primitive::Cylinder(c) => c.solve_near(eye, p, key, opts, last),
+        Primitive::Cylinder(c) => match &start.seeds {
+            Some(seeds) => {
+                let toward = last.filter(|s| s.is_solved()).map(|s| s.direction);
+                c.solve_seeded(eye, p, key, opts, toward, seeds)
+            }
+            None => c.solve_near(eye, p, key, opts, last),
+        },
         Primitive::Cuboid(c) => c.solve(eye, p, key, opts),
         Primitive::Polyhedron(q) => q.solve(eye, p, key, opts),
         Primitive::Sphere(b) => b.solve(eye, p, key, opts),

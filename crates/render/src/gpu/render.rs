@@ -541,6 +541,17 @@ fn left_out(scene: &Scene, max_events: usize) -> Vec<String> {
     } else {
         format!("paths of more than {max_events} events at a primitive's surfaces")
     }];
+    if scene
+        .glass
+        .iter()
+        .any(|g| matches!(g.primitive, crate::scene::Primitive::Cylinder(_)))
+    {
+        out.push(format!(
+            "a cylinder's paths that mix its walls and flat faces of more than {} events, or that \
+             carry light on no ray of the grid",
+            prepare::MIXED_EVENTS.min(max_events)
+        ));
+    }
     if scene.glass.len() > 1 {
         out.push("paths that meet two primitives (one piece of glass seen in or through another)".into());
     }

@@ -1,6 +1,7 @@
 //! The light the renderer leaves out: per pixel, the share of its eye rays' weight that no drawn
 //! class carries (paths of more events than `max_events`, a box's deep classes that carry too
-//! little light to be kept, a drinking glass's paths that mix a wall and a cap, paths that meet a
+//! little light to be kept, a drinking glass's paths that mix a wall and a cap of more than
+//! `prepare::MIXED_EVENTS` events or too little light, paths that meet a
 //! second primitive, and the lightest classes of a pixel where more than `PARTS - 1` meet). The
 //! renderer draws that light as the background; the fidelity command reports it beside the error
 //! it causes. It is a lower bound of what the image lacks: a class that is kept but whose layer
