@@ -810,7 +810,7 @@ impl Cylinder {
     }
 
     /// The virtual vertex of `point` through a class that mixes walls and flat faces
-    /// ([`is_mixed`]), on the extended surfaces ([`Cylinder::follow_extended`]): [`shoot`] from
+    /// ([`is_mixed`]), on the extended surfaces ([`Cylinder::follow_extended`]): [`shoot()`] from
     /// `toward` (a nearby point's eye direction), else from the `seeds`' rays that pass nearest
     /// the point (two of them; one where `toward` was tried first), then made final as every
     /// shot answer is ([`Solution::finished`]). Such a path has no symmetry to reduce it: in the

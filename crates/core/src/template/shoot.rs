@@ -2,7 +2,7 @@ use alloc::vec::Vec;
 
 use super::trace::Traced;
 
-/// The answer of [`shoot`]: the eye direction and how far its ray, traced forward, passes from
+/// The answer of [`shoot()`]: the eye direction and how far its ray, traced forward, passes from
 /// the point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shot {
@@ -14,11 +14,11 @@ pub struct Shot {
     pub iterations: u32,
 }
 
-/// The most a [`shoot`] step turns the direction (radians): a step of the linearised miss beyond
+/// The most a [`shoot()`] step turns the direction (radians): a step of the linearised miss beyond
 /// it is cut to it, so that a start far from the answer does not jump across the class.
 pub const MAX_TURN: Real = 0.25;
 
-/// The most halvings of a [`shoot`] step.
+/// The most halvings of a [`shoot()`] step.
 pub const HALVINGS: usize = 16;
 
 /// Solves for the eye direction `d` whose ray, traced forward through a path, passes through the
@@ -116,7 +116,7 @@ pub struct Seed {
 }
 
 /// The eye rays of a grid that take one path: [`Seeds::nearest`] gives a point the ray that
-/// passes nearest it, from which [`shoot`] starts (a class of curved glass whose surfaces mix has
+/// passes nearest it, from which [`shoot()`] starts (a class of curved glass whose surfaces mix has
 /// no closed form to start from, and a class that shows a small window of the scene has no
 /// image for most starts).
 #[derive(Clone, Debug, Default, PartialEq)]
