@@ -958,6 +958,17 @@ fn sphere_solves_follow_their_class() {
     t.at_most("sphere", "f32 not held: at the f32 floor", "solved", 0.005);
 }
 
+/// A reproducible stream of uniform numbers in [0, 1) from `seed` (a 64-bit LCG's top 53 bits).
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// A drinking glass's and a solid cylinder's classes that mix walls and flat faces (in through
 /// the wall, out through the bottom; the floor's mirror image seen through the walls), which
 /// have no cross-section solver: random cups and cylinders, random eye rays split by the oracle to
@@ -967,13 +978,7 @@ fn sphere_solves_follow_their_class() {
 /// the branch's own eye ray turned by 1e-3, as a mesh's neighbour gives it, vertex only) too.
 #[test]
 fn cylinder_mixed_classes_solve_to_their_ray() {
-    let mut state = 0x6d69_7865u64;
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = uniform(0x6d69_7865u64);
     let only = SolveOptions {
         vertex_only: true,
         ..OPTS
@@ -1072,13 +1077,7 @@ fn cylinder_mixed_classes_solve_to_their_ray() {
 /// 1e-8 of the full solve's, and no condition.
 #[test]
 fn vertex_only_solves_give_the_full_solve_s_vertex() {
-    let mut state = 0x2018_5eedu64;
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = uniform(0x2018_5eedu64);
     let only = SolveOptions {
         vertex_only: true,
         ..OPTS
