@@ -105,7 +105,8 @@ pub fn solid_containing(scene: &Scene, p: DVec3) -> Option<usize> {
 /// The kept classes of every glass primitive for the scene's eye. With several primitives a
 /// class's id is the reference tracer's `(primitive + 1) << 16 | id` and its label is prefixed
 /// with the primitive's name. Classes of more than `max_events` events are left out; above the
-/// listing's depth, a box's and a polyhedron's [`deep_classes`] up to `max_events` are added.
+/// listing's depth, a box's and a polyhedron's [`deep_classes`] up to `max_events` are added,
+/// and a cylinder's classes that mix walls and flat faces up to [`MIXED_EVENTS`].
 pub fn kept_classes(scene: &Scene, max_events: usize) -> Result<Vec<KeptClass>, GpuError> {
     let mut out = listed_classes(scene, max_events)?;
     out.extend(deep_classes(scene, max_events));
@@ -212,13 +213,16 @@ pub const DEEP_LIGHT: f64 = 2.0;
 
 /// The classes of a box or a polyhedron deeper than its listing (a box: 5 to 8 events; a
 /// polyhedron: past [`vitreous_core::f64::Polyhedron::listing_depth`], as deep as its GPU codes
-/// fit, [`super::classify::events_fitting`]) that carry light to the eye: a plate's side faces
-/// show light totally reflected between its faces several times, a prism's faces light trapped
-/// by total reflection. Found by the exact classification of a 160 x 120 grid of eye rays; kept,
+/// fit, [`super::classify::events_fitting`]), and a cylinder's that mix walls and flat faces (2
+/// to [`MIXED_EVENTS`] events, which its listing does not hold), that carry light to the eye: a
+/// plate's side faces show light totally reflected between its faces several times, a prism's
+/// faces light trapped by total reflection, a drinking glass's bottom the card behind it. Found by the exact classification of a 160 x 120 grid of eye rays; kept,
 /// the brightest first, [`MAX_DEEP`] of a box's where they carry [`DEEP_LIGHT`] and are a
 /// parallel stack (which the GPU solves), [`MAX_DEEP_POLYHEDRON`] of a polyhedron's where they
-/// carry [`DEEP_LIGHT_POLYHEDRON`], where they leave the glass. Their id is the reference
-/// tracer's for paths beyond its listing, [`crate::classmap::OTHER`].
+/// carry [`DEEP_LIGHT_POLYHEDRON`], [`MAX_DEEP`] of a cylinder's classes that mix walls and flat
+/// faces where they carry [`DEEP_LIGHT`] (solved on the CPU by shooting), where they leave the
+/// glass. Their id is the reference tracer's for paths beyond its listing,
+/// [`crate::classmap::OTHER`].
 pub fn deep_classes(scene: &Scene, max_events: usize) -> Vec<KeptClass> {
     use vitreous_core::f64::glass::{ClassifyLimits, classify};
     let (gw, gh) = DEEP_GRID;
