@@ -76,6 +76,66 @@ fn the_light_left_out_is_the_tracers_light_of_longer_paths() {
     }
 }
 
+/// A path cut at the classifier's event limit is drawn by no class: the light left out holds at
+/// least the light the core's exact classification cuts at that limit (its branches that have
+/// not escaped, and those cut by the weight limit). The drinking glass's cut paths in its cup
+/// once counted as drawn (6.6 % of its glass's light left out at 4 events, where 13.2 % was).
+#[test]
+fn a_path_cut_at_the_event_limit_is_light_left_out() {
+    use vitreous::core::f64::glass::{ClassifyLimits, classify};
+    use vitreous::render::gpu::prepare::MIN_WEIGHT;
+    let Some(gpu) = gpu() else { return };
+    let (w, h) = (96, 96);
+    // Scene, events (the deepest class drawn has as many: the classifier's limit), the least
+    // cut light a glass pixel must carry on average for the check to mean something.
+    for (name, max_events, least) in [("cylinder-eraser", 4, 0.03), ("paperweight", 4, 0.001)] {
+        let scene = assets::builtin(name).unwrap();
+        let opts = RenderOptions {
+            width: w,
+            height: h,
+            supersample: 1,
+            max_events,
+            ..RenderOptions::default()
+        };
+        let left = undrawn_light(&gpu, &scene, &opts).unwrap();
+        let limits = ClassifyLimits {
+            max_events,
+            min_weight: MIN_WEIGHT,
+            fresnel: scene.fresnel,
+        };
+        let glass = scene.glass[0].primitive;
+        let (mut ours, mut cut, mut n) = (0.0f64, 0.0f64, 0usize);
+        for j in 0..h {
+            for i in 0..w {
+                let d = scene.camera.ray(i as f64 + 0.5, j as f64 + 0.5, w, h);
+                let b = classify(glass.glass(), scene.camera.eye, d, &limits).unwrap();
+                if b.as_slice().iter().all(|br| br.key.is_empty()) {
+                    continue;
+                }
+                let lost: f64 = b
+                    .as_slice()
+                    .iter()
+                    .filter(|br| !br.escaped)
+                    .map(|br| br.weight)
+                    .sum();
+                cut += lost + b.cut_weight;
+                ours += left[(j * w + i) as usize] as f64;
+                n += 1;
+            }
+        }
+        let (ours, cut) = (ours / n as f64, cut / n as f64);
+        eprintln!(
+            "{name} at {max_events} events: left out {ours:.4}, cut by the exact classification {cut:.4}"
+        );
+        assert!(
+            cut > least,
+            "{name}: only {cut} of the light is cut at {max_events} events"
+        );
+        // f32 against f64 at the glass's edges (the cube scenes agree to 4 digits).
+        assert!(ours > cut - 0.002, "{name}: left out {ours}, cut {cut}");
+    }
+}
+
 #[test]
 fn the_fidelity_command_prints_its_figures_and_holds_a_bound() {
     if gpu().is_none() {

@@ -248,6 +248,19 @@ pub fn kind_constants(prims: &[Primitive]) -> [(&'static str, f64); 4] {
     ]
 }
 
+/// Where the classifier sends the light of a branch cut at the event limit (still in the glass,
+/// or in a cup, with a surface ahead): the core's `glass::classify` returns such a branch as not
+/// escaped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CutBranches {
+    /// To the class of the path so far, the renderer's choice: that class's layer draws what
+    /// the branch's last segment meets (an object inside the glass or in a cup) and the
+    /// background where it meets nothing.
+    ToPrefix,
+    /// To the background: the light that no class carries to its end (`undrawn::undrawn_light`).
+    ToBackground,
+}
+
 /// The classifier's pipeline, a variant for the kinds of primitive and the Fresnel model.
 pub struct GlassClassifier {
     pipeline: wgpu::ComputePipeline,
@@ -257,16 +270,28 @@ pub struct GlassClassifier {
 impl GlassClassifier {
     /// Builds the variant for these primitives and this Fresnel model (the code for kinds the
     /// scene lacks, and the reflectance with Fresnel off, are compiled out).
+    /// Cut branches go to the class of their path so far ([`CutBranches::ToPrefix`]).
     pub fn new(gpu: &Gpu, prims: &[Primitive], fresnel: FresnelModel) -> Self {
-        Self::variant_of(gpu, prims, fresnel, false)
+        Self::variant_of(gpu, prims, fresnel, false, CutBranches::ToPrefix)
     }
 
-    /// The discovery variant ([`GlassClassifier::discover`]).
+    /// [`GlassClassifier::new`] with the cut branches sent where `cut` says.
+    pub fn with_cut(gpu: &Gpu, prims: &[Primitive], fresnel: FresnelModel, cut: CutBranches) -> Self {
+        Self::variant_of(gpu, prims, fresnel, false, cut)
+    }
+
+    /// The discovery variant ([`GlassClassifier::discover`]; it records escaped branches only).
     pub fn discoverer(gpu: &Gpu, prims: &[Primitive], fresnel: FresnelModel) -> Self {
-        Self::variant_of(gpu, prims, fresnel, true)
+        Self::variant_of(gpu, prims, fresnel, true, CutBranches::ToPrefix)
     }
 
-    fn variant_of(gpu: &Gpu, prims: &[Primitive], fresnel: FresnelModel, discover: bool) -> Self {
+    fn variant_of(
+        gpu: &Gpu,
+        prims: &[Primitive],
+        fresnel: FresnelModel,
+        discover: bool,
+        cut: CutBranches,
+    ) -> Self {
         let has = |k: usize| kinds(prims)[k];
         let model = match fresnel {
             FresnelModel::Exact => 0,
@@ -285,6 +310,10 @@ impl GlassClassifier {
             ("CHAIN", if chain { 1.0 } else { 0.0 }),
             ("SEVERAL", if prims.len() > 1 { 1.0 } else { 0.0 }),
             ("DISCOVER", if discover { 1.0 } else { 0.0 }),
+            (
+                "CUT_TO_PREFIX",
+                if cut == CutBranches::ToPrefix { 1.0 } else { 0.0 },
+            ),
         ];
         let kinds: Vec<&str> = ["box", "cylinder", "ball", "polyhedron"]
             .into_iter()
@@ -295,10 +324,15 @@ impl GlassClassifier {
         Self {
             pipeline: gpu.compute_variant("classify.wgsl", &constants),
             variant: format!(
-                "classify.wgsl [{}; fresnel {fresnel:?}{}{}]",
+                "classify.wgsl [{}; fresnel {fresnel:?}{}{}{}]",
                 kinds.join(", "),
                 if chain { "; chain" } else { "" },
-                if discover { "; discovery" } else { "" }
+                if discover { "; discovery" } else { "" },
+                if cut == CutBranches::ToBackground {
+                    "; cut branches to the background"
+                } else {
+                    ""
+                }
             ),
         }
     }

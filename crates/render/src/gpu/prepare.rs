@@ -10,7 +10,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 use vitreous_core::{ClassKey, ClassOptions, SolveOptions};
 
-use super::classify::{GlassClassifier, PARTS, read_u32};
+use super::classify::{CutBranches, GlassClassifier, PARTS, read_u32};
 use super::solve::StackClass;
 use super::tessellate::{Hint, adaptive, tessellate};
 use super::{Gpu, GpuError};
@@ -436,17 +436,18 @@ pub struct ViewClassification {
 /// `max_events` events: the listing's, "class listing", and the deep classes a grid of rays
 /// classified on the GPU finds, [`deep_classes_on_gpu`], "deep classes"), and the classification
 /// of a `width` x `height` grid of samples ([`classify_pixels_timed`]): the renderer's first step
-/// for a view.
+/// for a view. `cut` says where the light of a branch cut at the event limit goes (the
+/// renderer's: [`CutBranches::ToPrefix`]).
 pub fn classify_view(
     gpu: &Gpu,
     scene: &Scene,
     max_events: usize,
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
+    cut: CutBranches,
     laps: &mut super::laps::Laps,
 ) -> Result<ViewClassification, GpuError> {
     let prims: Vec<Primitive> = scene.glass.iter().map(|g| g.primitive).collect();
-    let classifier = (!prims.is_empty()).then(|| GlassClassifier::new(gpu, &prims, scene.fresnel));
+    let classifier = (!prims.is_empty()).then(|| GlassClassifier::with_cut(gpu, &prims, scene.fresnel, cut));
     let deep = prims.iter().any(|p| DeepSearch::of(p, max_events).is_some());
     let discoverer = deep.then(|| GlassClassifier::discoverer(gpu, &prims, scene.fresnel));
     laps.lap("pipelines");

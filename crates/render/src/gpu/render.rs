@@ -259,7 +259,14 @@ fn prepare(
             c
         }
         None => Arc::new(KeptClassification {
-            view: prepare::classify_view(gpu, scene, opts.max_events, w, h, &mut laps)?,
+            view: prepare::classify_view(
+                gpu,
+                scene,
+                opts.max_events,
+                (w, h),
+                super::classify::CutBranches::ToPrefix,
+                &mut laps,
+            )?,
             key,
         }),
     };

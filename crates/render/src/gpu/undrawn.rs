@@ -1,28 +1,43 @@
 //! The light the renderer leaves out: per pixel, the share of its eye rays' weight that no drawn
-//! class carries (paths of more events than `max_events`, a box's deep classes that carry too
-//! little light to be kept, a drinking glass's paths that mix a wall and a cap of more than
-//! `prepare::MIXED_EVENTS` events or too little light, paths that meet a
-//! second primitive, and the lightest classes of a pixel where more than `PARTS - 1` meet). The
-//! renderer draws that light as the background; the fidelity command reports it beside the error
-//! it causes. It is a lower bound of what the image lacks: a class that is kept but whose layer
-//! has no texel at a pixel (a hole in its tessellated image) also shows the background there, and
-//! is counted by the FLIP error, not here.
+//! class carries to its end (paths of more events than `max_events`, a box's deep classes that
+//! carry too little light to be kept, a drinking glass's paths that mix a wall and a cap of more
+//! than `prepare::MIXED_EVENTS` events or too little light, paths that meet a second primitive,
+//! the lightest classes of a pixel where more than `PARTS - 1` meet, and paths cut at the
+//! classifier's event limit). The renderer draws that light as the background; the fidelity
+//! command reports it beside the error it causes.
+//!
+//! A cut path counts as left out even though the renderer gives its light to the class of the
+//! path so far ([`CutBranches::ToPrefix`]), whose layer draws what the last segment meets: an
+//! object inside the glass or in a cup (where it meets none, the background). Counting it as
+//! drawn, as the renderer's own classification does, made the drinking glass with its mixed
+//! classes cut at 4 events seem to leave 6.6 % of its light out where 13.2 % was, less than the
+//! 9.8 % of 5 events. A class that is kept but whose layer has no texel at a pixel (a hole in its
+//! tessellated image) also shows the background there, and is counted by the FLIP error, not
+//! here.
 
+use super::classify::CutBranches;
 use super::render::RenderOptions;
 use super::{Gpu, GpuError, prepare};
 use crate::scene::Scene;
 
 /// Per output pixel (row-major, `opts.width x opts.height`), the share of the light of its
 /// `supersample x supersample` eye rays that the renderer with `opts` leaves out, 0 to 1: the
-/// weight its exact classification (on the GPU, the renderer's own) gives the background slot,
-/// averaged over the pixel's samples.
+/// weight its exact classification (on the GPU, the renderer's own but for the cut branches,
+/// [`CutBranches::ToBackground`]) gives the background slot, averaged over the pixel's samples.
 pub fn undrawn_light(gpu: &Gpu, scene: &Scene, opts: &RenderOptions) -> Result<Vec<f32>, GpuError> {
     opts.validate()?;
     scene.validate()?;
     let ss = opts.supersample;
     let (w, h) = (opts.width * ss, opts.height * ss);
     let view = gpu.checked("the classification", || {
-        prepare::classify_view(gpu, scene, opts.max_events, w, h, &mut super::laps::Laps::new())
+        prepare::classify_view(
+            gpu,
+            scene,
+            opts.max_events,
+            (w, h),
+            CutBranches::ToBackground,
+            &mut super::laps::Laps::new(),
+        )
     })?;
     let (packed, slots) = (view.weights, view.slots);
     let background = slots.background();

@@ -14,6 +14,11 @@
 // The variant: the kinds of primitive the scene has (`glass_lib.wgsl`), and the Fresnel model
 // (0 exact, 1 Schlick, 2 off: every event weighs 1 and no reflectance is computed).
 override FRESNEL: u32 = 0u;
+// A branch cut at the event limit (`classify::CutBranches`): to the class of the path so far
+// (true: the renderer's, that class's layer draws what its last segment meets inside the glass
+// or a cup, and the background elsewhere), or to the background (false: the light no class
+// carries to its end, `undrawn.rs`).
+override CUT_TO_PREFIX: bool = true;
 
 struct Params {
     // The camera: forward, and right and up scaled by tan(fov / 2) (and the aspect for right).
@@ -219,10 +224,11 @@ fn tree(d0: vec3<f32>) {
         var prim = NONE;
         loop {
             // Where the leaf ends (one call of `add` for every way: llvmpipe runs each inlined
-            // copy, masked): its light to its class (`own`) or to the background, where it is
-            // too light (0: a refraction past the critical angle, which adds nothing), has left
-            // the glass for good (or missed it), goes on to a second primitive (a path of two,
-            // which no class draws), or is out of events.
+            // copy, masked): where it is too light (0: a refraction past the critical angle,
+            // which adds nothing), has left the glass for good (or missed it), goes on to a
+            // second primitive (a path of two, which no class draws), or is out of events. Its
+            // light goes to its class (`own`: it has left the glass; or it is out of events and
+            // `CUT_TO_PREFIX`) or else to the background.
             var ends = w < params.min_weight;
             var own = false;
             // The nearest surface: of the primitive the ray is in, else of any.
@@ -257,7 +263,7 @@ fn tree(d0: vec3<f32>) {
                     ends = true;
                 } else if len >= params.max_events {
                     ends = true;
-                    own = true;
+                    own = CUT_TO_PREFIX;
                 }
             }
             if ends {
@@ -413,8 +419,9 @@ fn chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
         }
     }
     if w > 0.0 {
-        // Out of events (or of glass): the branch's own class, if it carries enough light.
-        add(select(params.background, slot_of(k, code, len), w >= params.min_weight), w);
+        // Out of events (or of glass): the branch's own class (`CUT_TO_PREFIX`), if it carries
+        // enough light.
+        add(select(params.background, slot_of(k, code, len), CUT_TO_PREFIX && w >= params.min_weight), w);
     }
 }
 
@@ -492,7 +499,7 @@ fn box_chain_of(k: u32, d0: vec3<f32>, h0: Hit) {
         face = f;
     }
     if w > 0.0 {
-        add(select(params.background, slot_of(k, code, len), w >= params.min_weight), w);
+        add(select(params.background, slot_of(k, code, len), CUT_TO_PREFIX && w >= params.min_weight), w);
     }
 }
 
