@@ -22,20 +22,24 @@ fn events(id: u32, label: &str) -> Option<usize> {
     }
 }
 
+/// The renderer's defaults at `w x h`, one sample a pixel, classes of up to `max_events`.
+fn one_sample(w: u32, h: u32, max_events: usize) -> RenderOptions {
+    RenderOptions {
+        width: w,
+        height: h,
+        supersample: 1,
+        max_events,
+        ..RenderOptions::default()
+    }
+}
+
 #[test]
 fn the_light_left_out_is_the_tracers_light_of_longer_paths() {
     let Some(gpu) = gpu() else { return };
     let (w, h) = (96, 96);
     for (name, max_events) in [("cube-graphics", 2), ("cube-eraser", 1), ("cube-three-faces", 3)] {
         let scene = assets::builtin(name).unwrap();
-        let opts = RenderOptions {
-            width: w,
-            height: h,
-            supersample: 1,
-            max_events,
-            ..RenderOptions::default()
-        };
-        let left = undrawn_light(&gpu, &scene, &opts).unwrap();
+        let left = undrawn_light(&gpu, &scene, &one_sample(w, h, max_events)).unwrap();
         let traced = Tracer::new(
             &scene,
             TraceOptions {
@@ -90,14 +94,7 @@ fn a_path_cut_at_the_event_limit_is_light_left_out() {
     // cut light a glass pixel must carry on average for the check to mean something.
     for (name, max_events, least) in [("cylinder-eraser", 4, 0.03), ("paperweight", 4, 0.001)] {
         let scene = assets::builtin(name).unwrap();
-        let opts = RenderOptions {
-            width: w,
-            height: h,
-            supersample: 1,
-            max_events,
-            ..RenderOptions::default()
-        };
-        let left = undrawn_light(&gpu, &scene, &opts).unwrap();
+        let left = undrawn_light(&gpu, &scene, &one_sample(w, h, max_events)).unwrap();
         let limits = ClassifyLimits {
             max_events,
             min_weight: MIN_WEIGHT,
