@@ -2,7 +2,8 @@
 //! the glass. Per scene: the renderer's image against the tracer's at `trace_spp x trace_spp`
 //! samples, mean FLIP over the glass pixels (every pixel whose traced class is not `direct`, and its
 //! neighbours within one pixel) and over the whole image, and the share of the glass pixels' light
-//! the renderer leaves out (drawn as the background: [`undrawn_light`]).
+//! the renderer leaves out (drawn as the background, or cut at the classifier's event limit:
+//! [`undrawn_light`]).
 use vitreous_render::Scene;
 use vitreous_render::compare::{self, CompareError};
 use vitreous_render::gpu::render::{RenderOptions, render};
@@ -69,8 +70,8 @@ pub struct Fidelity {
     pub whole_flip: f64,
     /// The glass pixels.
     pub glass_pixels: usize,
-    /// The share of the glass pixels' light (eye-ray weight) that the renderer draws as the
-    /// background because no drawn class carries it, 0 to 1.
+    /// The share of the glass pixels' light (eye-ray weight) that no drawn class carries to its
+    /// end, 0 to 1: drawn as the background, or cut at the classifier's event limit.
     pub left_out_share: f64,
     /// The classes the renderer drew.
     pub classes_drawn: usize,

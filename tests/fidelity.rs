@@ -1,7 +1,8 @@
 //! `vitreous fidelity` and the light the renderer leaves out. The left-out share is the renderer's
-//! own classification (on the GPU); it is checked here against the reference tracer's layers: with
-//! the classes cut to `max_events`, the light it leaves out must be the light the tracer finds on
-//! longer paths.
+//! own classification (on the GPU, its cut paths sent to the background); it is checked here
+//! against the reference tracer's layers (with the classes cut to `max_events`, the light it leaves
+//! out must be the light the tracer finds on longer paths) and against the core's exact
+//! classification (it holds the light cut at the classifier's event limit).
 use std::process::Command;
 
 use vitreous::render::assets;
@@ -84,15 +85,20 @@ fn the_light_left_out_is_the_tracers_light_of_longer_paths() {
 /// least the light the core's exact classification cuts at that limit (its branches that have
 /// not escaped, and those cut by the weight limit). The drinking glass's cut paths in its cup
 /// once counted as drawn (6.6 % of its glass's light left out at 4 events, where 13.2 % was).
+/// And at 4 events every class that leaves the glass is kept (the listing's, and the drinking
+/// glass's that mix walls and flat faces), so little more than the cut light is left out.
 #[test]
 fn a_path_cut_at_the_event_limit_is_light_left_out() {
     use vitreous::core::f64::glass::{ClassifyLimits, classify};
     use vitreous::render::gpu::prepare::MIN_WEIGHT;
     let Some(gpu) = gpu() else { return };
     let (w, h) = (96, 96);
-    // Scene, events (the deepest class drawn has as many: the classifier's limit), the least
-    // cut light a glass pixel must carry on average for the check to mean something.
-    for (name, max_events, least) in [("cylinder-eraser", 4, 0.03), ("paperweight", 4, 0.001)] {
+    // The classifier follows a ray at least `classify::MAX_EVENTS` events, and as deep as the
+    // deepest class drawn: classes of up to that many make it the limit.
+    let max_events = vitreous::render::gpu::classify::MAX_EVENTS;
+    // Scene, and the least cut light a glass pixel must carry on average for the check to mean
+    // something (above the tolerance).
+    for (name, least) in [("cylinder-eraser", 0.03), ("paperweight", 0.003)] {
         let scene = assets::builtin(name).unwrap();
         let left = undrawn_light(&gpu, &scene, &one_sample(w, h, max_events)).unwrap();
         let limits = ClassifyLimits {
@@ -130,6 +136,8 @@ fn a_path_cut_at_the_event_limit_is_light_left_out() {
         );
         // f32 against f64 at the glass's edges (the cube scenes agree to 4 digits).
         assert!(ours > cut - 0.002, "{name}: left out {ours}, cut {cut}");
+        // What is left out besides: packing, and light the listing prunes.
+        assert!(ours < cut + 0.005, "{name}: left out {ours}, cut {cut}");
     }
 }
 

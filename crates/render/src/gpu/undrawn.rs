@@ -3,17 +3,20 @@
 //! carry too little light to be kept, a drinking glass's paths that mix a wall and a cap of more
 //! than `prepare::MIXED_EVENTS` events or too little light, paths that meet a second primitive,
 //! the lightest classes of a pixel where more than `PARTS - 1` meet, and paths cut at the
-//! classifier's event limit). The renderer draws that light as the background; the fidelity
-//! command reports it beside the error it causes.
+//! classifier's event limit). The renderer draws that light as the background, but for the cut
+//! paths; the fidelity command reports it beside the error it causes.
 //!
-//! A cut path counts as left out even though the renderer gives its light to the class of the
-//! path so far ([`CutBranches::ToPrefix`]), whose layer draws what the last segment meets: an
-//! object inside the glass or in a cup (where it meets none, the background). Counting it as
-//! drawn, as the renderer's own classification does, made the drinking glass with its mixed
-//! classes cut at 4 events seem to leave 6.6 % of its light out where 13.2 % was, less than the
-//! 9.8 % of 5 events. A class that is kept but whose layer has no texel at a pixel (a hole in its
-//! tessellated image) also shows the background there, and is counted by the FLIP error, not
-//! here.
+//! A cut path counts as left out although the renderer gives its light to the class of the path
+//! so far ([`CutBranches::ToPrefix`]), whose layer draws what the last segment meets: an object
+//! inside the glass or in a cup, else the background. So the measure is neither bound of what the
+//! image lacks. It counts too much where a cut path's last segment meets an object (the
+//! paperweight's block in its ball: 0.35 % of its glass's light is cut, some of it drawn), and
+//! too little where a kept class's layer has no texel at a pixel (a hole in its tessellated
+//! image, which shows the background and is counted by the FLIP error, not here). Its packing is
+//! not quite the renderer's either: the renderer's cut entries take some of a pixel's `PARTS - 1`
+//! places. Counting every cut path as drawn, as the renderer's classification does, made the
+//! drinking glass with its mixed classes cut at 4 events seem to leave 6.6 % of its light out
+//! where 13.2 % was, less than the 9.8 % of 5 events.
 
 use super::classify::CutBranches;
 use super::render::RenderOptions;

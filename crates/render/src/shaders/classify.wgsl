@@ -257,8 +257,9 @@ fn tree(d0: vec3<f32>) {
                     }
                 }
                 if hp == NONE {
+                    // Escaped, or (rounding) in the glass and nothing met: the chains' rule.
                     ends = true;
-                    own = true;
+                    own = !in_glass || CUT_TO_PREFIX;
                 } else if len > 0u && hp != prim {
                     ends = true;
                 } else if len >= params.max_events {
