@@ -348,3 +348,86 @@ fn the_vertex_alone_is_the_stacks_vertex() {
     }
     assert!(compared >= 2000, "{compared}");
 }
+
+/// `StackEye`, a parallel stack set up once for an eye, answers a point's virtual vertex alone:
+/// its eye ray traced forward through the path with exact Snell passes the point (within the
+/// forward trace's floor, amplified by the answer's condition), and it is the one-point stack
+/// solve's vertex to a few ulps, cold or warm-started from a neighbour's vertex
+/// (`root_toward`). It answers every point the one-point solve does, but those off its common
+/// case (none here: every point lies beyond the last plane).
+#[test]
+fn the_set_up_stack_gives_the_stacks_vertex() {
+    use vitreous_core::f64::{StackEye, stack::solve_stack, trace};
+    let mut rng = Rng(0xba7c_4006);
+    let (mut compared, mut warm_fewer, mut worst, mut worst_one) = (0, 0, 0.0f64, 0.0f64);
+    for _ in 0..200 {
+        let normal = rng.vector(1.0).normalize();
+        let (ng, nm) = if rng.unit() < 0.5 {
+            (1.0 + 2.0 * rng.unit(), 1.0)
+        } else {
+            (1.0, 1.1 + rng.unit())
+        };
+        let slab = Slab::new(rng.vector(1.0), normal, rng.log_range(1e-3, 1e2), ng, nm).unwrap();
+        let eye = slab.front.point + normal * rng.log_range(1e-3, 1e3) + rng.vector(1.0);
+        let behind = slab.back().point - normal * rng.log_range(1e-3, 1e2);
+        let (Ok(through), Ok(inside)) = (slab.transmission_path(eye), slab.internal_path(eye, 1)) else {
+            continue;
+        };
+        for path in [through, inside] {
+            let u = path.unfold(Vec3::ZERO);
+            let (planes, indices) = (&u.planes[..u.refractions], &u.indices[..u.refractions + 1]);
+            let fast = StackEye::new(eye, planes, indices).expect("a stack seen from outside");
+            let mut last: Option<Vec3> = None;
+            for p in along(&mut rng, behind, 1.0, 16) {
+                let m = u.mirror(p);
+                let Ok(route) = solve_stack(eye, planes, indices, m, &OPTS) else {
+                    assert!(fast.vertex(m, &OPTS, None).is_none(), "{m}: no one-point answer");
+                    continue;
+                };
+                let scale = (route.virtual_vertex - eye).length();
+                let bound = 64.0 * f64::EPSILON * scale * route.condition.max(1.0);
+                let warm = last.and_then(|v| fast.root_toward(v));
+                for start in [None, warm] {
+                    let (v, _) = fast.vertex(m, &OPTS, start).expect("the common case");
+                    assert!(
+                        (route.virtual_vertex - v).length() <= bound,
+                        "{} vs {v} from {start:?}",
+                        route.virtual_vertex
+                    );
+                    // Physics: the ray passes the point. (The forward trace amplifies rounding
+                    // near grazing: over these instances the one-point answer's ray misses by
+                    // up to 7e-10 of its length; the bound above holds the precision.)
+                    let traced = trace(&path, eye, (v - eye).normalize(), OPTS.fresnel).unwrap();
+                    let span = traced.length + (p - traced.origin).length();
+                    let miss = traced.miss_distance(p) / span;
+                    let one = trace(&path, eye, (route.virtual_vertex - eye).normalize(), OPTS.fresnel)
+                        .unwrap()
+                        .miss_distance(p)
+                        / span;
+                    worst = worst.max(miss);
+                    worst_one = worst_one.max(one);
+                    assert!(
+                        miss <= 1e-9,
+                        "{p}: the traced ray misses by {miss:e} of its length"
+                    );
+                }
+                // A neighbour's root starts near this one's.
+                if let Some(t) = warm {
+                    let (_, tau) = fast.vertex(m, &OPTS, None).unwrap();
+                    warm_fewer += ((t - tau).abs() <= 0.5 * tau) as usize;
+                }
+                last = Some(route.virtual_vertex);
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared >= 2000, "{compared}");
+    assert!(
+        warm_fewer * 2 >= compared,
+        "{warm_fewer} of {compared} warm starts near the root"
+    );
+    eprintln!(
+        "{compared} compared, worst forward miss {worst:e} of the span (the one-point answer's \
+         {worst_one:e}), {warm_fewer} warm starts near"
+    );
+}

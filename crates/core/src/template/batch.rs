@@ -428,16 +428,22 @@ fn root(
 
 /// A parallel chain seen from one eye, set up once: the normal's orientation, the layers between
 /// the planes (fixed: only the point's layer depends on the point) and the stack equation's terms
-/// grouped by index. [`StackEye::solve`] answers a point, or `None` where the general solve must
-/// (the point on a plane within rounding, on the other side, straight along the normal).
-struct StackEye<'a> {
+/// grouped by index, `g(tau) = h_lin tau + sum_g hr_g tau / sqrt(1 + c_g tau^2) - x` with `tau`
+/// the tangent in the layers of the smallest index. [`StackEye::solve`] answers a point with its
+/// route, [`StackEye::vertex`] with its virtual vertex alone; both `None` where the general solve
+/// must ([`super::stack::solve_stack_from`]: the point on a plane within rounding, on the other
+/// side, straight along the normal).
+#[derive(Clone, Copy, Debug)]
+pub struct StackEye {
     eye: Vec3,
     u: Vec3,
     /// `u` is the first plane's normal (else its opposite): the general solve's orientation for
     /// points with `(M - E).n > 0` (else `< 0`).
     along_normal: bool,
-    planes: &'a [Plane],
-    indices: &'a [Real],
+    /// The planes (the first `k`) and the layers' indices (the first `k + 1`).
+    planes: [Plane; MAX_EVENTS],
+    indices: [Real; MAX_EVENTS + 1],
+    k: usize,
     /// Every layer's thickness but the point's (`h[k]`, per point).
     h: [Real; MAX_EVENTS + 1],
     n_min: Real,
@@ -450,10 +456,25 @@ struct StackEye<'a> {
     group_n: [Real; MAX_EVENTS + 1],
 }
 
-impl<'a> StackEye<'a> {
-    fn new(eye: Vec3, planes: &'a [Plane], indices: &'a [Real]) -> Option<Self> {
+/// A point's stack equation in a [`StackEye`]: its lateral distance and direction, its own
+/// layer's thickness, and the root.
+struct Rooting {
+    rel: Vec3,
+    x: Real,
+    e: Vec3,
+    hk: Real,
+    tau: Real,
+    iterations: u32,
+}
+
+impl StackEye {
+    /// The set-up of `planes` (parallel, in order from the eye; at most [`MAX_EVENTS`]) with the
+    /// indices of the `planes.len() + 1` layers, seen from `eye`: `None` where the general solve
+    /// must answer every point (no plane, the eye on the first plane, planes out of order, indices
+    /// that do not match).
+    pub fn new(eye: Vec3, planes: &[Plane], indices: &[Real]) -> Option<Self> {
         let k = planes.len();
-        if k == 0 || indices.len() != k + 1 || !eye.is_finite() {
+        if k == 0 || k > MAX_EVENTS || indices.len() != k + 1 || !eye.is_finite() {
             return None;
         }
         let n0 = planes[0].normal;
@@ -475,12 +496,17 @@ impl<'a> StackEye<'a> {
             h[j] = if hj <= err { 0.0 } else { hj };
         }
         let n_min = super::stack::smallest(indices);
+        let mut own_planes = [planes[0]; MAX_EVENTS];
+        own_planes[..k].copy_from_slice(planes);
+        let mut own_indices = [0.0 as Real; MAX_EVENTS + 1];
+        own_indices[..=k].copy_from_slice(indices);
         let mut out = Self {
             eye,
             u,
             along_normal,
-            planes,
-            indices,
+            planes: own_planes,
+            indices: own_indices,
+            k,
             h,
             n_min,
             h_lin: 0.0,
@@ -519,10 +545,48 @@ impl<'a> StackEye<'a> {
         Some(out)
     }
 
-    /// The route to the (unfolded) point and its root, as [`super::stack::solve_stack_from`]
-    /// gives them, or `None` for the general solve.
-    fn solve(&self, point: Vec3, opts: &SolveOptions, start: Option<Real>) -> Option<(Route, Real)> {
-        let (k, u) = (self.planes.len(), self.u);
+    /// A warm start for [`StackEye::vertex`]: the root of the eye ray through `toward` (a
+    /// neighbouring point's virtual vertex), the tangent in the layers of the smallest index of a
+    /// ray whose tangent to the normal in the eye's layer is `t0` (`n sin(theta)` is the same in
+    /// every layer); `None` where that ray has none (along the normal, away from the planes, or
+    /// past the critical angle).
+    pub fn root_toward(&self, toward: Vec3) -> Option<Real> {
+        let d = toward - self.eye;
+        let along = d.dot(self.u);
+        let t0 = (d - along * self.u).length() / along;
+        if !(t0 > 0.0 && t0.is_finite()) {
+            return None;
+        }
+        let s = t0 / math::sqrt(1.0 + t0 * t0) * (self.indices[0] / self.n_min);
+        let tau = s / math::sqrt((1.0 - s) * (1.0 + s));
+        (tau > 0.0 && tau.is_finite()).then_some(tau)
+    }
+
+    /// The eye ray's tangent (to the planes' normal) in the eye's layer of the root `tau`.
+    fn eye_tan(&self, tau: Real) -> Real {
+        match self.group_of[0] {
+            usize::MAX => tau,
+            g => layer_tan(tau, self.n_min, self.group_n[g]),
+        }
+    }
+
+    /// The virtual vertex of an (unfolded) point and its root, or `None` for the general solve:
+    /// the root of the stack equation from `start` (a neighbouring point's root, or none: from its
+    /// lower bound), the vertex `E + (x / tan(theta_0)) u + x e` on the eye ray at the point's
+    /// lateral distance `x` along its lateral direction `e`. [`StackEye::solve`]'s virtual vertex
+    /// to the bit, without the route, its conditioning and its weights.
+    pub fn vertex(&self, point: Vec3, opts: &SolveOptions, start: Option<Real>) -> Option<(Vec3, Real)> {
+        let r = self.rooting(point, opts, start)?;
+        let t0 = self.eye_tan(r.tau);
+        if !(t0 > 0.0) {
+            return None;
+        }
+        Some((self.eye + (r.x / t0) * self.u + r.x * r.e, r.tau))
+    }
+
+    /// A point's stack equation solved, or `None` for the general solve.
+    fn rooting(&self, point: Vec3, opts: &SolveOptions, start: Option<Real>) -> Option<Rooting> {
+        let (k, u) = (self.k, self.u);
         let rel = point - self.eye;
         let side = rel.dot(if self.along_normal { u } else { -u });
         if !(if self.along_normal {
@@ -550,6 +614,29 @@ impl<'a> StackEye<'a> {
             g => terms[g].hr += hk * (self.n_min / self.indices[k]),
         }
         let (tau, iterations) = root(h_lin, &terms[..self.groups], x, opts.max_iterations, start)?;
+        Some(Rooting {
+            rel,
+            x,
+            e,
+            hk,
+            tau,
+            iterations,
+        })
+    }
+
+    /// The route to the (unfolded) point and its root, as [`super::stack::solve_stack_from`]
+    /// gives them, or `None` for the general solve.
+    fn solve(&self, point: Vec3, opts: &SolveOptions, start: Option<Real>) -> Option<(Route, Real)> {
+        let (k, u) = (self.k, self.u);
+        let Rooting {
+            rel,
+            x,
+            e,
+            hk,
+            tau,
+            iterations,
+        } = self.rooting(point, opts, start)?;
+
         // One tangent and direction per group.
         let mut group_tan = [0.0 as Real; MAX_EVENTS + 1];
         let mut group_dir = [u; MAX_EVENTS + 1];
@@ -589,8 +676,14 @@ impl<'a> StackEye<'a> {
             return None;
         }
         route.virtual_vertex = self.eye + (x / tan[0]) * u + x * e;
-        let (condition, fragile) =
-            super::stack::conditioning_of(tau, &tan[..=k], &h[..=k], self.indices, self.n_min, rel.length());
+        let (condition, fragile) = super::stack::conditioning_of(
+            tau,
+            &tan[..=k],
+            &h[..=k],
+            &self.indices[..=k],
+            self.n_min,
+            rel.length(),
+        );
         route.condition = condition;
         route.fragile = fragile;
         Some((route, tau))

@@ -134,6 +134,7 @@ pub mod polyhedron {
     include!("polyhedron.rs");
 }
 
+pub use batch::StackEye;
 pub use chain::solve_chain;
 pub use cuboid::Cuboid;
 pub use cylinder::{Cylinder, Wall};

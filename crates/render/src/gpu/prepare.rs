@@ -669,11 +669,21 @@ pub fn virtual_vertex(
         return None;
     }
     if let Some(u) = &start.unfolded {
+        let mirrored = u.mirror(p);
+        if let Some(fast) = &start.stack {
+            let warm = match near {
+                Hint::Cold => None,
+                Hint::Earlier(v) | Hint::EdgeEnd(v) => fast.root_toward(v),
+            };
+            if let Some((v, _)) = fast.vertex(mirrored, opts, warm) {
+                return Some(v);
+            }
+        }
         return vitreous_core::f64::stack::solve_vertex(
             eye,
             &u.planes[..u.refractions],
             &u.indices[..u.refractions + 1],
-            u.mirror(p),
+            mirrored,
             opts,
         )
         .ok();
@@ -711,6 +721,9 @@ pub fn virtual_vertex(
 pub struct ClassStart {
     /// The unfolded stack.
     pub unfolded: Option<vitreous_core::f64::Unfolded>,
+    /// The unfolded stack's equation set up for the eye (its virtual vertices without a route);
+    /// where it cannot answer a point, the general stack solve does.
+    pub stack: Option<vitreous_core::f64::StackEye>,
     /// The seed rays.
     pub seeds: Option<vitreous_core::f64::shoot::Seeds>,
 }
@@ -725,8 +738,14 @@ impl ClassStart {
             }
             _ => None,
         };
+        let unfolded = stack_path(scene, class).map(|p| p.unfold(eye));
+        let stack = unfolded.as_ref().and_then(|u| {
+            let k = u.refractions;
+            vitreous_core::f64::StackEye::new(eye, &u.planes[..k], &u.indices[..=k])
+        });
         Self {
-            unfolded: stack_path(scene, class).map(|p| p.unfold(eye)),
+            unfolded,
+            stack,
             seeds,
         }
     }

@@ -100,6 +100,23 @@ pub fn adaptive(
             })
             .collect::<Vec<_>>()
     });
+    // Per vertex, the classes whose virtual vertex there shows (`visible` at its projection),
+    // a bit per class: the edges' test reads them, never projecting an end again.
+    let seen = |c: usize, v: DVec3| project(v).is_some_and(|q| visible(c, q));
+    let words = classes.div_ceil(64);
+    let shows_of = |v: &[Option<DVec3>]| {
+        let mut bits = vec![0u64; words];
+        for (c, v) in v.iter().enumerate() {
+            if v.is_some_and(|v| seen(c, v)) {
+                bits[c / 64] |= 1 << (c % 64);
+            }
+        }
+        bits
+    };
+    let mut shows = Shows {
+        words,
+        bits: crate::par::map(&vp, |v| shows_of(v)).concat(),
+    };
     let dist = |a: Option<[f64; 2]>, b: Option<[f64; 2]>| match (a, b) {
         (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt(),
         _ => 0.0,
@@ -107,10 +124,16 @@ pub fn adaptive(
     // An edge judged whole stays whole: its ends and their virtual vertices do not change, so it
     // is not judged (its midpoint not solved) again in later rounds.
     let mut settled: EdgeSet = EdgeSet::default();
+    // The triangles made in the last round (at first, all). A triangle made earlier and not split
+    // since has every edge settled (judged whole; an edge it shares with a newer triangle too), so
+    // no later round splits it: only the fresh triangles' edges are judged.
+    let mut fresh: Vec<bool> = vec![true; tris.len()];
     for _ in 0..max_levels {
         let mut edges: Vec<(u32, u32)> = tris
             .iter()
-            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+            .zip(&fresh)
+            .filter(|(_, f)| **f)
+            .flat_map(|(t, _)| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
             .map(|(a, b)| (a.min(b), a.max(b)))
             .filter(|e| !settled.contains(e))
             .collect();
@@ -118,16 +141,25 @@ pub fn adaptive(
         edges.dedup();
         // Per edge: whether to split it, and the midpoint's virtual vertices when it is split
         // (solved once: the test needs them, and so does the new vertex).
-        let judged: Vec<Option<Vec<Option<DVec3>>>> = crate::par::map(&edges, |&(a, b)| {
+        let judged: Vec<Option<Midpoint>> = crate::par::map(&edges, |&(a, b)| {
             let m = 0.5 * (pos[a as usize] + pos[b as usize]);
-            let mut vm: Vec<Option<Option<DVec3>>> = vec![None; classes];
+            // The midpoint's solves made by the test, by class (few: the test stops at the
+            // first class that splits the edge).
+            let mut vm: Vec<(usize, Option<DVec3>)> = Vec::new();
             let near = |c: usize| vp[a as usize][c].or(vp[b as usize][c]);
             let hint = |c: usize| near(c).map_or(Hint::Cold, Hint::EdgeEnd);
-            let mut at = |c: usize| *vm[c].get_or_insert_with(|| virtual_pos(c, m, hint(c)));
-            let seen = |c: usize, v: DVec3| project(v).is_some_and(|q| visible(c, q));
-            let split = (0..classes).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
-                (Some(va), Some(vb)) if !seen(c, va) && !seen(c, vb) => false,
-                (Some(v), None) | (None, Some(v)) if !seen(c, v) => false,
+            let mut at = |c: usize| match vm.iter().find(|e| e.0 == c) {
+                Some(e) => e.1,
+                None => {
+                    let v = virtual_pos(c, m, hint(c));
+                    vm.push((c, v));
+                    v
+                }
+            };
+            let (sa, sb) = (shows.of(a as usize), shows.of(b as usize));
+            // Only a class that shows at an end can split the edge (one that shows at neither,
+            // or has no path at either, leaves it whole).
+            let split = union_bits(sa, sb).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
                 (Some(va), Some(vb)) => match at(c) {
                     Some(v) => dist(project(v), project(0.5 * (va + vb))) > tolerance,
                     None => true,
@@ -151,10 +183,10 @@ pub fn adaptive(
             // there what it drew before the split; unless that point shows the class, where it
             // is solved. Each class is so refined only where it shows.
             split.then(|| {
-                (0..classes)
+                let v: Vec<Option<DVec3>> = (0..classes)
                     .map(|c| match (vp[a as usize][c], vp[b as usize][c]) {
                         // (The test above solved no midpoint for such a class.)
-                        (Some(va), Some(vb)) if !seen(c, va) && !seen(c, vb) => {
+                        (Some(va), Some(vb)) if !has_bit(sa, c) && !has_bit(sb, c) => {
                             let chord = 0.5 * (va + vb);
                             if seen(c, chord) {
                                 virtual_pos(c, m, Hint::EdgeEnd(va))
@@ -163,11 +195,16 @@ pub fn adaptive(
                             }
                         }
                         _ => match near(c) {
-                            Some(v) => vm[c].unwrap_or_else(|| virtual_pos(c, m, Hint::EdgeEnd(v))),
+                            Some(v) => match vm.iter().find(|e| e.0 == c) {
+                                Some(e) => e.1,
+                                None => virtual_pos(c, m, Hint::EdgeEnd(v)),
+                            },
                             None => None,
                         },
                     })
-                    .collect()
+                    .collect();
+                let bits = shows_of(&v);
+                (v, bits)
             })
         });
         if judged.iter().all(Option::is_none) {
@@ -178,8 +215,9 @@ pub fn adaptive(
             if judged.is_none() {
                 settled.insert((a, b));
             }
-            if let Some(v) = judged {
+            if let Some((v, bits)) = judged {
                 vp.push(v);
+                shows.bits.extend(bits);
                 pos.push(0.5 * (pos[a as usize] + pos[b as usize]));
                 let (p, q) = (uv[a as usize], uv[b as usize]);
                 uv.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])]);
@@ -188,9 +226,16 @@ pub fn adaptive(
         }
         let m_of = |a: u32, b: u32| mid.get(&(a.min(b), a.max(b))).copied();
         let mut next = Vec::with_capacity(tris.len() * 2);
-        for t in &tris {
+        let mut next_fresh = Vec::with_capacity(tris.len() * 2);
+        for (t, &f) in tris.iter().zip(&fresh) {
             let [a, b, c] = *t;
-            match (m_of(a, b), m_of(b, c), m_of(c, a)) {
+            let split = if f {
+                (m_of(a, b), m_of(b, c), m_of(c, a))
+            } else {
+                (None, None, None)
+            };
+            let made = next.len();
+            match split {
                 (None, None, None) => next.push(*t),
                 (Some(ab), None, None) => next.extend([[a, ab, c], [ab, b, c]]),
                 (None, Some(bc), None) => next.extend([[a, b, bc], [a, bc, c]]),
@@ -202,8 +247,12 @@ pub fn adaptive(
                     next.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]])
                 }
             }
+            // A triangle kept whole is fresh no more; the pieces of a split one are.
+            let pieces = next.len() - made;
+            next_fresh.extend(std::iter::repeat_n(pieces > 1, pieces));
         }
         tris = next;
+        fresh = next_fresh;
         if tris.len() >= max_triangles {
             break;
         }
@@ -215,6 +264,40 @@ pub fn adaptive(
         virtual_vertices: vp,
         solves: solves.into_inner(),
     }
+}
+
+/// A split edge's new vertex: each class's virtual vertex there, and the bits of the classes
+/// that show there ([`Shows`]).
+type Midpoint = (Vec<Option<DVec3>>, Vec<u64>);
+
+/// A bit per class per vertex, `words` `u64`s a vertex.
+struct Shows {
+    words: usize,
+    bits: Vec<u64>,
+}
+
+impl Shows {
+    fn of(&self, vertex: usize) -> &[u64] {
+        &self.bits[vertex * self.words..(vertex + 1) * self.words]
+    }
+}
+
+fn has_bit(bits: &[u64], c: usize) -> bool {
+    bits[c / 64] >> (c % 64) & 1 == 1
+}
+
+/// The classes (bit numbers) set in either of two bit sets, in increasing order.
+fn union_bits<'a>(a: &'a [u64], b: &'a [u64]) -> impl Iterator<Item = usize> + 'a {
+    a.iter().zip(b).enumerate().flat_map(|(w, (x, y))| {
+        let mut bits = x | y;
+        std::iter::from_fn(move || {
+            (bits != 0).then(|| {
+                let t = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                w * 64 + t
+            })
+        })
+    })
 }
 
 /// A hash of an edge's two vertex numbers (FxHash's multiply and rotate: the edges are small
@@ -420,6 +503,39 @@ mod tests {
                     "{q:?}: {got:?}, the coarse image {coarse:?}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_class_past_the_first_word_of_bits_splits_alone() {
+        // 70 classes, only the 68th bends the square and shows: the edges split for it, every
+        // other class is solved at the four corners alone.
+        let (pos, tris) = square();
+        let others = std::sync::atomic::AtomicUsize::new(0);
+        let map = |c: usize, p: DVec3, _near: Hint| {
+            if c != 67 {
+                others.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                return Some(p);
+            }
+            Some(DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z))
+        };
+        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
+        let a = adaptive(
+            &pos,
+            &[[0.0, 0.0]; 4],
+            &tris,
+            70,
+            &map,
+            &project,
+            &|c, _| c == 67,
+            0.25,
+            1 << 20,
+            10,
+        );
+        assert!(a.positions.len() > 16, "{} vertices", a.positions.len());
+        assert_eq!(others.load(std::sync::atomic::Ordering::Relaxed), 69 * 4);
+        for (q, v) in a.positions.iter().zip(&a.virtual_vertices) {
+            assert_eq!(v[67], map(67, *q, Hint::Cold));
         }
     }
 }
