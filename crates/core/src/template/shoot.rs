@@ -27,11 +27,14 @@ pub const HALVINGS: usize = 16;
 /// and the path's length, `None` where the ray does not take the path. The miss is first-order
 /// in the direction, so near the answer each step squares the error; far from it the step is
 /// halved until the miss decreases (up to [`HALVINGS`] times) and turns at most [`MAX_TURN`].
+/// After a full step that halves the miss, the Jacobian is carried to the next step by Broyden's
+/// update (one forward trace a step, superlinear), and measured again by differences where a
+/// carried one's step does not halve the miss.
 ///
 /// Stops at a miss of `4 eps` of the path's length, after `max_iterations` steps, when no step
-/// decreases the miss, or when four steps in a row have not halved it (Gauss-Newton near an image
-/// converges quadratically; a miss that creeps down slides along the edge of the class, towards no
-/// image). `None` when the start does not take the path, or the miss stays above `1e-3` of the
+/// decreases the miss, or when four steps in a row have not halved it, two while the miss is above
+/// `1e-2` of the path's length (Gauss-Newton near an image converges quadratically; a miss that
+/// creeps down slides along the edge of the class, towards no image). `None` when the start does not take the path, or the miss stays above `1e-3` of the
 /// path's length (no image near this start).
 pub fn shoot(
     start: Vec3,
@@ -46,33 +49,61 @@ pub fn shoot(
     let h = math::sqrt(Real::EPSILON);
     let mut iterations = 0;
     let mut creeping = 0;
-    while iterations < max_iterations && creeping < 4 {
+    // The Jacobian of the miss in the two angles: measured by differences, then carried from step
+    // to step by Broyden's update while the steps it gives at least halve the miss (one trace a
+    // step instead of three, converging superlinearly), measured again where one does not.
+    let mut jacobian: Option<[Vec3; 4]> = None;
+    while iterations < max_iterations && creeping < creeping_limit(m.length(), length) {
         if m.length() <= 4.0 * Real::EPSILON * length {
             break;
         }
         iterations += 1;
-        let (e1, e2) = d.any_orthonormal_pair();
-        // A forward difference, or a backward one where the forward ray leaves the path.
-        let slope = |e: Vec3| -> Option<Vec3> {
-            miss_of((d + h * e).normalize())
-                .map(|(m1, _)| (m1 - m) / h)
-                .or_else(|| miss_of((d - h * e).normalize()).map(|(m1, _)| (m - m1) / h))
-        };
-        let (Some(j1), Some(j2)) = (slope(e1), slope(e2)) else {
-            break;
+        let fresh = jacobian.is_none();
+        let [e1, e2, j1, j2] = match jacobian {
+            Some(j) => j,
+            None => {
+                let (e1, e2) = d.any_orthonormal_pair();
+                // A forward difference, or a backward one where the forward ray leaves the path.
+                let slope = |e: Vec3| -> Option<Vec3> {
+                    miss_of((d + h * e).normalize())
+                        .map(|(m1, _)| (m1 - m) / h)
+                        .or_else(|| miss_of((d - h * e).normalize()).map(|(m1, _)| (m - m1) / h))
+                };
+                let (Some(j1), Some(j2)) = (slope(e1), slope(e2)) else {
+                    break;
+                };
+                [e1, e2, j1, j2]
+            }
         };
         // The normal equations of the 3 x 2 least-squares step.
         let (a, b, c) = (j1.dot(j1), j1.dot(j2), j2.dot(j2));
         let (r1, r2) = (-j1.dot(m), -j2.dot(m));
         let det = a * c - b * b;
         if !(det > 0.0) || !det.is_finite() {
-            break;
+            if fresh {
+                break;
+            }
+            jacobian = None;
+            continue;
         }
         let (mut x1, mut x2) = ((c * r1 - b * r2) / det, (a * r2 - b * r1) / det);
         let turn = math::sqrt(x1 * x1 + x2 * x2);
         if turn > MAX_TURN {
             x1 *= MAX_TURN / turn;
             x2 *= MAX_TURN / turn;
+        }
+        if !fresh {
+            // A carried Jacobian's full step, taken where it halves the miss; else the Jacobian is
+            // measured again at the same direction.
+            let d2 = (d + x1 * e1 + x2 * e2).normalize();
+            jacobian = None;
+            if let Some((m2, l2)) = miss_of(d2).filter(|(m2, _)| m2.length() <= 0.5 * m.length()) {
+                jacobian = Some(broyden([e1, e2, j1, j2], [x1, x2], m2 - m));
+                d = d2;
+                m = m2;
+                length = l2;
+            }
+            continue;
         }
         let mut t: Real = 1.0;
         let mut accepted = false;
@@ -85,6 +116,9 @@ pub fn shoot(
                     } else {
                         0
                     };
+                    // A full step that halved the miss carries its Jacobian on.
+                    jacobian =
+                        (t == 1.0 && creeping == 0).then(|| broyden([e1, e2, j1, j2], [x1, x2], m2 - m));
                     d = d2;
                     m = m2;
                     length = l2;
@@ -104,6 +138,25 @@ pub fn shoot(
         miss,
         iterations,
     })
+}
+
+/// How many steps in a row that do not halve the miss [`shoot()`] takes before it stops: two
+/// while the miss is above `1e-2` of the path's length (far from any image, a miss that creeps
+/// down slides along the edge of the class), four below.
+fn creeping_limit(miss: Real, length: Real) -> u32 {
+    if miss > 1e-2 * length { 2 } else { 4 }
+}
+
+/// Broyden's update of a Jacobian `[e1, e2, j1, j2]` (the miss's slopes `j1`, `j2` along the
+/// directions `e1`, `e2`) after a step `x` along them that changed the miss by `dm`: the least
+/// change that makes it reproduce the step, `J += (dm - J x) x^T / |x|^2`.
+fn broyden([e1, e2, j1, j2]: [Vec3; 4], x: [Real; 2], dm: Vec3) -> [Vec3; 4] {
+    let xx = x[0] * x[0] + x[1] * x[1];
+    if !(xx > 0.0) {
+        return [e1, e2, j1, j2];
+    }
+    let r = (dm - x[0] * j1 - x[1] * j2) / xx;
+    [e1, e2, j1 + x[0] * r, j2 + x[1] * r]
 }
 
 /// An eye ray known to take a path: where a cold solve of a point can start.
