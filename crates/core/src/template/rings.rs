@@ -39,8 +39,10 @@ pub struct Walk {
 pub struct Head {
     /// The radius where the ray is (the last event's circle).
     pub r: Real,
-    /// Its polar angle there.
-    pub theta: Real,
+    /// Its polar angle there as a turn `(cos, sin)` up to a positive scale ([`Head::theta`] is
+    /// the angle): the walk multiplies each segment's turn in, an angle's sum without an `atan2`
+    /// a segment.
+    pub turn: Vec2,
     /// The impact parameter in the current layer (`n_i p_i` is conserved across refractions).
     pub p: Real,
     /// `true` while moving toward the centre (before the closest approach).
@@ -51,6 +53,13 @@ pub struct Head {
     pub lens: [Real; 3],
     /// The number of events.
     pub events: usize,
+}
+
+impl Head {
+    /// The polar angle where the ray is, in `(-pi, pi]`.
+    pub fn theta(&self) -> Real {
+        math::atan2(self.turn.y, self.turn.x)
+    }
 }
 
 impl Walk {
@@ -81,23 +90,37 @@ fn chord(r: Real, p: Real) -> Real {
     math::sqrt(((r - p) * (r + p)).max(0.0))
 }
 
-/// `acos(|p| / r)` from `atan2`, accurate at grazing and normal incidence alike.
+/// The polar angle a segment sweeps from its closest approach to the radius `r`, `acos(|p| / r)`,
+/// as a turn `(cos, sin)` up to a positive scale: `(|p|, chord(r, p))`, accurate at grazing and
+/// normal incidence alike.
 #[inline]
-fn sweep(r: Real, p: Real) -> Real {
-    math::atan2(chord(r, p), math::abs(p))
+fn sweep_turn(r: Real, p: Real) -> Vec2 {
+    Vec2::new(math::abs(p), chord(r, p))
 }
 
-/// `sweep(r1, p) - sweep(r2, p)` without cancellation: `atan(a) - atan(b) = atan2(a - b, 1 + a b)`
-/// with `a - b = (r1^2 - r2^2) / ((c1 + c2) p)`.
+/// The angle between the radii `r1` and `r2` of one segment, `sweep(r1) - sweep(r2)`, as a turn
+/// up to a positive scale without cancellation: `atan(a) - atan(b) = atan2(a - b, 1 + a b)` with
+/// `a - b = (r1^2 - r2^2) / ((c1 + c2) p)`, the two arguments of that `atan2` (no turn where both
+/// chords vanish).
 #[inline]
-fn sweep_diff(r1: Real, r2: Real, p: Real) -> Real {
+fn sweep_diff_turn(r1: Real, r2: Real, p: Real) -> Vec2 {
     let (c1, c2) = (chord(r1, p), chord(r2, p));
     let p = math::abs(p);
     let den = c1 + c2;
     if !(den > 0.0) {
-        return 0.0;
+        return Vec2::new(1.0, 0.0);
     }
-    math::atan2(p * ((r1 - r2) * (r1 + r2) / den), p * p + c1 * c2)
+    Vec2::new(p * p + c1 * c2, p * ((r1 - r2) * (r1 + r2) / den))
+}
+
+/// The turn `a` then `b` (angles add: complex multiplication), `b` mirrored for `sigma < 0`,
+/// rescaled so that its larger component is 1 (no overflow or underflow over many events).
+#[inline]
+fn turned(a: Vec2, b: Vec2, sigma: Real) -> Vec2 {
+    let by = sigma * b.y;
+    let t = Vec2::new(a.x * b.x - a.y * by, a.x * by + a.y * b.x);
+    let m = math::abs(t.x).max(math::abs(t.y));
+    if m > 0.0 && m.is_finite() { t / m } else { a }
 }
 
 /// `chord(r1, p) - chord(r2, p)` without cancellation.
@@ -143,10 +166,10 @@ impl Rings {
         let mut cos = [0.0; MAX_EVENTS];
         let mut thetas = [0.0; MAX_EVENTS];
         let mut radii = [0.0; MAX_EVENTS];
-        let head = self.walk_by(d, b, steps, |i, layer, c, theta, r| {
+        let head = self.walk_by(d, b, steps, |i, layer, c, turn, r| {
             layer_before[i] = layer;
             cos[i] = c;
-            thetas[i] = theta;
+            thetas[i] = math::atan2(turn.y, turn.x);
             radii[i] = r;
         })?;
         Some(Walk {
@@ -164,15 +187,15 @@ impl Rings {
         self.walk_by(d, b, steps, |_, _, _, _, _| {})
     }
 
-    /// The walk, each event given to `record(i, layer before, cos of incidence, polar angle,
-    /// radius)` as it is met.
+    /// The walk, each event given to `record(i, layer before, cos of incidence, polar angle as a
+    /// turn, radius)` as it is met.
     #[inline(always)]
     fn walk_by(
         &self,
         d: Real,
         b: Real,
         steps: &[Step],
-        mut record: impl FnMut(usize, u8, Real, Real, Real),
+        mut record: impl FnMut(usize, u8, Real, Vec2, Real),
     ) -> Option<Head> {
         if steps.len() > MAX_EVENTS || !(math::abs(b) < d) {
             return None;
@@ -180,7 +203,7 @@ impl Rings {
         let sigma: Real = if b < 0.0 { -1.0 } else { 1.0 };
         let mut w = Head {
             r: d,
-            theta: 0.0,
+            turn: Vec2::new(1.0, 0.0),
             p: b,
             inward: true,
             layer: self.layer_of(d),
@@ -193,18 +216,22 @@ impl Rings {
                     Some(ri) if math::abs(w.p) < ri => (
                         w.layer,
                         ri,
-                        sweep_diff(w.r, ri, w.p),
+                        sweep_diff_turn(w.r, ri, w.p),
                         chord_diff(w.r, ri, w.p),
                         true,
                     ),
                     _ => {
                         let ro = self.outer_of(w.layer)?;
                         // A chord from the ring back to the same ring (every path inside a
-                        // ball): its two halves are one (`x + x` is `2 x` exactly).
+                        // ball): its two halves are one.
                         let (dtheta, len) = if w.r == ro {
-                            (2.0 * sweep(ro, w.p), 2.0 * chord(ro, w.p))
+                            let half = sweep_turn(ro, w.p);
+                            (turned(half, half, 1.0), 2.0 * chord(ro, w.p))
                         } else {
-                            (sweep(w.r, w.p) + sweep(ro, w.p), chord(w.r, w.p) + chord(ro, w.p))
+                            (
+                                turned(sweep_turn(w.r, w.p), sweep_turn(ro, w.p), 1.0),
+                                chord(w.r, w.p) + chord(ro, w.p),
+                            )
                         };
                         (w.layer - 1, ro, dtheta, len, false)
                     }
@@ -214,7 +241,7 @@ impl Rings {
                 (
                     w.layer - 1,
                     ro,
-                    sweep_diff(ro, w.r, w.p),
+                    sweep_diff_turn(ro, w.r, w.p),
                     chord_diff(ro, w.r, w.p),
                     false,
                 )
@@ -223,10 +250,10 @@ impl Rings {
                 return None;
             }
             w.lens[w.layer] += len.max(0.0);
-            w.theta += sigma * dtheta;
+            w.turn = turned(w.turn, dtheta, sigma);
             w.r = r_next;
             w.inward = inward_after;
-            record(i, w.layer as u8, chord(r_next, w.p) / r_next, w.theta, r_next);
+            record(i, w.layer as u8, chord(r_next, w.p) / r_next, w.turn, r_next);
             match interaction {
                 Interaction::Refract => {
                     let next = if hit_ring == w.layer {
@@ -267,13 +294,13 @@ impl Rings {
             if branch != 0 || rho < w.r {
                 return None;
             }
-            (sweep_diff(rho, w.r, w.p), chord_diff(rho, w.r, w.p))
+            (sweep_diff_turn(rho, w.r, w.p), chord_diff(rho, w.r, w.p))
         } else {
             let blocked = self.inner_of(w.layer).is_some_and(|ri| math::abs(w.p) < ri);
             match branch {
-                0 if rho <= w.r => (sweep_diff(w.r, rho, w.p), chord_diff(w.r, rho, w.p)),
+                0 if rho <= w.r => (sweep_diff_turn(w.r, rho, w.p), chord_diff(w.r, rho, w.p)),
                 1 if !blocked => (
-                    sweep(w.r, w.p) + sweep(rho, w.p),
+                    turned(sweep_turn(w.r, w.p), sweep_turn(rho, w.p), 1.0),
                     chord(w.r, w.p) + chord(rho, w.p),
                 ),
                 _ => return None,
@@ -281,8 +308,9 @@ impl Rings {
         };
         let mut lens = w.lens;
         lens[w.layer] += len.max(0.0);
+        let at = turned(w.turn, dtheta, sigma);
         Some(Arrival {
-            residual: wrap(w.theta + sigma * dtheta - psi),
+            residual: wrap(math::atan2(at.y, at.x) - psi),
             lens,
         })
     }
