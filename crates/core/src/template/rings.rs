@@ -610,7 +610,17 @@ fn golden(f: &mut impl FnMut(Real) -> Option<Real>, a: Real, c: Real, sign: Real
     let mut x2 = a + g * (c - a);
     let mut f1 = sign * f(x1)?;
     let mut f2 = sign * f(x2)?;
-    for _ in 0..80 {
+    // The least value three steps back: near a smooth minimum `f - min` shrinks by 0.618^2 a
+    // step, so what is left to fall is about 0.06 of the last three steps' fall. Where four times
+    // that fall is still less than the least value, the dip cannot cross zero: a near miss.
+    let mut back = [Real::INFINITY; 3];
+    for i in 0..80 {
+        let least = f1.min(f2);
+        let fall = back[i % 3] - least;
+        if i >= 3 && least > 0.0 && 4.0 * fall < least {
+            break;
+        }
+        back[i % 3] = least;
         if f1 < 0.0 {
             return Some((x1, sign * f1));
         }
