@@ -847,4 +847,34 @@ mod tests {
             assert!(good < edge && bad >= edge, "{ends:?}: {good} .. {bad}");
         }
     }
+
+    /// A parabola's dip `c + (s - 0.3)^2` on `[0, 1]`, counting its evaluations.
+    fn dip(c: Real, count: &core::cell::Cell<u32>) -> impl FnMut(Real) -> Option<Real> + '_ {
+        move |s| {
+            count.set(count.get() + 1);
+            Some(c + (s - 0.3) * (s - 0.3))
+        }
+    }
+
+    #[test]
+    fn a_dip_below_zero_is_found_and_a_near_miss_stops_early() {
+        // Dips below zero, however shallow (down to a millionth of the interval's square), are
+        // found: a point where the value is negative (between the dip's two roots).
+        for c in [-1e-2, -1e-4, -1e-6] {
+            let count = core::cell::Cell::new(0);
+            let (x, v) = golden(&mut dip(c, &count), 0.0, 1.0, 1.0).unwrap();
+            assert!(v < 0.0 && (x - 0.3).abs() < (-c).sqrt(), "{c}: {x} {v}");
+        }
+        // A near miss: the search stops long before the bracket shrinks to rounding (about 75
+        // steps), near the minimum.
+        for c in [1e-1, 1e-3, 1e-6] {
+            let count = core::cell::Cell::new(0);
+            let (x, v) = golden(&mut dip(c, &count), 0.0, 1.0, 1.0).unwrap();
+            assert!(
+                v > 0.0 && v < 2.0 * c + 1e-9 && (x - 0.3).abs() < 0.1,
+                "{c}: {x} {v}"
+            );
+            assert!(count.get() <= 40, "{c}: {} evaluations", count.get());
+        }
+    }
 }
