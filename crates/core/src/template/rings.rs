@@ -464,7 +464,7 @@ impl Rings {
                     continue;
                 }
                 let sg: Real = if v1 > 0.0 { 1.0 } else { -1.0 };
-                let Some((sm, vm)) = golden(&mut f, s0, s2, sg) else {
+                let Some((sm, vm)) = golden(&mut f, (s0, v0), (s2, v2), sg) else {
                     continue;
                 };
                 if vm * v1 < 0.0 {
@@ -603,38 +603,48 @@ fn narrowed(f: &mut impl FnMut(Real) -> Option<Real>, good: Real, bad: Real, end
     (good, bad)
 }
 
-fn golden(f: &mut impl FnMut(Real) -> Option<Real>, a: Real, c: Real, sign: Real) -> Option<(Real, Real)> {
+/// The least of `sign f` between `a` and `c` (with `f(a)`, `f(c)`), by golden sections: the point
+/// and its `f`, as soon as `sign f` is negative there (the dip crosses zero), else where it is
+/// least. It stops early where the parabola through the least point and its neighbours has its
+/// minimum above half the least value (a smooth dip that cannot cross zero: a near miss).
+fn golden(
+    f: &mut impl FnMut(Real) -> Option<Real>,
+    (a, fa): (Real, Real),
+    (c, fc): (Real, Real),
+    sign: Real,
+) -> Option<(Real, Real)> {
     let g: Real = 0.618_034;
-    let (mut a, mut c) = (a, c);
+    let (mut a, mut c, mut fa, mut fc) = (a, c, sign * fa, sign * fc);
     let mut x1 = c - g * (c - a);
     let mut x2 = a + g * (c - a);
     let mut f1 = sign * f(x1)?;
     let mut f2 = sign * f(x2)?;
-    // The least value three steps back: near a smooth minimum `f - min` shrinks by 0.618^2 a
-    // step, so what is left to fall is about 0.06 of the last three steps' fall. Where four times
-    // that fall is still less than the least value, the dip cannot cross zero: a near miss.
-    let mut back = [Real::INFINITY; 3];
     for i in 0..80 {
-        let least = f1.min(f2);
-        let fall = back[i % 3] - least;
-        if i >= 3 && least > 0.0 && 4.0 * fall < least {
-            break;
-        }
-        back[i % 3] = least;
         if f1 < 0.0 {
             return Some((x1, sign * f1));
         }
         if f2 < 0.0 {
             return Some((x2, sign * f2));
         }
+        let least = f1.min(f2);
+        if i >= 4
+            && parabola_least(if f1 < f2 {
+                [(a, fa), (x1, f1), (x2, f2)]
+            } else {
+                [(x1, f1), (x2, f2), (c, fc)]
+            })
+            .is_some_and(|m| m > 0.5 * least)
+        {
+            break;
+        }
         if f1 < f2 {
-            c = x2;
+            (c, fc) = (x2, f2);
             x2 = x1;
             f2 = f1;
             x1 = c - g * (c - a);
             f1 = sign * f(x1)?;
         } else {
-            a = x1;
+            (a, fa) = (x1, f1);
             x1 = x2;
             f1 = f2;
             x2 = a + g * (c - a);
@@ -646,6 +656,19 @@ fn golden(f: &mut impl FnMut(Real) -> Option<Real>, a: Real, c: Real, sign: Real
     }
     let (x, v) = if f1 < f2 { (x1, f1) } else { (x2, f2) };
     Some((x, sign * v))
+}
+
+/// The least value of the parabola through three points `p < q < r`, `None` where it is not
+/// convex: in Newton's form `f(p) + f[p,q] (x - p) + f[p,q,r] (x - p)(x - q)`.
+fn parabola_least([(p, fp), (q, fq), (r, fr)]: [(Real, Real); 3]) -> Option<Real> {
+    let d1 = (fq - fp) / (q - p);
+    let d2 = (fr - fq) / (r - q);
+    let curve = (d2 - d1) / (r - p);
+    if !(curve > 0.0) || !curve.is_finite() {
+        return None;
+    }
+    let x = 0.5 * (p + q) - d1 / (2.0 * curve);
+    Some(fp + d1 * (x - p) + curve * (x - p) * (x - q))
 }
 
 /// The Illinois variant of regula falsi on a bracket `f(a) f(c) < 0`, falling back to the midpoint
@@ -862,14 +885,14 @@ mod tests {
         // found: a point where the value is negative (between the dip's two roots).
         for c in [-1e-2, -1e-4, -1e-6] {
             let count = core::cell::Cell::new(0);
-            let (x, v) = golden(&mut dip(c, &count), 0.0, 1.0, 1.0).unwrap();
+            let (x, v) = golden(&mut dip(c, &count), (0.0, c + 0.09), (1.0, c + 0.49), 1.0).unwrap();
             assert!(v < 0.0 && (x - 0.3).abs() < (-c).sqrt(), "{c}: {x} {v}");
         }
         // A near miss: the search stops long before the bracket shrinks to rounding (about 75
         // steps), near the minimum.
         for c in [1e-1, 1e-3, 1e-6] {
             let count = core::cell::Cell::new(0);
-            let (x, v) = golden(&mut dip(c, &count), 0.0, 1.0, 1.0).unwrap();
+            let (x, v) = golden(&mut dip(c, &count), (0.0, c + 0.09), (1.0, c + 0.49), 1.0).unwrap();
             assert!(
                 v > 0.0 && v < 2.0 * c + 1e-9 && (x - 0.3).abs() < 0.1,
                 "{c}: {x} {v}"
