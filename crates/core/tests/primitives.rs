@@ -1127,6 +1127,16 @@ fn vertex_only_solves_give_the_full_solve_s_vertex() {
                 ball.solve(eye, point, &c.key, &only),
                 &follow,
             );
+            // From a neighbour's ray a tenth of a radian off: the secant often fails, and the
+            // window's search (whose edges drawing leaves a millionth of a radian wide) decides.
+            let straight = (point - eye).normalize();
+            let (a, b) = straight.any_orthonormal_pair();
+            let toward = (straight + 0.1 * (next() - 0.5) * a + 0.1 * (next() - 0.5) * b).normalize();
+            check(
+                ball.solve_beside(eye, point, &c.key, &OPTS, toward),
+                ball.solve_beside(eye, point, &c.key, &only, toward),
+                &follow,
+            );
         }
         for c in cup.classes(eye, &LISTING).unwrap().kept() {
             let model = cup.extended(&c.key).unwrap();

@@ -429,9 +429,9 @@ fn root(
 /// A parallel chain seen from one eye, set up once: the normal's orientation, the layers between
 /// the planes (fixed: only the point's layer depends on the point) and the stack equation's terms
 /// grouped by index, `g(tau) = h_lin tau + sum_g hr_g tau / sqrt(1 + c_g tau^2) - x` with `tau`
-/// the tangent in the layers of the smallest index. [`StackEye::solve`] answers a point with its
-/// route, [`StackEye::vertex`] with its virtual vertex alone; both `None` where the general solve
-/// must ([`super::stack::solve_stack_from`]: the point on a plane within rounding, on the other
+/// the tangent in the layers of the smallest index. [`Path::solve_many`] answers points with their
+/// routes through it, [`StackEye::vertex`] with the virtual vertex alone; `None` where the general
+/// solve must ([`super::stack::solve_stack_from`]: the point on a plane within rounding, on the other
 /// side, straight along the normal).
 #[derive(Clone, Copy, Debug)]
 pub struct StackEye {
@@ -573,8 +573,9 @@ impl StackEye {
     /// The virtual vertex of an (unfolded) point and its root, or `None` for the general solve:
     /// the root of the stack equation from `start` (a neighbouring point's root, or none: from its
     /// lower bound), the vertex `E + (x / tan(theta_0)) u + x e` on the eye ray at the point's
-    /// lateral distance `x` along its lateral direction `e`. [`StackEye::solve`]'s virtual vertex
-    /// to the bit, without the route, its conditioning and its weights.
+    /// lateral distance `x` along its lateral direction `e`. The virtual vertex of the route
+    /// [`Path::solve_many`] finds through it, to the bit, without the route, its conditioning and
+    /// its weights.
     pub fn vertex(&self, point: Vec3, opts: &SolveOptions, start: Option<Real>) -> Option<(Vec3, Real)> {
         let r = self.rooting(point, opts, start)?;
         let t0 = self.eye_tan(r.tau);

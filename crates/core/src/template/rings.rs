@@ -363,6 +363,24 @@ impl Rings {
         samples: usize,
         window: [Real; 2],
     ) -> Roots {
+        self.solve_within_to(d, steps, rho, psi, samples, window, 0.0)
+    }
+
+    /// [`Rings::solve_within`] with the edges of the class's ranges bisected only until they are
+    /// `edge_width` wide in `s` (0: to rounding): a root nearer an edge than that may be missed. Drawing
+    /// needs no more than a millionth of a radian ([`EDGE_FOR_DRAWING`]), where the full
+    /// precision takes about 50 walks an edge.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_within_to(
+        &self,
+        d: Real,
+        steps: &[Step],
+        rho: Real,
+        psi: Real,
+        samples: usize,
+        window: [Real; 2],
+        edge_width: Real,
+    ) -> Roots {
         let mut roots = Roots::NONE;
         let r0 = self.radii[0];
         if !(d > r0) || steps.is_empty() {
@@ -409,7 +427,7 @@ impl Rings {
                             (good, bad) = narrowed(&mut f, good, bad, ends.as_slice());
                             for _ in 0..60 {
                                 let mid = 0.5 * (good + bad);
-                                if mid == good || mid == bad {
+                                if mid == good || mid == bad || math::abs(bad - good) <= edge_width {
                                     break;
                                 }
                                 if f(mid).is_some() {
@@ -486,6 +504,11 @@ impl Rings {
         roots
     }
 }
+
+/// How wide [`Rings::solve_within_to`] leaves the edges of a class's ranges for drawing (in `s`,
+/// `b = R sin(s)`): an eye direction within about a millionth of a radian of the grazing or critical
+/// ray, a thousandth of a pixel in any view.
+pub const EDGE_FOR_DRAWING: Real = 1e-6;
 
 /// The most samples [`Rings::solve`] takes.
 pub const MAX_SAMPLES: usize = 128;

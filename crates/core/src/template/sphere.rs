@@ -321,8 +321,14 @@ impl Sphere {
                 let b0 = d * t.dot(ey);
                 let s0 = self.angle_of(b0);
                 let window = [s0 - BESIDE, s0 + BESIDE];
+                // Drawing's solves leave the class's edges a millionth of a radian wide.
+                let edge = if opts.vertex_only {
+                    rings::EDGE_FOR_DRAWING
+                } else {
+                    0.0
+                };
                 nearest(
-                    ring.solve_within(d, steps, rho, psi, BESIDE_SAMPLES, window),
+                    ring.solve_within_to(d, steps, rho, psi, BESIDE_SAMPLES, window, edge),
                     b0,
                     false,
                 )
