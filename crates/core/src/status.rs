@@ -36,8 +36,8 @@ pub struct SolveOptions {
     /// estimate (`condition` stays 0, not `fragile`) and keep the weight the solve found on the
     /// way: one forward trace a solve where the full solve makes six or more. The status is the
     /// same, the virtual vertex within that miss (times the answer's condition) of the full
-    /// solve's. A ball's search beside a neighbour's ray ([`Sphere::solve_beside`]) leaves the
-    /// edges of the class's ranges [`EDGE_FOR_DRAWING`] wide (an image nearer the grazing or
+    /// solve's. A ball's search beside a neighbour's ray ([`Sphere::solve_beside`]) and a
+    /// cylinder's cross-sections leave the edges of the class's ranges [`EDGE_FOR_DRAWING`] wide (an image nearer the grazing or
     /// critical ray than a millionth of a radian may be missed). For a caller that draws meshes
     /// and weighs the image otherwise.
     ///
