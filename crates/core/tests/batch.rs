@@ -299,6 +299,19 @@ fn parallel_batches_give_the_serial_answers() {
     }
 }
 
+/// A random slab of `normal` and indices `ng` (glass), `nm` (medium), an eye before it and a
+/// point behind it, and two of its paths: the transmission and an internal round trip.
+fn slab_paths(rng: &mut Rng, normal: Vec3, ng: f64, nm: f64) -> Option<(Vec3, Vec3, [Path; 2])> {
+    let slab = Slab::new(rng.vector(1.0), normal, rng.log_range(1e-3, 1e2), ng, nm).unwrap();
+    let eye = slab.front.point + normal * rng.log_range(1e-3, 1e3) + rng.vector(1.0);
+    let behind = slab.back().point - normal * rng.log_range(1e-3, 1e2);
+    let paths = [
+        slab.transmission_path(eye).ok()?,
+        slab.internal_path(eye, 1).ok()?,
+    ];
+    Some((eye, behind, paths))
+}
+
 #[test]
 fn the_vertex_alone_is_the_stacks_vertex() {
     use vitreous_core::f64::stack::{solve_stack, solve_vertex};
@@ -306,21 +319,11 @@ fn the_vertex_alone_is_the_stacks_vertex() {
     let mut compared = 0;
     for _ in 0..200 {
         let normal = rng.vector(1.0).normalize();
-        let slab = Slab::new(
-            rng.vector(1.0),
-            normal,
-            rng.log_range(1e-3, 1e2),
-            1.0 + 2.0 * rng.unit(),
-            1.0,
-        )
-        .unwrap();
-        let eye = slab.front.point + normal * rng.log_range(1e-3, 1e3) + rng.vector(1.0);
-        let behind = slab.back().point - normal * rng.log_range(1e-3, 1e2);
-        // A slab's transmission and an internal round trip, unfolded.
-        let (Ok(through), Ok(inside)) = (slab.transmission_path(eye), slab.internal_path(eye, 1)) else {
+        let ng = 1.0 + 2.0 * rng.unit();
+        let Some((eye, behind, paths)) = slab_paths(&mut rng, normal, ng, 1.0) else {
             continue;
         };
-        for path in [through, inside] {
+        for path in paths {
             let u = path.unfold(Vec3::ZERO);
             let (planes, indices) = (&u.planes[..u.refractions], &u.indices[..u.refractions + 1]);
             for p in along(&mut rng, behind, 1.0, 16) {
@@ -367,13 +370,10 @@ fn the_set_up_stack_gives_the_stacks_vertex() {
         } else {
             (1.0, 1.1 + rng.unit())
         };
-        let slab = Slab::new(rng.vector(1.0), normal, rng.log_range(1e-3, 1e2), ng, nm).unwrap();
-        let eye = slab.front.point + normal * rng.log_range(1e-3, 1e3) + rng.vector(1.0);
-        let behind = slab.back().point - normal * rng.log_range(1e-3, 1e2);
-        let (Ok(through), Ok(inside)) = (slab.transmission_path(eye), slab.internal_path(eye, 1)) else {
+        let Some((eye, behind, paths)) = slab_paths(&mut rng, normal, ng, nm) else {
             continue;
         };
-        for path in [through, inside] {
+        for path in paths {
             let u = path.unfold(Vec3::ZERO);
             let (planes, indices) = (&u.planes[..u.refractions], &u.indices[..u.refractions + 1]);
             let fast = StackEye::new(eye, planes, indices).expect("a stack seen from outside");
