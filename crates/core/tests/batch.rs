@@ -411,9 +411,17 @@ fn the_set_up_stack_gives_the_stacks_vertex() {
                         "{p}: the traced ray misses by {miss:e} of its length"
                     );
                 }
-                // A neighbour's root starts near this one's.
+                // The root of a point's own virtual vertex is its root (Snell's invariant across
+                // the layers), and a neighbour's starts near it.
+                let (_, tau) = fast.vertex(m, &OPTS, None).unwrap();
+                let own = fast
+                    .root_toward(route.virtual_vertex)
+                    .expect("a root toward the vertex");
+                assert!(
+                    (own - tau).abs() <= 1e-9 * tau * route.condition.max(1.0),
+                    "{own} against the root {tau}"
+                );
                 if let Some(t) = warm {
-                    let (_, tau) = fast.vertex(m, &OPTS, None).unwrap();
                     warm_fewer += ((t - tau).abs() <= 0.5 * tau) as usize;
                 }
                 last = Some(route.virtual_vertex);

@@ -468,7 +468,9 @@ struct Rooting {
 }
 
 impl StackEye {
-    /// The set-up of `planes` (parallel, in order from the eye; at most [`MAX_EVENTS`]) with the
+    /// The set-up of `planes` (parallel, in order from the eye, at most [`MAX_EVENTS`]: an unfolded
+    /// stack, [`super::path::Unfolded::is_parallel`]; only the first plane's normal is read, the
+    /// others' are not checked) with the
     /// indices of the `planes.len() + 1` layers, seen from `eye`: `None` where the general solve
     /// must answer every point (no plane, the eye on the first plane, planes out of order, indices
     /// that do not match).
@@ -557,8 +559,10 @@ impl StackEye {
         if !(t0 > 0.0 && t0.is_finite()) {
             return None;
         }
-        let s = t0 / math::sqrt(1.0 + t0 * t0) * (self.indices[0] / self.n_min);
-        let tau = s / math::sqrt((1.0 - s) * (1.0 + s));
+        // In tangents, `tan(theta_m) = r t0 / sqrt(1 - (r^2 - 1) t0^2)` with `r = n_0 / n_min`
+        // (no cancellation near grazing; none past the critical angle).
+        let r = self.indices[0] / self.n_min;
+        let tau = r * t0 / math::sqrt(1.0 - (r - 1.0) * (r + 1.0) * t0 * t0);
         (tau > 0.0 && tau.is_finite()).then_some(tau)
     }
 

@@ -114,9 +114,11 @@ fn sweep_diff_turn(r1: Real, r2: Real, p: Real) -> Vec2 {
 }
 
 /// The turn `a` then `b` (angles add: complex multiplication), `b` mirrored for `sigma < 0`,
-/// rescaled so that its larger component is 1 (no overflow or underflow over many events).
+/// the product rescaled so that its larger component is 1 (no overflow or underflow over many
+/// events).
 #[inline]
 fn turned(a: Vec2, b: Vec2, sigma: Real) -> Vec2 {
+    // (Two sweeps' raw turns multiply to the radii's square, which `chord` already forms.)
     let by = sigma * b.y;
     let t = Vec2::new(a.x * b.x - a.y * by, a.x * by + a.y * b.x);
     let m = math::abs(t.x).max(math::abs(t.y));
@@ -482,7 +484,7 @@ impl Rings {
                     continue;
                 }
                 let sg: Real = if v1 > 0.0 { 1.0 } else { -1.0 };
-                let Some((sm, vm)) = golden(&mut f, (s0, v0), (s2, v2), sg) else {
+                let Some((sm, vm)) = golden(&mut f, (s0, v0), (s2, v2), sg, edge_width > 0.0) else {
                     continue;
                 };
                 if vm * v1 < 0.0 {
@@ -628,13 +630,16 @@ fn narrowed(f: &mut impl FnMut(Real) -> Option<Real>, good: Real, bad: Real, end
 
 /// The least of `sign f` between `a` and `c` (with `f(a)`, `f(c)`), by golden sections: the point
 /// and its `f`, as soon as `sign f` is negative there (the dip crosses zero), else where it is
-/// least. It stops early where the parabola through the least point and its neighbours has its
-/// minimum above half the least value (a smooth dip that cannot cross zero: a near miss).
+/// least. With `early` (drawing's searches) it stops where the parabola through the least point
+/// and its neighbours, which also passes near the fourth point, has its minimum above half the
+/// least value: a smooth dip that cannot cross zero, a near miss (a dip of another shape, a V,
+/// may cross zero unseen: the exact searches shrink the bracket to rounding).
 fn golden(
     f: &mut impl FnMut(Real) -> Option<Real>,
     (a, fa): (Real, Real),
     (c, fc): (Real, Real),
     sign: Real,
+    early: bool,
 ) -> Option<(Real, Real)> {
     let g: Real = 0.618_034;
     let (mut a, mut c, mut fa, mut fc) = (a, c, sign * fa, sign * fc);
@@ -650,13 +655,17 @@ fn golden(
             return Some((x2, sign * f2));
         }
         let least = f1.min(f2);
-        if i >= 4
-            && parabola_least(if f1 < f2 {
-                [(a, fa), (x1, f1), (x2, f2)]
-            } else {
-                [(x1, f1), (x2, f2), (c, fc)]
-            })
-            .is_some_and(|m| m > 0.5 * least)
+        // The parabola through the least point and its neighbours, trusted where it also
+        // passes within a tenth of the fall through the fourth point (not a V-shaped dip).
+        let (three, fourth) = if f1 < f2 {
+            ([(a, fa), (x1, f1), (x2, f2)], (c, fc))
+        } else {
+            ([(x1, f1), (x2, f2), (c, fc)], (a, fa))
+        };
+        if early
+            && i >= 4
+            && parabola_least(three, fourth)
+                .is_some_and(|(m, off)| m > 0.5 * least && off <= 0.1 * (fourth.1 - least))
         {
             break;
         }
@@ -681,17 +690,22 @@ fn golden(
     Some((x, sign * v))
 }
 
-/// The least value of the parabola through three points `p < q < r`, `None` where it is not
-/// convex: in Newton's form `f(p) + f[p,q] (x - p) + f[p,q,r] (x - p)(x - q)`.
-fn parabola_least([(p, fp), (q, fq), (r, fr)]: [(Real, Real); 3]) -> Option<Real> {
+/// The least value of the parabola through three points `p < q < r`, and how far it passes from
+/// a fourth point; `None` where it is not convex. In Newton's form
+/// `f(p) + f[p,q] (x - p) + f[p,q,r] (x - p)(x - q)`.
+fn parabola_least(
+    [(p, fp), (q, fq), (r, fr)]: [(Real, Real); 3],
+    (x4, f4): (Real, Real),
+) -> Option<(Real, Real)> {
     let d1 = (fq - fp) / (q - p);
     let d2 = (fr - fq) / (r - q);
     let curve = (d2 - d1) / (r - p);
     if !(curve > 0.0) || !curve.is_finite() {
         return None;
     }
+    let at = |x: Real| fp + d1 * (x - p) + curve * (x - p) * (x - q);
     let x = 0.5 * (p + q) - d1 / (2.0 * curve);
-    Some(fp + d1 * (x - p) + curve * (x - p) * (x - q))
+    Some((at(x), math::abs(at(x4) - f4)))
 }
 
 /// The Illinois variant of regula falsi on a bracket `f(a) f(c) < 0`, falling back to the midpoint
@@ -908,14 +922,27 @@ mod tests {
         // found: a point where the value is negative (between the dip's two roots).
         for c in [-1e-2, -1e-4, -1e-6] {
             let count = core::cell::Cell::new(0);
-            let (x, v) = golden(&mut dip(c, &count), (0.0, c + 0.09), (1.0, c + 0.49), 1.0).unwrap();
+            let (x, v) = golden(&mut dip(c, &count), (0.0, c + 0.09), (1.0, c + 0.49), 1.0, true).unwrap();
             assert!(v < 0.0 && (x - 0.3).abs() < (-c).sqrt(), "{c}: {x} {v}");
+        }
+        // A smooth dip below zero that is no parabola (a hyperbola's vertex), early or not; a V,
+        // which drawing's early stop may miss, by the exact search.
+        for c in [-5e-2, -1e-3] {
+            let hyperbola = |s: Real| c + math::sqrt((s - 0.45) * (s - 0.45) + 1e-8);
+            let ends = ((0.0, hyperbola(0.0)), (1.0, hyperbola(1.0)));
+            for early in [false, true] {
+                let (_, fh) = golden(&mut |s| Some(hyperbola(s)), ends.0, ends.1, 1.0, early).unwrap();
+                assert!(fh < 0.0, "hyperbola of {c}, early {early}: {fh}");
+            }
+            let mut v = |s: Real| Some(c + (s - 0.5).abs());
+            let (_, fv) = golden(&mut v, (0.0, c + 0.5), (1.0, c + 0.5), 1.0, false).unwrap();
+            assert!(fv < 0.0, "V of {c}: {fv}");
         }
         // A near miss: the search stops long before the bracket shrinks to rounding (about 75
         // steps), near the minimum.
         for c in [1e-1, 1e-3, 1e-6] {
             let count = core::cell::Cell::new(0);
-            let (x, v) = golden(&mut dip(c, &count), (0.0, c + 0.09), (1.0, c + 0.49), 1.0).unwrap();
+            let (x, v) = golden(&mut dip(c, &count), (0.0, c + 0.09), (1.0, c + 0.49), 1.0, true).unwrap();
             assert!(
                 v > 0.0 && v < 2.0 * c + 1e-9 && (x - 0.3).abs() < 0.1,
                 "{c}: {x} {v}"

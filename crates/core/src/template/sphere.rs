@@ -312,6 +312,13 @@ impl Sphere {
                 .map(|(b, branch)| (b, branch, roots.evaluations, images))
                 .ok_or(roots.evaluations)
         };
+        // Drawing's searches leave the class's edges a millionth of a radian wide, and stop a
+        // smooth dip's search once it cannot cross zero.
+        let edge = if opts.vertex_only {
+            rings::EDGE_FOR_DRAWING
+        } else {
+            0.0
+        };
         let found = match start {
             Start::Secant(t) => self
                 .secant(&ring, d, steps, rho, psi, d * t.dot(ey))
@@ -321,12 +328,6 @@ impl Sphere {
                 let b0 = d * t.dot(ey);
                 let s0 = self.angle_of(b0);
                 let window = [s0 - BESIDE, s0 + BESIDE];
-                // Drawing's solves leave the class's edges a millionth of a radian wide.
-                let edge = if opts.vertex_only {
-                    rings::EDGE_FOR_DRAWING
-                } else {
-                    0.0
-                };
                 nearest(
                     ring.solve_within_to(d, steps, rho, psi, BESIDE_SAMPLES, window, edge),
                     b0,
@@ -340,7 +341,8 @@ impl Sphere {
                 } else {
                     0.0
                 };
-                nearest(ring.solve(d, steps, rho, psi, SAMPLES), b_direct, true)
+                let all = [-0.5 * PI, 0.5 * PI];
+                nearest(ring.solve_within_to(d, steps, rho, psi, SAMPLES, all, edge), b_direct, true)
             }
         };
         let (b, branch, evaluations, images) =

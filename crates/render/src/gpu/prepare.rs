@@ -675,7 +675,7 @@ pub fn virtual_vertex(
                 Hint::Cold => None,
                 Hint::Earlier(v) | Hint::EdgeEnd(v) => fast.root_toward(v),
             };
-            if let Some((v, _)) = fast.vertex(mirrored, opts, warm) {
+            if let Some((v, _)) = fast.vertex(mirrored, opts, warm).filter(|(v, _)| v.is_finite()) {
                 return Some(v);
             }
         }

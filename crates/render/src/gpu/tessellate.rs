@@ -143,8 +143,8 @@ pub fn adaptive(
         // (solved once: the test needs them, and so does the new vertex).
         let judged: Vec<Option<Midpoint>> = crate::par::map(&edges, |&(a, b)| {
             let m = 0.5 * (pos[a as usize] + pos[b as usize]);
-            // The midpoint's solves made by the test, by class (few: the test stops at the
-            // first class that splits the edge).
+            // The midpoint's solves made by the test, by class: of the classes shown at an end,
+            // those up to the first that splits the edge.
             let mut vm: Vec<(usize, Option<DVec3>)> = Vec::new();
             let near = |c: usize| vp[a as usize][c].or(vp[b as usize][c]);
             let hint = |c: usize| near(c).map_or(Hint::Cold, Hint::EdgeEnd);
