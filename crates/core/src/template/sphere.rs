@@ -342,7 +342,11 @@ impl Sphere {
                     0.0
                 };
                 let all = [-0.5 * PI, 0.5 * PI];
-                nearest(ring.solve_within_to(d, steps, rho, psi, SAMPLES, all, edge), b_direct, true)
+                nearest(
+                    ring.solve_within_to(d, steps, rho, psi, SAMPLES, all, edge),
+                    b_direct,
+                    true,
+                )
             }
         };
         let (b, branch, evaluations, images) =
