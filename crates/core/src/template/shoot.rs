@@ -10,7 +10,7 @@ pub struct Shot {
     pub direction: Vec3,
     /// The miss of its ray at the point, relative to the path's length.
     pub miss: Real,
-    /// The Gauss-Newton steps taken.
+    /// The Gauss-Newton steps tried (a carried Jacobian's step that is refused counts too).
     pub iterations: u32,
 }
 
