@@ -36,13 +36,14 @@ pub struct SolveOptions {
     /// estimate (`condition` stays 0, not `fragile`) and keep the weight the solve found on the
     /// way: one forward trace a solve where the full solve makes six or more. The status is the
     /// same, the virtual vertex within that miss (times the answer's condition) of the full
-    /// solve's. A ball's search beside a neighbour's ray ([`Sphere::solve_beside`]) and a
-    /// cylinder's cross-sections leave the edges of the class's ranges [`EDGE_FOR_DRAWING`] wide (an image nearer the grazing or
-    /// critical ray than a millionth of a radian may be missed). For a caller that draws meshes
-    /// and weighs the image otherwise.
+    /// solve's. A ball's and a cylinder's cross-section searches leave the edges of the class's
+    /// ranges [`EDGE_FOR_DRAWING`] wide and stop a smooth dip's search once it cannot cross zero
+    /// ([`edge_width`]: an image nearer the grazing or critical ray than a millionth of a radian,
+    /// or at a V-shaped dip, may be missed). For a caller that draws meshes and weighs the image
+    /// otherwise.
     ///
-    /// [`Sphere::solve_beside`]: crate::f64::Sphere::solve_beside
     /// [`EDGE_FOR_DRAWING`]: crate::f64::rings::EDGE_FOR_DRAWING
+    /// [`edge_width`]: crate::f64::rings::edge_width
     pub vertex_only: bool,
 }
 

@@ -588,19 +588,10 @@ impl Cylinder {
                 roots.count = 2;
                 roots.branch = [0, 1, 0, 0, 0, 0, 0, 0];
             } else {
-                // Drawing's solves leave the class's edges a millionth of a radian wide.
-                let edge_width = if opts.vertex_only {
-                    rings::EDGE_FOR_DRAWING
-                } else {
-                    0.0
-                };
-                let all = [
-                    -0.5 * core::f64::consts::PI as Real,
-                    0.5 * core::f64::consts::PI as Real,
-                ];
+                let (all, edge) = (rings::EVERY_RAY, rings::edge_width(opts));
                 roots = self
                     .rings(c_of(gs))
-                    .solve_within_to(d, steps, rho, psi, SAMPLES, all, edge_width);
+                    .solve_within(d, steps, rho, psi, SAMPLES, all, edge);
                 evaluations += roots.evaluations;
             }
             let mut order = [0usize, 1, 2, 3, 4, 5, 6, 7];

@@ -58,8 +58,14 @@ pub struct Head {
 impl Head {
     /// The polar angle where the ray is, in `(-pi, pi]`.
     pub fn theta(&self) -> Real {
-        math::atan2(self.turn.y, self.turn.x)
+        angle(self.turn)
     }
+}
+
+/// The angle of a turn, in `(-pi, pi]`.
+#[inline]
+fn angle(turn: Vec2) -> Real {
+    math::atan2(turn.y, turn.x)
 }
 
 impl Walk {
@@ -171,7 +177,7 @@ impl Rings {
         let head = self.walk_by(d, b, steps, |i, layer, c, turn, r| {
             layer_before[i] = layer;
             cos[i] = c;
-            thetas[i] = math::atan2(turn.y, turn.x);
+            thetas[i] = angle(turn);
             radii[i] = r;
         })?;
         Some(Walk {
@@ -312,7 +318,7 @@ impl Rings {
         lens[w.layer] += len.max(0.0);
         let at = turned(w.turn, dtheta, sigma);
         Some(Arrival {
-            residual: wrap(math::atan2(at.y, at.x) - psi),
+            residual: wrap(angle(at) - psi),
             lens,
         })
     }
@@ -350,30 +356,17 @@ impl Rings {
     /// bisection: grazing and critical limits), brackets the sign changes of the residual and
     /// refines each by the Illinois method.
     pub fn solve(&self, d: Real, steps: &[Step], rho: Real, psi: Real, samples: usize) -> Roots {
-        self.solve_within(d, steps, rho, psi, samples, [-0.5 * PI, 0.5 * PI])
+        self.solve_within(d, steps, rho, psi, samples, EVERY_RAY, 0.0)
     }
 
     /// [`Rings::solve`] over a window of `s` (`b = R sin(s)`), `window[0] < window[1]`, clamped to
     /// the rays that meet the outer circle: the roots whose rays lie in it, by the same sampling,
-    /// edges and refinement, `samples` spread over the window.
-    pub fn solve_within(
-        &self,
-        d: Real,
-        steps: &[Step],
-        rho: Real,
-        psi: Real,
-        samples: usize,
-        window: [Real; 2],
-    ) -> Roots {
-        self.solve_within_to(d, steps, rho, psi, samples, window, 0.0)
-    }
-
-    /// [`Rings::solve_within`] with the edges of the class's ranges bisected only until they are
-    /// `edge_width` wide in `s` (0: to rounding): a root nearer an edge than that may be missed. Drawing
-    /// needs no more than a millionth of a radian ([`EDGE_FOR_DRAWING`]), where the full
-    /// precision takes about 50 walks an edge.
+    /// edges and refinement, `samples` spread over the window, the edges of the class's ranges
+    /// bisected until they are `edge_width` wide in `s` (0: to rounding; a root nearer an edge
+    /// than that may be missed). Drawing needs no more than a millionth of a radian
+    /// ([`edge_width`]), where the full precision takes about 50 walks an edge.
     #[allow(clippy::too_many_arguments)]
-    pub fn solve_within_to(
+    pub fn solve_within(
         &self,
         d: Real,
         steps: &[Step],
@@ -507,10 +500,20 @@ impl Rings {
     }
 }
 
-/// How wide [`Rings::solve_within_to`] leaves the edges of a class's ranges for drawing (in `s`,
+/// How wide [`Rings::solve_within`] leaves the edges of a class's ranges for drawing (in `s`,
 /// `b = R sin(s)`): an eye direction within about a millionth of a radian of the grazing or critical
 /// ray, a thousandth of a pixel in any view.
 pub const EDGE_FOR_DRAWING: Real = 1e-6;
+
+/// The window of every ray that meets the outer circle, `s` in `[-pi/2, pi/2]` ([`Rings::solve`]'s).
+pub const EVERY_RAY: [Real; 2] = [-0.5 * PI, 0.5 * PI];
+
+/// The edge width a solve's searches leave ([`Rings::solve_within`]): [`EDGE_FOR_DRAWING`] for
+/// drawing's solves ([`crate::SolveOptions::vertex_only`], which also stop a smooth dip's search
+/// once it cannot cross zero), else 0 (to rounding).
+pub fn edge_width(opts: &crate::SolveOptions) -> Real {
+    if opts.vertex_only { EDGE_FOR_DRAWING } else { 0.0 }
+}
 
 /// The most samples [`Rings::solve`] takes.
 pub const MAX_SAMPLES: usize = 128;

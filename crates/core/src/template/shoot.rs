@@ -34,8 +34,9 @@ pub const HALVINGS: usize = 16;
 /// Stops at a miss of `4 eps` of the path's length, after `max_iterations` steps, when no step
 /// decreases the miss, or when four steps in a row have not halved it, two while the miss is above
 /// `1e-2` of the path's length (Gauss-Newton near an image converges quadratically; a miss that
-/// creeps down slides along the edge of the class, towards no image). `None` when the start does not take the path, or the miss stays above `1e-3` of the
-/// path's length (no image near this start).
+/// creeps down slides along the edge of the class, towards no image). `None` when the start does
+/// not take the path, or the miss stays above `1e-3` of the path's length (no image near this
+/// start).
 pub fn shoot(
     start: Vec3,
     max_iterations: u32,

@@ -312,13 +312,7 @@ impl Sphere {
                 .map(|(b, branch)| (b, branch, roots.evaluations, images))
                 .ok_or(roots.evaluations)
         };
-        // Drawing's searches leave the class's edges a millionth of a radian wide, and stop a
-        // smooth dip's search once it cannot cross zero.
-        let edge = if opts.vertex_only {
-            rings::EDGE_FOR_DRAWING
-        } else {
-            0.0
-        };
+        let edge = rings::edge_width(opts);
         let found = match start {
             Start::Secant(t) => self
                 .secant(&ring, d, steps, rho, psi, d * t.dot(ey))
@@ -329,7 +323,7 @@ impl Sphere {
                 let s0 = self.angle_of(b0);
                 let window = [s0 - BESIDE, s0 + BESIDE];
                 nearest(
-                    ring.solve_within_to(d, steps, rho, psi, BESIDE_SAMPLES, window, edge),
+                    ring.solve_within(d, steps, rho, psi, BESIDE_SAMPLES, window, edge),
                     b0,
                     false,
                 )
@@ -341,9 +335,8 @@ impl Sphere {
                 } else {
                     0.0
                 };
-                let all = [-0.5 * PI, 0.5 * PI];
                 nearest(
-                    ring.solve_within_to(d, steps, rho, psi, SAMPLES, all, edge),
+                    ring.solve_within(d, steps, rho, psi, SAMPLES, rings::EVERY_RAY, edge),
                     b_direct,
                     true,
                 )

@@ -148,8 +148,9 @@ pub fn adaptive(
             let mut vm: Vec<(usize, Option<DVec3>)> = Vec::new();
             let near = |c: usize| vp[a as usize][c].or(vp[b as usize][c]);
             let hint = |c: usize| near(c).map_or(Hint::Cold, Hint::EdgeEnd);
-            let mut at = |c: usize| match vm.iter().find(|e| e.0 == c) {
-                Some(e) => e.1,
+            let made = |vm: &[(usize, Option<DVec3>)], c: usize| vm.iter().find(|e| e.0 == c).map(|e| e.1);
+            let mut at = |c: usize| match made(&vm, c) {
+                Some(v) => v,
                 None => {
                     let v = virtual_pos(c, m, hint(c));
                     vm.push((c, v));
@@ -195,10 +196,7 @@ pub fn adaptive(
                             }
                         }
                         _ => match near(c) {
-                            Some(v) => match vm.iter().find(|e| e.0 == c) {
-                                Some(e) => e.1,
-                                None => virtual_pos(c, m, Hint::EdgeEnd(v)),
-                            },
+                            Some(v) => made(&vm, c).unwrap_or_else(|| virtual_pos(c, m, Hint::EdgeEnd(v))),
                             None => None,
                         },
                     })
