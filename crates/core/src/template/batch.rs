@@ -470,10 +470,9 @@ struct Rooting {
 impl StackEye {
     /// The set-up of `planes` (parallel, in order from the eye, at most [`MAX_EVENTS`]: an unfolded
     /// stack, [`super::path::Unfolded::is_parallel`]; only the first plane's normal is read, the
-    /// others' are not checked) with the
-    /// indices of the `planes.len() + 1` layers, seen from `eye`: `None` where the general solve
-    /// must answer every point (no plane, the eye on the first plane, planes out of order, indices
-    /// that do not match).
+    /// others' are not checked) with the indices of the `planes.len() + 1` layers, seen from
+    /// `eye`: `None` where the general solve must answer every point (no plane, the eye on the
+    /// first plane, planes out of order, indices that do not match).
     pub fn new(eye: Vec3, planes: &[Plane], indices: &[Real]) -> Option<Self> {
         let k = planes.len();
         if k == 0 || k > MAX_EVENTS || indices.len() != k + 1 || !eye.is_finite() {
