@@ -53,10 +53,12 @@ pub enum Hint {
 /// its midpoint lies more than `tolerance` pixels from where the rasteriser puts it: the
 /// projection of the midpoint of its displaced ends (perspective-correct interpolation puts the
 /// texture's midpoint there), which bounds both the straightness of the displaced edge and the
-/// swimming of its texture. Where a class's image ends along an edge (one end without a path), the
-/// edge is split while it is longer than `tolerance` on screen. Edges are judged on their own and
-/// triangles split by how many of their edges are split (1: two triangles, 2: three, 3: four), so
-/// neighbours agree and no crack opens. `virtual_pos(class, p, near)` is the virtual vertex (`None`:
+/// swimming of its texture. Where a class's image ends along an edge (one end without a path)
+/// and the edge is longer than `tolerance` on screen, it is split where the image ends, found by
+/// bisecting the edge (to `END_PRECISION`), not at its midpoint; the edges from that vertex into
+/// the side without a path stay whole for that class. Edges are judged on their own (both
+/// triangles of an edge get its one new vertex) and triangles split by how many of their edges
+/// are split (1: two triangles, 2: three, 3: four), so neighbours agree and no crack opens. `virtual_pos(class, p, near)` is the virtual vertex (`None`:
 /// no path), cached per vertex; `near` is a neighbouring vertex's for the same class, where it has
 /// one (a midpoint's: an end's, [`Hint::EdgeEnd`]), a start for solvers that search; `project` maps it to pixels; `visible(class, pixel)` says whether the
 /// class shows anywhere near the pixel (an edge whose ends' images are not is left alone). Stops after `max_levels` rounds or at
@@ -117,6 +119,12 @@ pub fn adaptive(
         words,
         bits: crate::par::map(&vp, |v| shows_of(v)).concat(),
     };
+    // Per vertex, the classes whose image ends there (a bit per class): the vertex was put where
+    // the search along a split edge found the class's image to end.
+    let mut ends = Shows {
+        words,
+        bits: vec![0; shows.bits.len()],
+    };
     let dist = |a: Option<[f64; 2]>, b: Option<[f64; 2]>| match (a, b) {
         (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt(),
         _ => 0.0,
@@ -139,10 +147,11 @@ pub fn adaptive(
             .collect();
         edges.sort_unstable();
         edges.dedup();
-        // Per edge: whether to split it, and the midpoint's virtual vertices when it is split
-        // (solved once: the test needs them, and so does the new vertex).
-        let judged: Vec<Option<Midpoint>> = crate::par::map(&edges, |&(a, b)| {
-            let m = 0.5 * (pos[a as usize] + pos[b as usize]);
+        // Per edge: whether to split it, where, and the new vertex's virtual vertices when it is
+        // split (the midpoint's solved once: the test needs them, and so does the new vertex).
+        let judged: Vec<Option<Split>> = crate::par::map(&edges, |&(a, b)| {
+            let (pa, pb) = (pos[a as usize], pos[b as usize]);
+            let m = 0.5 * (pa + pb);
             // The midpoint's solves made by the test, by class: of the classes shown at an end,
             // those up to the first that splits the edge.
             let mut vm: Vec<(usize, Option<DVec3>)> = Vec::new();
@@ -158,6 +167,9 @@ pub fn adaptive(
                 }
             };
             let (sa, sb) = (shows.of(a as usize), shows.of(b as usize));
+            let direct = dist(project(pa), project(pb));
+            // Where the class that splits the edge because its image ends along it ends.
+            let mut bracket: Option<Bracket> = None;
             // Only a class that shows at an end can split the edge (one that shows at neither,
             // or has no path at either, leaves it whole).
             let split = union_bits(sa, sb).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
@@ -167,42 +179,110 @@ pub fn adaptive(
                 },
                 (None, None) => false,
                 // The class's image ends along the edge: split while the edge is longer than
-                // the tolerance on screen (its image's half, or the edge itself seen directly).
-                (Some(v), None) | (None, Some(v)) => match at(c) {
-                    Some(v2) => dist(project(v2), project(v)) > tolerance,
-                    None => dist(project(pos[a as usize]), project(pos[b as usize])) > tolerance,
-                },
+                // the tolerance on screen (its image's half, or the edge itself seen directly),
+                // unless the end with a path is where the image ends (found by an earlier split).
+                (Some(v), None) | (None, Some(v)) => {
+                    let (end, t_end, t_none) = if vp[a as usize][c].is_some() {
+                        (a, 0.0, 1.0)
+                    } else {
+                        (b, 1.0, 0.0)
+                    };
+                    if has_bit(ends.of(end as usize), c) {
+                        return false;
+                    }
+                    let (splits, good, v_good, bad) = match at(c) {
+                        Some(v2) => (dist(project(v2), project(v)) > tolerance, 0.5, v2, t_none),
+                        None => (direct > tolerance, t_end, v, 0.5),
+                    };
+                    if splits {
+                        bracket = Some(Bracket {
+                            class: c,
+                            good,
+                            v: v_good,
+                            bad,
+                        });
+                    }
+                    splits
+                }
             });
+            if !split {
+                return None;
+            }
+            // Split where the image ends, when a class's does: bisected along the edge (solves
+            // alone, no triangles) until the bracket is END_PRECISION of the tolerance long seen
+            // directly, and the new vertex marked as the image's end. Midpoint splits bring the
+            // end only twice as close a round while the edges along it double, and where the
+            // image is stretched without bound at its end (a fold, the rainbow of a ball's
+            // internal reflection, where the image's distance to its end grows as the square
+            // root of the object's) a round brings it only sqrt(2) times closer.
+            let end = bracket.and_then(|mut br| {
+                let precise = END_PRECISION * tolerance;
+                if !(direct > 0.0) {
+                    return None;
+                }
+                for _ in 0..MAX_BISECTIONS {
+                    if (br.bad - br.good).abs() * direct <= precise {
+                        break;
+                    }
+                    let t = 0.5 * (br.good + br.bad);
+                    match virtual_pos(br.class, pa.lerp(pb, t), Hint::EdgeEnd(br.v)) {
+                        Some(v) => (br.good, br.v) = (t, v),
+                        None => br.bad = t,
+                    }
+                }
+                ((br.bad - br.good).abs() * direct <= precise && br.good > 0.0 && br.good < 1.0).then_some(br)
+            });
+            let t = end.map_or(0.5, |br| br.good);
+            let p = pa.lerp(pb, t);
             // The new vertex's virtual vertices, solved from an end's answer for the classes
-            // with a path at an end. A class with a path at neither end is not solved at the
-            // midpoint (`None`), as the test above does not judge the edge by it: an image
-            // narrower than the edge that crosses it between its ends is lost there (it was
-            // lost with the edge's own triangles before; a triangle of three such midpoints
-            // now loses it too). A class whose image shows at neither end (the edge is split for
-            // another class) is not solved either: the midpoint takes the midpoint of the ends'
-            // virtual vertices, a point of the unsplit edge's own image, so that the class draws
-            // there what it drew before the split; unless that point shows the class, where it
-            // is solved. Each class is so refined only where it shows.
-            split.then(|| {
-                let v: Vec<Option<DVec3>> = (0..classes)
-                    .map(|c| match (vp[a as usize][c], vp[b as usize][c]) {
+            // with a path at an end (the test's at a midpoint). A class with a path at neither
+            // end is not solved at the new vertex (`None`), as the test above does not judge
+            // the edge by it: an image narrower than the edge that crosses it between its ends
+            // is lost there (it was lost with the edge's own triangles before; a triangle of
+            // three such vertices now loses it too). A class whose image shows at neither end
+            // (the edge is split for another class) is not solved either: the new vertex takes
+            // the point of the ends' virtual vertices' chord, a point of the unsplit edge's own
+            // image, so that the class draws there what it drew before the split; unless that
+            // point shows the class, where it is solved. Each class is so refined only where
+            // it shows.
+            let v: Vec<Option<DVec3>> = (0..classes)
+                .map(|c| {
+                    if let Some(br) = end.filter(|br| br.class == c) {
+                        return Some(br.v);
+                    }
+                    match (vp[a as usize][c], vp[b as usize][c]) {
                         // (The test above solved no midpoint for such a class.)
                         (Some(va), Some(vb)) if !has_bit(sa, c) && !has_bit(sb, c) => {
-                            let chord = 0.5 * (va + vb);
+                            let chord = va.lerp(vb, t);
                             if seen(c, chord) {
-                                virtual_pos(c, m, Hint::EdgeEnd(va))
+                                virtual_pos(c, p, Hint::EdgeEnd(if t <= 0.5 { va } else { vb }))
                             } else {
                                 Some(chord)
                             }
                         }
-                        _ => match near(c) {
-                            Some(v) => made(&vm, c).unwrap_or_else(|| virtual_pos(c, m, Hint::EdgeEnd(v))),
-                            None => None,
-                        },
-                    })
-                    .collect();
-                let bits = shows_of(&v);
-                (v, bits)
+                        (va, vb) => {
+                            let near = if t <= 0.5 { va.or(vb) } else { vb.or(va) };
+                            match near {
+                                Some(v) => match made(&vm, c).filter(|_| end.is_none()) {
+                                    Some(v) => v,
+                                    None => virtual_pos(c, p, Hint::EdgeEnd(v)),
+                                },
+                                None => None,
+                            }
+                        }
+                    }
+                })
+                .collect();
+            let shows = shows_of(&v);
+            let mut ends = vec![0u64; words];
+            if let Some(br) = end {
+                ends[br.class / 64] |= 1 << (br.class % 64);
+            }
+            Some(Split {
+                t,
+                virtuals: v,
+                shows,
+                ends,
             })
         });
         if judged.iter().all(Option::is_none) {
@@ -213,12 +293,19 @@ pub fn adaptive(
             if judged.is_none() {
                 settled.insert((a, b));
             }
-            if let Some((v, bits)) = judged {
-                vp.push(v);
+            if let Some(Split {
+                t,
+                virtuals,
+                shows: bits,
+                ends: end_bits,
+            }) = judged
+            {
+                vp.push(virtuals);
                 shows.bits.extend(bits);
-                pos.push(0.5 * (pos[a as usize] + pos[b as usize]));
+                ends.bits.extend(end_bits);
+                pos.push(pos[a as usize].lerp(pos[b as usize], t));
                 let (p, q) = (uv[a as usize], uv[b as usize]);
-                uv.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])]);
+                uv.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
                 mid.insert((a, b), (pos.len() - 1) as u32);
             }
         }
@@ -264,9 +351,35 @@ pub fn adaptive(
     }
 }
 
-/// A split edge's new vertex: each class's virtual vertex there, and the bits of the classes
-/// that show there ([`Shows`]).
-type Midpoint = (Vec<Option<DVec3>>, Vec<u64>);
+/// A split edge's new vertex, at `t` along the edge from its lower-numbered end: each class's
+/// virtual vertex there, the bits of the classes that show there and of those whose image ends
+/// there ([`Shows`]).
+struct Split {
+    t: f64,
+    virtuals: Vec<Option<DVec3>>,
+    shows: Vec<u64>,
+    ends: Vec<u64>,
+}
+
+/// Where a class's image ends along an edge, bracketed by two points of the edge's parameter:
+/// `good` with a path (its virtual vertex `v`), `bad` without.
+#[derive(Clone, Copy)]
+struct Bracket {
+    class: usize,
+    good: f64,
+    v: DVec3,
+    bad: f64,
+}
+
+/// The bracket of a class's image's end along an edge is bisected until it is this fraction of
+/// the tolerance long seen directly (the midpoint splits that did this before stopped at the
+/// whole tolerance). Finer costs more than it gains: at 1/256 the vertices next to a fold's end
+/// sit where its image is steepest, and the curvature test splits their edges round after round
+/// (paperweight, 512 x 512: 231,000 solves a view against 161,000 at 1/2, the same FLIP).
+const END_PRECISION: f64 = 0.5;
+
+/// At most this many bisections of a bracket (from an edge the screen's size long).
+const MAX_BISECTIONS: usize = 24;
 
 /// A bit per class per vertex, `words` `u64`s a vertex.
 struct Shows {
@@ -362,6 +475,72 @@ mod tests {
             .sum()
     }
 
+    /// Conforming: every edge is shared by at most two triangles, and no vertex lies inside
+    /// another triangle's edge (a T-junction, where a crack would open): an edge of one
+    /// triangle lies on the boundary of the square of [`square`].
+    fn assert_conforming(p: &[DVec3], t: &[[u32; 3]]) {
+        let mut count = std::collections::HashMap::new();
+        for tri in t {
+            for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
+                *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            }
+        }
+        assert!(count.values().all(|&n| n <= 2));
+        for (&(a, b), _) in count.iter().filter(|(_, n)| **n == 1) {
+            let (pa, pb) = (p[a as usize], p[b as usize]);
+            let on_boundary = |q: DVec3| (q.x.abs() - 2.0).abs() < 1e-12 || (q.y.abs() - 2.0).abs() < 1e-12;
+            assert!(
+                on_boundary(0.5 * (pa + pb)),
+                "inner edge {pa:?}-{pb:?} has one triangle"
+            );
+        }
+    }
+
+    #[test]
+    fn an_image_that_ends_along_edges_is_split_at_its_end() {
+        // The square in z = 5 (20 px a unit) seen through a class that shows it as it is for
+        // x < X0 and has no path beyond (a glass's face ending there). Midpoint splits halve
+        // every edge that crosses the end, round after round, until it is the tolerance long
+        // on screen; the search along an edge puts one vertex at the end, and the edges from it
+        // across are left whole.
+        const X0: f64 = 0.3;
+        let (pos, tris) = square();
+        let ends = |_c: usize, p: DVec3, _near: Hint| (p.x < X0).then_some(p);
+        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
+        let tolerance = 0.25;
+        let a = adaptive(
+            &pos,
+            &[[0.0, 0.0]; 4],
+            &tris,
+            1,
+            &ends,
+            &project,
+            &|_, _| true,
+            tolerance,
+            1 << 20,
+            10,
+        );
+        assert_conforming(&a.positions, &a.tris);
+        assert!((area(&a.positions, &a.tris) - 16.0).abs() < 1e-9);
+        let mut at_end = 0;
+        for (q, v) in a.positions.iter().zip(&a.virtual_vertices) {
+            assert_eq!(v[0], ends(0, *q, Hint::Cold));
+            if v[0].is_some() && 20.0 * (X0 - q.x) <= END_PRECISION * tolerance {
+                at_end += 1;
+            }
+        }
+        // The square's edges y = -2 and y = 2 and its diagonal cross the end, and the edges
+        // split from them.
+        assert!(at_end >= 3, "{at_end} vertices at the image's end");
+        // Midpoint splits make 532 triangles here with 507 solves, the search 6 with 41.
+        assert!(
+            a.tris.len() < 50 && a.solves < 100,
+            "{} triangles, {} solves",
+            a.tris.len(),
+            a.solves
+        );
+    }
+
     #[test]
     fn uniform_tessellation_bounds_the_edges_and_keeps_the_area() {
         let pos = [DVec3::ZERO, DVec3::X * 4.0, DVec3::Y * 2.0];
@@ -402,24 +581,7 @@ mod tests {
         assert_eq!(vp.len(), p.len());
         assert!(vp.iter().zip(&p).all(|(v, q)| v[0] == bend(0, *q, Hint::Cold)));
         assert!((area(&p, &t) - 16.0).abs() < 1e-9, "area {}", area(&p, &t));
-        // Conforming: every edge is shared by at most two triangles, and no vertex lies inside
-        // another triangle's edge (a T-junction, where a crack would open).
-        let mut count = std::collections::HashMap::new();
-        for tri in &t {
-            for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
-                *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-            }
-        }
-        assert!(count.values().all(|&n| n <= 2));
-        for (&(a, b), _) in count.iter().filter(|(_, n)| **n == 1) {
-            let (pa, pb) = (p[a as usize], p[b as usize]);
-            let on_boundary = |q: DVec3| q.x.abs() == 2.0 || q.y.abs() == 2.0;
-            // A lone edge must lie on the square's boundary.
-            assert!(
-                on_boundary(0.5 * (pa + pb)),
-                "inner edge {pa:?}-{pb:?} has one triangle"
-            );
-        }
+        assert_conforming(&p, &t);
         // And where the bend is strong the triangles are smaller.
         let mean_x = |f: &dyn Fn(f64) -> bool| {
             let v: Vec<f64> = t
