@@ -56,7 +56,9 @@ pub enum Hint {
 /// swimming of its texture. Where a class's image ends along an edge (one end without a path)
 /// and the edge is longer than `tolerance` on screen, it is split where the image ends, found by
 /// bisecting the edge (to `END_PRECISION`), not at its midpoint; the edges from that vertex into
-/// the side without a path stay whole for that class. Edges are judged on their own (both
+/// the side without a path stay whole for that class. An edge whose image jumps (its midpoint's
+/// image next to one end's, far from the other's: two sheets of a folded image) is left whole,
+/// as halving it never ends. Edges are judged on their own (both
 /// triangles of an edge get its one new vertex) and triangles split by how many of their edges
 /// are split (1: two triangles, 2: three, 3: four), so neighbours agree and no crack opens. `virtual_pos(class, p, near)` is the virtual vertex (`None`:
 /// no path), cached per vertex; `near` is a neighbouring vertex's for the same class, where it has
@@ -129,6 +131,17 @@ pub fn adaptive(
         (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt(),
         _ => 0.0,
     };
+    // The image of an edge jumps where its midpoint's image lies next to one end's and far from
+    // the other's (within JUMP of the image's length, itself longer than JUMP_LENGTH tolerances):
+    // its ends lie on two sheets of a folded image (a ball's internal reflections, each side of
+    // its rainbow) or the solves found two roots. Halving such an edge leaves one half that still
+    // jumps, round after round (on paperweight, nine tenths of the splits of the last rounds,
+    // each judged whole by the FLIP it changed: none); it is left whole.
+    let jumps = |a: Option<[f64; 2]>, m: Option<[f64; 2]>, b: Option<[f64; 2]>| {
+        let (l1, l2) = (dist(a, m), dist(m, b));
+        let r = l1 / (l1 + l2);
+        l1 + l2 > JUMP_LENGTH * tolerance && !(JUMP..=1.0 - JUMP).contains(&r)
+    };
     // An edge judged whole stays whole: its ends and their virtual vertices do not change, so it
     // is not judged (its midpoint not solved) again in later rounds.
     let mut settled: EdgeSet = EdgeSet::default();
@@ -173,8 +186,12 @@ pub fn adaptive(
             // Only a class that shows at an end can split the edge (one that shows at neither,
             // or has no path at either, leaves it whole).
             let split = union_bits(sa, sb).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
+                // The image bends by more than the tolerance: split, unless it jumps.
                 (Some(va), Some(vb)) => match at(c) {
-                    Some(v) => dist(project(v), project(0.5 * (va + vb))) > tolerance,
+                    Some(v) => {
+                        dist(project(v), project(0.5 * (va + vb))) > tolerance
+                            && !jumps(project(va), project(v), project(vb))
+                    }
                     None => true,
                 },
                 (None, None) => false,
@@ -350,6 +367,13 @@ pub fn adaptive(
         solves: solves.into_inner(),
     }
 }
+
+/// An edge's image jumps where its midpoint's lies within this fraction of the image's length of
+/// one end's. A smooth image that far from even grows as `t^4.3` or faster from one end.
+const JUMP: f64 = 0.05;
+
+/// ... and the image is longer than this many tolerances.
+const JUMP_LENGTH: f64 = 8.0;
 
 /// A split edge's new vertex, at `t` along the edge from its lower-numbered end: each class's
 /// virtual vertex there, the bits of the classes that show there and of those whose image ends
@@ -539,6 +563,53 @@ mod tests {
             a.tris.len(),
             a.solves
         );
+    }
+
+    #[test]
+    fn an_image_that_jumps_is_not_split_for_ever() {
+        // A class that shows the square as it is for x < X0 and 5 units (100 px) to the right
+        // beyond: every edge across x = X0 jumps, and halving it leaves a half that still does.
+        // Halving every edge that jumps makes 586 triangles here (759 solves) in 10 rounds;
+        // leaving them whole, 50 (111 solves: the edges split until their images jump).
+        const X0: f64 = 0.3;
+        let (pos, tris) = square();
+        let jump = |_c: usize, p: DVec3, _near: Hint| Some(if p.x < X0 { p } else { p + 5.0 * DVec3::X });
+        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
+        let a = adaptive(
+            &pos,
+            &[[0.0, 0.0]; 4],
+            &tris,
+            1,
+            &jump,
+            &project,
+            &|_, _| true,
+            0.25,
+            1 << 20,
+            10,
+        );
+        assert_conforming(&a.positions, &a.tris);
+        assert!(
+            a.tris.len() < 100,
+            "{} triangles, {} solves",
+            a.tris.len(),
+            a.solves
+        );
+        // A smooth image as uneven (t^2 from one end: its midpoint a quarter of the way) is split.
+        let uneven =
+            |_c: usize, p: DVec3, _near: Hint| Some(DVec3::new(-2.0 + (p.x + 2.0).powi(2) / 4.0, p.y, p.z));
+        let b = adaptive(
+            &pos,
+            &[[0.0, 0.0]; 4],
+            &tris,
+            1,
+            &uneven,
+            &project,
+            &|_, _| true,
+            0.25,
+            1 << 20,
+            10,
+        );
+        assert!(b.tris.len() > 50, "{} triangles", b.tris.len());
     }
 
     #[test]
