@@ -183,56 +183,15 @@ pub fn adaptive(
             let direct = dist(project(pa), project(pb));
             // Where the class that splits the edge because its image ends along it ends.
             let mut bracket: Option<Bracket> = None;
-            // Only a class that shows at an end can split the edge (one that shows at neither,
-            // or has no path at either, leaves it whole).
-            let split = union_bits(sa, sb).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
-                // The image bends by more than the tolerance: split, unless it jumps.
-                (Some(va), Some(vb)) => match at(c) {
-                    Some(v) => {
-                        dist(project(v), project(0.5 * (va + vb))) > tolerance
-                            && !jumps(project(va), project(v), project(vb))
-                    }
-                    None => true,
-                },
-                (None, None) => false,
-                // The class's image ends along the edge: split while the edge is longer than
-                // the tolerance on screen (its image's half, or the edge itself seen directly),
-                // unless the end with a path is where the image ends (found by an earlier split).
-                (Some(v), None) | (None, Some(v)) => {
-                    let (end, t_end, t_none) = if vp[a as usize][c].is_some() {
-                        (a, 0.0, 1.0)
-                    } else {
-                        (b, 1.0, 0.0)
-                    };
-                    if has_bit(ends.of(end as usize), c) {
-                        return false;
-                    }
-                    let (splits, good, v_good, bad) = match at(c) {
-                        Some(v2) => (dist(project(v2), project(v)) > tolerance, 0.5, v2, t_none),
-                        None => (direct > tolerance, t_end, v, 0.5),
-                    };
-                    if splits {
-                        bracket = Some(Bracket {
-                            class: c,
-                            good,
-                            v: v_good,
-                            bad,
-                        });
-                    }
-                    splits
-                }
-            });
-            if !split {
-                return None;
-            }
             // Split where the image ends, when a class's does: bisected along the edge (solves
             // alone, no triangles) until the bracket is END_PRECISION of the tolerance long seen
             // directly, and the new vertex marked as the image's end. Midpoint splits bring the
             // end only twice as close a round while the edges along it double, and where the
             // image is stretched without bound at its end (a fold, the rainbow of a ball's
             // internal reflection, where the image's distance to its end grows as the square
-            // root of the object's) a round brings it only sqrt(2) times closer.
-            let end = bracket.and_then(|mut br| {
+            // root of the object's) a round brings it only sqrt(2) times closer. `None` where
+            // the edge's length on screen is unknown (an end behind the eye).
+            let find_end = |mut br: Bracket| {
                 let precise = END_PRECISION * tolerance;
                 if !(direct > 0.0) {
                     return None;
@@ -247,8 +206,60 @@ pub fn adaptive(
                         None => br.bad = t,
                     }
                 }
-                ((br.bad - br.good).abs() * direct <= precise && br.good > 0.0 && br.good < 1.0).then_some(br)
+                ((br.bad - br.good).abs() * direct <= precise).then_some(br)
+            };
+            // Only a class that shows at an end can split the edge (one that shows at neither,
+            // or has no path at either, leaves it whole).
+            let split = union_bits(sa, sb).any(|c| match (vp[a as usize][c], vp[b as usize][c]) {
+                // The image bends by more than the tolerance: split, unless it jumps.
+                (Some(va), Some(vb)) => match at(c) {
+                    Some(v) => {
+                        dist(project(v), project(0.5 * (va + vb))) > tolerance
+                            && !jumps(project(va), project(v), project(vb))
+                    }
+                    None => true,
+                },
+                (None, None) => false,
+                // The class's image ends along the edge: split while the edge is longer than
+                // the tolerance on screen (its image's half, or the edge itself seen directly),
+                // unless the end with a path is where the image ends (found by an earlier split),
+                // where the search finds it there.
+                (Some(v), None) | (None, Some(v)) => {
+                    let (end, t_end, t_none) = if vp[a as usize][c].is_some() {
+                        (a, 0.0, 1.0)
+                    } else {
+                        (b, 1.0, 0.0)
+                    };
+                    if has_bit(ends.of(end as usize), c) {
+                        return false;
+                    }
+                    let (splits, good, v_good, bad) = match at(c) {
+                        Some(v2) => (dist(project(v2), project(v)) > tolerance, 0.5, v2, t_none),
+                        None => (direct > tolerance, t_end, v, 0.5),
+                    };
+                    if !splits {
+                        return false;
+                    }
+                    match find_end(Bracket {
+                        class: c,
+                        good,
+                        v: v_good,
+                        bad,
+                    }) {
+                        // At the end with a path: the edge is whole for this class.
+                        Some(br) if br.good == t_end => false,
+                        Some(br) => {
+                            bracket = Some(br);
+                            true
+                        }
+                        None => true,
+                    }
+                }
             });
+            if !split {
+                return None;
+            }
+            let end = bracket;
             let t = end.map_or(0.5, |br| br.good);
             let p = pa.lerp(pb, t);
             // The new vertex's virtual vertices, solved from an end's answer for the classes
