@@ -637,8 +637,8 @@ pub struct Meshes {
     /// The size of the scene (the diagonal of the meshes' and the eye's bounds).
     pub size: f64,
     /// Per vertex, each drawn class's virtual vertex as the adaptive tessellation solved it
-    /// ([`virtual_vertex`], in slot order; where the class does not show, maybe the midpoint of
-    /// the split edge's ends' instead, `tessellate::Adaptive::virtual_vertices`); empty
+    /// ([`virtual_vertex`], in slot order; where the class does not show, maybe the point of the
+    /// split edge's ends' chord instead, `tessellate::Adaptive::virtual_vertices`); empty
     /// without the adaptive tessellation.
     pub known: Vec<Vec<Option<DVec3>>>,
     /// The virtual vertices the adaptive tessellation solved.
@@ -911,7 +911,7 @@ pub fn tessellate_meshes(
 
 /// The virtual vertices of a class by the core (f64), relative to the eye in `xyz`, `w` 0 where
 /// solved and 1 where not. `known(i)`: vertex `i`'s virtual vertex as the adaptive tessellation
-/// gave it ([`virtual_vertex`], each midpoint from an end's answer, or its split edge's chord
+/// gave it ([`virtual_vertex`], each split vertex from an end's answer, or its split edge's chord
 /// where the class does not show: `tessellate::Adaptive::virtual_vertices`), used as it
 /// is; without it, solved here in chunks of neighbouring vertices, a cylinder's each
 /// warm-started from the one before.

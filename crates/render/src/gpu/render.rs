@@ -60,9 +60,10 @@ pub struct RenderOptions {
     pub mode: Mode,
     /// Adaptive tessellation, the main error-against-run-time knob: split an edge while, seen
     /// through a class some pixel takes, its displaced midpoint lies more than this many output
-    /// pixels from where the rasteriser puts it (the chord's midpoint), or while a class's image
-    /// ends along it and it is longer than this on screen; starting from edges of `max_edge`.
-    /// Default 0.5. `None`: uniform, `max_edge` only.
+    /// pixels from where the rasteriser puts it (the chord's midpoint; an edge whose image jumps
+    /// between two sheets of a folded image is left whole), and where a class's image ends along
+    /// an edge longer than this on screen, once, at the end (found to half this, seen directly);
+    /// starting from edges of `max_edge`. Default 0.5. `None`: uniform, `max_edge` only.
     pub tolerance: Option<f64>,
     /// Supersampling: `s x s` samples per pixel (rendered at `s` times the size, averaged in
     /// linear light; default 2).

@@ -42,7 +42,8 @@ pub enum Hint {
     /// The virtual vertex of a vertex earlier in the mesh's order, maybe far away: a start, and
     /// where it leads nowhere the solver searches.
     Earlier(DVec3),
-    /// The virtual vertex of an end of the edge whose midpoint this is: the image on that end's
+    /// The virtual vertex of an end of the edge this point lies on (its midpoint, where a class's
+    /// image ends along it, or a point the search for that end tries): the image on that end's
     /// sheet of the class's image (where the class does not show at that end, maybe the chord
     /// point that stands in for it, [`Adaptive::virtual_vertices`]), or none where the sheet
     /// ends along the edge.
@@ -53,17 +54,22 @@ pub enum Hint {
 /// its midpoint lies more than `tolerance` pixels from where the rasteriser puts it: the
 /// projection of the midpoint of its displaced ends (perspective-correct interpolation puts the
 /// texture's midpoint there), which bounds both the straightness of the displaced edge and the
-/// swimming of its texture. Where a class's image ends along an edge (one end without a path)
-/// and the edge is longer than `tolerance` on screen, it is split where the image ends, found by
-/// bisecting the edge (to `END_PRECISION`), not at its midpoint; the edges from that vertex into
-/// the side without a path stay whole for that class. An edge whose image jumps (its midpoint's
-/// image next to one end's, far from the other's: two sheets of a folded image) is left whole,
-/// as halving it never ends. Edges are judged on their own (both
-/// triangles of an edge get its one new vertex) and triangles split by how many of their edges
-/// are split (1: two triangles, 2: three, 3: four), so neighbours agree and no crack opens. `virtual_pos(class, p, near)` is the virtual vertex (`None`:
-/// no path), cached per vertex; `near` is a neighbouring vertex's for the same class, where it has
-/// one (a midpoint's: an end's, [`Hint::EdgeEnd`]), a start for solvers that search; `project` maps it to pixels; `visible(class, pixel)` says whether the
-/// class shows anywhere near the pixel (an edge whose ends' images are not is left alone). Stops after `max_levels` rounds or at
+/// swimming of its texture; unless its image jumps (the midpoint's image within `JUMP` of the
+/// image's length of one end's, the image longer than `JUMP_LENGTH` tolerances: two sheets of
+/// a folded image), where halving it never ends and it is left whole. Where a class's image ends
+/// along an edge (one end without a path), the edge is split while its image's half next to the
+/// path (where the midpoint has one) or the edge itself seen directly (where it has none) is
+/// longer than `tolerance`: not at its midpoint, but where the image ends, found by bisecting
+/// the edge to `END_PRECISION` of the tolerance seen directly; the new vertex is marked as the
+/// class's end, and its edges to vertices without that class's path stay whole for it. An end
+/// found at the edge's end with a path leaves the edge whole for that class. Edges are judged on
+/// their own (both triangles of an edge get its one new vertex) and triangles split by how many
+/// of their edges are split (1: two triangles, 2: three, 3: four), so neighbours agree and no
+/// crack opens. `virtual_pos(class, p, near)` is the virtual vertex (`None`: no path), cached
+/// per vertex; `near` is a neighbouring vertex's for the same class, where it has one (a split
+/// vertex's: an end's, [`Hint::EdgeEnd`]), a start for solvers that search; `project` maps it to
+/// pixels; `visible(class, pixel)` says whether the class shows anywhere near the pixel (an edge
+/// whose ends' images are not is left alone). Stops after `max_levels` rounds or at
 /// `max_triangles`.
 #[allow(clippy::too_many_arguments)]
 pub fn adaptive(
@@ -138,6 +144,9 @@ pub fn adaptive(
     // jumps, round after round (on paperweight, nine tenths of the splits of the last rounds,
     // each judged whole by the FLIP it changed: none); it is left whole.
     let jumps = |a: Option<[f64; 2]>, m: Option<[f64; 2]>, b: Option<[f64; 2]>| {
+        if a.is_none() || m.is_none() || b.is_none() {
+            return false;
+        }
         let (l1, l2) = (dist(a, m), dist(m, b));
         let r = l1 / (l1 + l2);
         l1 + l2 > JUMP_LENGTH * tolerance && !(JUMP..=1.0 - JUMP).contains(&r)
@@ -161,7 +170,8 @@ pub fn adaptive(
         edges.sort_unstable();
         edges.dedup();
         // Per edge: whether to split it, where, and the new vertex's virtual vertices when it is
-        // split (the midpoint's solved once: the test needs them, and so does the new vertex).
+        // split (the midpoint's solved once: the test needs them, and so does a new vertex at
+        // the midpoint).
         let judged: Vec<Option<Split>> = crate::par::map(&edges, |&(a, b)| {
             let (pa, pb) = (pos[a as usize], pos[b as usize]);
             let m = 0.5 * (pa + pb);
@@ -291,7 +301,7 @@ pub fn adaptive(
                         (va, vb) => {
                             let near = if t <= 0.5 { va.or(vb) } else { vb.or(va) };
                             match near {
-                                Some(v) => match made(&vm, c).filter(|_| end.is_none()) {
+                                Some(v) => match made(&vm, c).filter(|_| t == 0.5) {
                                     Some(v) => v,
                                     None => virtual_pos(c, p, Hint::EdgeEnd(v)),
                                 },
@@ -479,7 +489,8 @@ pub struct Adaptive {
     /// Triangles.
     pub tris: Vec<[u32; 3]>,
     /// Per vertex, each class's virtual vertex: as `virtual_pos` gave it, or, where the class
-    /// shows at neither end of the edge the vertex splits, the midpoint of the ends'.
+    /// shows at neither end of the edge the vertex splits, the point of the ends' chord at the
+    /// vertex's place along the edge.
     pub virtual_vertices: Vec<Vec<Option<DVec3>>>,
     /// The calls of `virtual_pos`.
     pub solves: usize,
@@ -577,6 +588,58 @@ mod tests {
     }
 
     #[test]
+    fn a_narrow_image_and_a_curved_end_are_covered() {
+        // Classes that show the square as it is inside a strip 0.16 wide (3.2 px at 20 px a
+        // unit), and inside a disc of radius 1.3, the square first cut to edges of at most 0.3
+        // (as the renderer's uniform start does): the triangles whose three vertices have a path
+        // cover the region but for a band the tolerance wide along its boundary.
+        let (pos, tris) = square();
+        let (pos, _, tris) = tessellate(&pos, &[[0.0, 0.0]; 4], &tris, 0.3, 1 << 20);
+        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
+        let tolerance = 0.25;
+        let strip = |_c: usize, p: DVec3, _near: Hint| ((p.x - 0.3).abs() < 0.08).then_some(p);
+        let disc = |_c: usize, p: DVec3, _near: Hint| (p.x * p.x + p.y * p.y < 1.69).then_some(p);
+        // A class's virtual vertex, the region's area and the length of its boundary.
+        type Region<'a> = (&'a (dyn Fn(usize, DVec3, Hint) -> Option<DVec3> + Sync), f64, f64);
+        let regions: [Region; 2] = [
+            (&strip, 0.16 * 4.0, 2.0 * 4.0),
+            (
+                &disc,
+                std::f64::consts::PI * 1.69,
+                2.0 * std::f64::consts::PI * 1.3,
+            ),
+        ];
+        for (class, area_in, boundary) in regions {
+            let a = adaptive(
+                &pos,
+                &vec![[0.0, 0.0]; pos.len()],
+                &tris,
+                1,
+                class,
+                &project,
+                &|_, _| true,
+                tolerance,
+                1 << 20,
+                10,
+            );
+            let drawn: Vec<[u32; 3]> = a
+                .tris
+                .iter()
+                .copied()
+                .filter(|t| t.iter().all(|&i| a.virtual_vertices[i as usize][0].is_some()))
+                .collect();
+            let covered = area(&a.positions, &drawn);
+            // A band of the tolerance (in units: 20 px a unit) along the boundary.
+            let band = boundary * tolerance / 20.0;
+            assert!(
+                covered > area_in - band && covered <= area_in + 1e-9,
+                "covered {covered} of {area_in} (band {band}), {} triangles",
+                a.tris.len()
+            );
+        }
+    }
+
+    #[test]
     fn an_image_that_jumps_is_not_split_for_ever() {
         // A class that shows the square as it is for x < X0 and 5 units (100 px) to the right
         // beyond: every edge across x = X0 jumps, and halving it leaves a half that still does.
@@ -605,9 +668,10 @@ mod tests {
             a.tris.len(),
             a.solves
         );
-        // A smooth image as uneven (t^2 from one end: its midpoint a quarter of the way) is split.
+        // A smooth image as uneven as t^4 from one end (its midpoint a sixteenth of the way,
+        // next to JUMP) is split.
         let uneven =
-            |_c: usize, p: DVec3, _near: Hint| Some(DVec3::new(-2.0 + (p.x + 2.0).powi(2) / 4.0, p.y, p.z));
+            |_c: usize, p: DVec3, _near: Hint| Some(DVec3::new(-2.0 + (p.x + 2.0).powi(4) / 64.0, p.y, p.z));
         let b = adaptive(
             &pos,
             &[[0.0, 0.0]; 4],
