@@ -521,6 +521,29 @@ mod tests {
             .sum()
     }
 
+    /// [`adaptive`] with one class shown everywhere, seen by a camera at the origin (100 px a
+    /// unit at unit depth), the uvs all zero, at most 1 << 20 triangles and 10 rounds.
+    fn adapt(
+        pos: &[DVec3],
+        tris: &[[u32; 3]],
+        class: &(dyn Fn(usize, DVec3, Hint) -> Option<DVec3> + Sync),
+        tolerance: f64,
+    ) -> Adaptive {
+        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
+        adaptive(
+            pos,
+            &vec![[0.0, 0.0]; pos.len()],
+            tris,
+            1,
+            class,
+            &project,
+            &|_, _| true,
+            tolerance,
+            1 << 20,
+            10,
+        )
+    }
+
     /// Conforming: every edge is shared by at most two triangles, and no vertex lies inside
     /// another triangle's edge (a T-junction, where a crack would open): an edge of one
     /// triangle lies on the boundary of the square of [`square`].
@@ -552,20 +575,8 @@ mod tests {
         const X0: f64 = 0.3;
         let (pos, tris) = square();
         let ends = |_c: usize, p: DVec3, _near: Hint| (p.x < X0).then_some(p);
-        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
         let tolerance = 0.25;
-        let a = adaptive(
-            &pos,
-            &[[0.0, 0.0]; 4],
-            &tris,
-            1,
-            &ends,
-            &project,
-            &|_, _| true,
-            tolerance,
-            1 << 20,
-            10,
-        );
+        let a = adapt(&pos, &tris, &ends, tolerance);
         assert_conforming(&a.positions, &a.tris);
         assert!((area(&a.positions, &a.tris) - 16.0).abs() < 1e-9);
         let mut at_end = 0;
@@ -595,7 +606,6 @@ mod tests {
         // cover the region but for a band the tolerance wide along its boundary.
         let (pos, tris) = square();
         let (pos, _, tris) = tessellate(&pos, &[[0.0, 0.0]; 4], &tris, 0.3, 1 << 20);
-        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
         let tolerance = 0.25;
         let strip = |_c: usize, p: DVec3, _near: Hint| ((p.x - 0.3).abs() < 0.08).then_some(p);
         let disc = |_c: usize, p: DVec3, _near: Hint| (p.x * p.x + p.y * p.y < 1.69).then_some(p);
@@ -610,18 +620,7 @@ mod tests {
             ),
         ];
         for (class, area_in, boundary) in regions {
-            let a = adaptive(
-                &pos,
-                &vec![[0.0, 0.0]; pos.len()],
-                &tris,
-                1,
-                class,
-                &project,
-                &|_, _| true,
-                tolerance,
-                1 << 20,
-                10,
-            );
+            let a = adapt(&pos, &tris, &class, tolerance);
             let drawn: Vec<[u32; 3]> = a
                 .tris
                 .iter()
@@ -648,19 +647,7 @@ mod tests {
         const X0: f64 = 0.3;
         let (pos, tris) = square();
         let jump = |_c: usize, p: DVec3, _near: Hint| Some(if p.x < X0 { p } else { p + 5.0 * DVec3::X });
-        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
-        let a = adaptive(
-            &pos,
-            &[[0.0, 0.0]; 4],
-            &tris,
-            1,
-            &jump,
-            &project,
-            &|_, _| true,
-            0.25,
-            1 << 20,
-            10,
-        );
+        let a = adapt(&pos, &tris, &jump, 0.25);
         assert_conforming(&a.positions, &a.tris);
         assert!(
             a.tris.len() < 100,
@@ -672,18 +659,7 @@ mod tests {
         // next to JUMP) is split.
         let uneven =
             |_c: usize, p: DVec3, _near: Hint| Some(DVec3::new(-2.0 + (p.x + 2.0).powi(4) / 64.0, p.y, p.z));
-        let b = adaptive(
-            &pos,
-            &[[0.0, 0.0]; 4],
-            &tris,
-            1,
-            &uneven,
-            &project,
-            &|_, _| true,
-            0.25,
-            1 << 20,
-            10,
-        );
+        let b = adapt(&pos, &tris, &uneven, 0.25);
         assert!(b.tris.len() > 50, "{} triangles", b.tris.len());
     }
 
@@ -704,24 +680,12 @@ mod tests {
         // with x^2, so the edges far from x = 0 need more splitting.
         let (pos, tris) = square();
         let bend = |_c: usize, p: DVec3, _near: Hint| Some(DVec3::new(p.x, p.y + 0.05 * p.x.powi(4), p.z));
-        let project = |v: DVec3| Some([100.0 * v.x / v.z, 100.0 * v.y / v.z]);
         let Adaptive {
             positions: p,
             tris: t,
             virtual_vertices: vp,
             ..
-        } = adaptive(
-            &pos,
-            &[[0.0, 0.0]; 4],
-            &tris,
-            1,
-            &bend,
-            &project,
-            &|_, _| true,
-            0.25,
-            1 << 20,
-            10,
-        );
+        } = adapt(&pos, &tris, &bend, 0.25);
         assert!(t.len() > 2, "no split");
         // The virtual vertices come with the vertices.
         assert_eq!(vp.len(), p.len());
