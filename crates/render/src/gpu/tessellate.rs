@@ -118,7 +118,7 @@ pub fn adaptive(
         let mut bits = vec![0u64; words];
         for (c, v) in v.iter().enumerate() {
             if v.is_some_and(|v| seen(c, v)) {
-                bits[c / 64] |= 1 << (c % 64);
+                set_bit(&mut bits, c);
             }
         }
         bits
@@ -224,8 +224,8 @@ pub fn adaptive(
                 // The image bends by more than the tolerance: split, unless it jumps.
                 (Some(va), Some(vb)) => match at(c) {
                     Some(v) => {
-                        dist(project(v), project(0.5 * (va + vb))) > tolerance
-                            && !jumps(project(va), project(v), project(vb))
+                        let (qa, qm, qb) = (project(va), project(v), project(vb));
+                        dist(qm, project(0.5 * (va + vb))) > tolerance && !jumps(qa, qm, qb)
                     }
                     None => true,
                 },
@@ -269,8 +269,7 @@ pub fn adaptive(
             if !split {
                 return None;
             }
-            let end = bracket;
-            let t = end.map_or(0.5, |br| br.good);
+            let t = bracket.map_or(0.5, |br| br.good);
             let p = pa.lerp(pb, t);
             // The new vertex's virtual vertices, solved from an end's answer for the classes
             // with a path at an end (the test's at a midpoint). A class with a path at neither
@@ -285,7 +284,7 @@ pub fn adaptive(
             // it shows.
             let v: Vec<Option<DVec3>> = (0..classes)
                 .map(|c| {
-                    if let Some(br) = end.filter(|br| br.class == c) {
+                    if let Some(br) = bracket.filter(|br| br.class == c) {
                         return Some(br.v);
                     }
                     match (vp[a as usize][c], vp[b as usize][c]) {
@@ -313,8 +312,8 @@ pub fn adaptive(
                 .collect();
             let shows = shows_of(&v);
             let mut ends = vec![0u64; words];
-            if let Some(br) = end {
-                ends[br.class / 64] |= 1 << (br.class % 64);
+            if let Some(br) = bracket {
+                set_bit(&mut ends, br.class);
             }
             Some(Split {
                 t,
@@ -440,6 +439,10 @@ impl Shows {
 
 fn has_bit(bits: &[u64], c: usize) -> bool {
     bits[c / 64] >> (c % 64) & 1 == 1
+}
+
+fn set_bit(bits: &mut [u64], c: usize) {
+    bits[c / 64] |= 1 << (c % 64);
 }
 
 /// The classes (bit numbers) set in either of two bit sets, in increasing order.
